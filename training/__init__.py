@@ -1,0 +1,1 @@
+"""FastHand training side: synthetic data engine, dataset loaders, training and evaluation."""
