@@ -6,8 +6,9 @@ STAMP  := $(VENV)/.installed
 EXPORT_DIR ?= exports
 OUT_DIR    ?= out
 PROVIDER   ?= cpu
+EVAL_DATA  ?= labels:../shared/data/real_val
 
-.PHONY: setup test export demo bench synth-sheets clean
+.PHONY: setup test export demo bench eval synth-sheets clean
 
 setup: $(STAMP)
 
@@ -29,6 +30,9 @@ demo: export
 
 bench: export
 	$(PY) benchmarks/fps.py --provider $(PROVIDER) --models $(EXPORT_DIR)
+
+eval: export
+	$(PY) -m training.evaluate --models $(EXPORT_DIR) --data $(EVAL_DATA) --out $(OUT_DIR)/eval --provider $(PROVIDER)
 
 synth-sheets: $(STAMP)
 	$(PY) -m training.synth --kind crops --count 36 --seed 0 --out $(OUT_DIR)/synth_crops --sheet $(OUT_DIR)/sheet_crops.png

@@ -1,0 +1,148 @@
+"""``open_dataset(spec)``: one string names a dataset, so every CLI takes ``--data SPEC``.
+
+Spec grammar: ``KIND:ARG[:ARG...]`` (arguments separated by ``:``; paths must not contain
+``:``). In lists of specs (``open_mix``) a spec may end in ``@WEIGHT`` to weight it in a mix.
+
+Kinds:
+
+    labels:PATH                          a labels.json file or the folder holding one
+                                         (data-engine output folders, ../shared/data/real_val)
+    synth-crops:N[:SEED]                 N 256x256 landmark crops rendered on the fly by the
+                                         data engine (training/synth/; seed 0 by default)
+    synth-frames:N[:SEED]                N 640x480 frames with 0-3 hands, likewise
+    rhd:ROOT[:training|evaluation]       RHD (default training)
+    stb:ROOT[:train|test|all|SEQ,SEQ]    STB SK colour images (default all; test = B1)
+    freihand:ROOT[:training|evaluation]  FreiHAND (default training)
+    ganerated:ROOT                       GANeratedHands (every *_joint2D.txt under ROOT)
+    youtube3d:ANNOTATIONS.json:IMAGE_ROOT:GROUPS.json[:SEED]
+                                         YouTube3D as 256x256 crops (groups: youtube3d.py)
+    coco:ANNOTATIONS.json:IMAGE_ROOT     COCO-WholeBody hands, OneHand10K, mmpose hand layouts
+
+Examples: ``rhd:/data/RHD_published_v2:evaluation``, ``labels:../shared/data/real_val``,
+``synth-crops:5000:1@0.7``.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable, Sequence
+
+from training.datasets.base import HandDataset
+from training.datasets.mix import MixedDataset
+
+
+def _labels(path: str) -> HandDataset:
+    from training.datasets.labels import LabelsDataset
+
+    return LabelsDataset(path)
+
+
+def _synth(kind: str) -> Callable[..., HandDataset]:
+    def make(count: str, seed: str = "0") -> HandDataset:
+        from training.datasets.synthetic import SyntheticDataset
+
+        return SyntheticDataset(kind, _integer(count, "N"), _integer(seed, "SEED"))
+
+    return make
+
+
+def _rhd(root: str, split: str = "training") -> HandDataset:
+    from training.datasets.rhd import RHDDataset
+
+    return RHDDataset(root, split)
+
+
+def _stb(root: str, sequences: str = "all") -> HandDataset:
+    from training.datasets.stb import STBDataset
+
+    return STBDataset(root, sequences)
+
+
+def _freihand(root: str, split: str = "training") -> HandDataset:
+    from training.datasets.freihand import FreiHANDDataset
+
+    return FreiHANDDataset(root, split)
+
+
+def _ganerated(root: str) -> HandDataset:
+    from training.datasets.ganerated import GANeratedDataset
+
+    return GANeratedDataset(root)
+
+
+def _youtube3d(annotations: str, image_root: str, groups: str, seed: str = "0") -> HandDataset:
+    from training.datasets.youtube3d import YouTube3DDataset, YouTubeCropConfig
+
+    return YouTube3DDataset(annotations, image_root, groups, YouTubeCropConfig(seed=_integer(seed, "SEED")))
+
+
+def _coco(annotations: str, image_root: str) -> HandDataset:
+    from training.datasets.coco import CocoHandDataset
+
+    return CocoHandDataset(annotations, image_root)
+
+
+KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
+    "labels": (_labels, "labels:PATH"),
+    "synth-crops": (_synth("crops"), "synth-crops:N[:SEED]"),
+    "synth-frames": (_synth("frames"), "synth-frames:N[:SEED]"),
+    "rhd": (_rhd, "rhd:ROOT[:training|evaluation]"),
+    "stb": (_stb, "stb:ROOT[:train|test|all|SEQ,SEQ...]"),
+    "freihand": (_freihand, "freihand:ROOT[:training|evaluation]"),
+    "ganerated": (_ganerated, "ganerated:ROOT"),
+    "youtube3d": (_youtube3d, "youtube3d:ANNOTATIONS.json:IMAGE_ROOT:GROUPS.json[:SEED]"),
+    "coco": (_coco, "coco:ANNOTATIONS.json:IMAGE_ROOT"),
+}
+
+
+def _integer(text: str, what: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise ValueError(f"{what} must be an integer, got {text!r}") from None
+    if value < 0:
+        raise ValueError(f"{what} must be >= 0, got {value}")
+    return value
+
+
+def open_dataset(spec: str) -> HandDataset:
+    """The dataset a spec names (grammar in the module docstring).
+
+    Raises ValueError for a malformed spec or annotation, FileNotFoundError for missing files.
+    """
+    kind, sep, rest = spec.partition(":")
+    if kind not in KINDS or not sep or not rest:
+        usages = "\n  ".join(usage for _, usage in KINDS.values())
+        raise ValueError(f"cannot parse dataset spec {spec!r}; use one of:\n  {usages}")
+    factory, usage = KINDS[kind]
+    args = rest.split(":")
+    try:
+        inspect.signature(factory).bind(*args)
+    except TypeError:
+        raise ValueError(f"dataset spec {spec!r} has {len(args)} argument(s); usage: {usage}") from None
+    return factory(*args)
+
+
+def split_weight(spec: str) -> tuple[str, float]:
+    """``SPEC@WEIGHT`` -> (SPEC, WEIGHT); a spec without a numeric ``@`` suffix has weight 1."""
+    head, sep, tail = spec.rpartition("@")
+    if sep:
+        try:
+            weight = float(tail)
+        except ValueError:
+            return spec, 1.0
+        if weight < 0:
+            raise ValueError(f"weight of {head!r} must be >= 0, got {weight}")
+        return head, weight
+    return spec, 1.0
+
+
+def open_mix(specs: Sequence[str], length: int | None = None, seed: int = 0) -> HandDataset:
+    """One dataset from several specs: the dataset itself for one spec, else a MixedDataset by weights."""
+    if not specs:
+        raise ValueError("no dataset given: pass at least one --data SPEC")
+    parsed = [split_weight(spec) for spec in specs]
+    datasets = [open_dataset(spec) for spec, _ in parsed]
+    if len(datasets) == 1 and length is None:
+        return datasets[0]
+    return MixedDataset(datasets, [w for _, w in parsed], length=length, seed=seed)
