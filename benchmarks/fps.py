@@ -1,0 +1,278 @@
+"""Frame rate and latency of the whole FastHand pipeline, per stage.
+
+    benchmarks/fps.py --provider cpu
+    benchmarks/fps.py --provider tensorrt --fp16 --models exports --json out/fps.json
+
+Frames (the synthetic demo sequence by default) are rendered or decoded into memory
+first, timing that separately as the "decode" stage; after a warm-up the pipeline runs
+over them and the median, p90 and p99 of every stage are reported, with the FPS, the
+landmark-network-only FPS (the paper's figure), the process's peak RSS and the
+provider that actually ran. A provider that cannot load is an error, never a CPU number.
+
+With untrained detector weights the detector finds arbitrary boxes, so on the demo
+source the landmark stage is fed the ground-truth hand boxes by default
+(--boxes-from-labels; the detector still runs and is timed). The mode is printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import platform
+import resource
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a script: make the repository's packages importable
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import cv2
+import numpy as np
+import onnxruntime as ort
+
+from runtime.errors import FastHandError
+from runtime.frames import as_bgr_frame
+from runtime.pipeline import HandPipeline
+from runtime.session import PROVIDER_NAMES
+from runtime.sources import DemoSource, open_source
+
+STAGES = ("decode", "detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess",
+          "runtime_overhead", "end_to_end")
+"""Reported stages (ms per frame). runtime_overhead = end_to_end minus both networks;
+end_to_end = one frame through the pipeline (frames already in memory, decode excluded)."""
+EXIT_BAD_INPUT = 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="benchmarks/fps.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--provider", choices=PROVIDER_NAMES, default="cpu", help="onnxruntime provider")
+    parser.add_argument("--models", default="exports", help="folder with the exported ONNX files")
+    parser.add_argument("--source", default="demo", help="'demo' (default), a video, an image or a folder")
+    parser.add_argument("--frames", type=int, default=300, help="timed frames (default 300)")
+    parser.add_argument("--warmup", type=int, default=30, help="untimed frames first (default 30)")
+    parser.add_argument("--max-hands", type=int, default=1, help="most hands per frame (default 1)")
+    parser.add_argument("--fp16", action="store_true", help="TensorRT half precision")
+    labels = parser.add_mutually_exclusive_group()
+    labels.add_argument("--boxes-from-labels", dest="labels", action="store_true", default=None,
+                        help="feed the demo's ground-truth boxes to the landmark stage "
+                             "(default on the demo source when the detector weights are random)")
+    labels.add_argument("--detector-boxes", dest="labels", action="store_false",
+                        help="feed the detector's boxes to the landmark stage")
+    parser.add_argument("--json", default=None, help="also write the report to this JSON file")
+    return parser
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far, MiB (Linux ru_maxrss is in KiB)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (1024 * 1024) if sys.platform == "darwin" else peak / 1024
+
+
+def take_frames(count: int, stream) -> tuple[list[np.ndarray], list[np.ndarray | None], list[float]]:
+    """Next ``count`` items of stream (frame, boxes) with the time (ms) each took to produce."""
+    frames, boxes, times = [], [], []
+    for _ in range(count):
+        start = time.perf_counter()
+        item = next(stream, None)
+        if item is None:
+            break
+        times.append((time.perf_counter() - start) * 1e3)
+        frame, hand_boxes = item
+        frames.append(as_bgr_frame(frame)[0])
+        boxes.append(hand_boxes)
+    return frames, boxes, times
+
+
+def frame_stream(args, total: int):
+    """Iterator of (BGR frame, ground-truth boxes (N, 4) or None) from the chosen source."""
+    if args.source == "demo":
+        demo = DemoSource(total)
+        for sample in demo.samples():
+            hands = sample.hands[:args.max_hands]
+            yield sample.image, np.array([h.box for h in hands], dtype=np.float32).reshape(-1, 4)
+    else:
+        source = open_source(args.source, demo_frames=total)
+        try:
+            for frame in source:
+                yield frame, None
+        finally:
+            source.close()
+
+
+def run_frame(pipeline: HandPipeline, frame: np.ndarray, boxes, use_labels: bool) -> tuple[dict, int]:
+    """One frame through the pipeline; returns (time_ms with every stage, hands found)."""
+    if not use_labels:
+        result = pipeline.process(frame)
+        return dict(result.time_ms), len(result.hands)
+    time_ms: dict[str, float] = {}
+    start = time.perf_counter()
+    pipeline.detect(frame, time_ms)
+    detector_ms = (time.perf_counter() - start) * 1e3
+    result = pipeline.process_with_boxes(frame, boxes)
+    time_ms.update(result.time_ms)
+    time_ms["total"] = detector_ms + result.time_ms["total"]
+    return time_ms, len(result.hands)
+
+
+def summarise(values) -> dict[str, float | None]:
+    """median, p90, p99 and mean of a list of milliseconds (None for an empty list)."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.size == 0:
+        return {"median": None, "p90": None, "p99": None, "mean": None}
+    return {"median": float(np.median(v)), "p90": float(np.percentile(v, 90)),
+            "p99": float(np.percentile(v, 99)), "mean": float(v.mean())}
+
+
+def rates(records: list[dict], hands: list[int], decode: list[float], wall_s: float) -> dict:
+    """Per-stage statistics and frame rates of the timed frames.
+
+    records: each frame's time_ms; hands: hands per frame; decode: ms per source frame;
+    wall_s: seconds the timed loop took.
+    """
+    def stage(key):
+        return [r.get(key, 0.0) for r in records]
+
+    stats = {
+        "decode": summarise(decode),
+        **{key: summarise(stage(key)) for key in ("detector", "detector_model", "stabilizer", "crop",
+                                                  "landmark_model", "postprocess")},
+        "runtime_overhead": summarise([r["total"] - r["detector_model"] - r.get("landmark_model", 0.0)
+                                       for r in records]),
+        "end_to_end": summarise(stage("total")),
+    }
+    per_hand = [r["landmark_model"] / n for r, n in zip(records, hands) if n]
+    landmark_ms = float(np.median(per_hand)) if per_hand else None
+    return {
+        "stages_ms": stats,
+        "fps": 1000.0 / stats["end_to_end"]["median"],
+        "throughput_fps": len(records) / wall_s,
+        "landmark_model_ms_per_hand": landmark_ms,
+        "landmark_model_fps": 1000.0 / landmark_ms if landmark_ms else None,
+    }
+
+
+def benchmark(args) -> dict:
+    """Run the benchmark described by the parsed arguments; returns the report dict."""
+    pipeline = HandPipeline(args.models, provider=args.provider, max_hands=args.max_hands, fp16=args.fp16)
+    detector_random = pipeline.detector_session.info.weights_are_random
+    use_labels = args.labels if args.labels is not None else (args.source == "demo" and detector_random)
+    if use_labels and args.source != "demo":
+        raise FastHandError("--boxes-from-labels needs the demo source (other sources have no labels)")
+
+    stream = frame_stream(args, args.warmup + args.frames)
+    warm_frames, warm_boxes, warm_decode = take_frames(args.warmup, stream)
+    if not warm_frames and args.warmup:
+        raise FastHandError(f"source {args.source} gave no frames")
+    for frame, boxes in zip(warm_frames, warm_boxes):
+        run_frame(pipeline, frame, boxes, use_labels)
+    runtime_rss = peak_rss_mb()
+
+    frames, boxes, decode = take_frames(args.frames, stream)
+    if not frames:
+        frames, boxes = warm_frames, warm_boxes
+    decode = decode or warm_decode
+    del warm_frames
+    cache_mb = sum(f.nbytes for f in frames) / 2 ** 20
+    order = list(itertools.islice(itertools.cycle(range(len(frames))), args.frames))
+
+    start = time.perf_counter()
+    timed = [run_frame(pipeline, frames[i], boxes[i], use_labels) for i in order]
+    wall = time.perf_counter() - start
+    records, hands = [t for t, _ in timed], [n for _, n in timed]
+
+    height, width = frames[0].shape[:2]
+    return {
+        "provider_requested": args.provider,
+        "provider": pipeline.provider,
+        "onnxruntime_providers": {"detector": pipeline.detector_session.ort_providers,
+                                  "landmarks": pipeline.landmark_session.ort_providers},
+        "fp16": args.fp16,
+        "models": {"detector": pipeline.detector_session.info.path,
+                   "landmarks": pipeline.landmark_session.info.path},
+        "weights": {"detector": "random" if detector_random else "trained",
+                    "landmarks": "random" if pipeline.landmark_session.info.weights_are_random else "trained"},
+        "source": args.source,
+        "decode_measures": "synthetic rendering" if args.source == "demo" else "decoding the source",
+        "mode": "boxes-from-labels" if use_labels else "detector-boxes",
+        "frame_size": [width, height],
+        "frames": len(records),
+        "distinct_frames": len(frames),
+        "warmup": args.warmup,
+        "max_hands": args.max_hands,
+        "hands_per_frame": float(np.mean(hands)),
+        **rates(records, hands, decode, wall),
+        "peak_rss_mb": peak_rss_mb(),
+        "runtime_peak_rss_mb": runtime_rss,
+        "frame_cache_mb": cache_mb,
+        "machine": {"cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0],
+                    "platform": platform.platform(), "python": platform.python_version(),
+                    "onnxruntime": ort.__version__, "opencv": cv2.__version__},
+    }
+
+
+def landmark_line(report: dict) -> str:
+    """The paper's figure: the landmark network alone."""
+    if report["landmark_model_ms_per_hand"] is None:
+        return "landmark model only: no hand in any frame, not measured"
+    return (f"landmark model only: {report['landmark_model_ms_per_hand']:.3f} ms per hand = "
+            f"{report['landmark_model_fps']:.1f} FPS")
+
+
+def _ms(value) -> str:
+    return f"{value:>9.3f}" if value is not None else f"{'-':>9}"
+
+
+def format_report(report: dict) -> str:
+    """The report as a readable table."""
+    lines = [
+        f"provider: {report['provider']} (requested {report['provider_requested']}{', fp16' if report['fp16'] else ''})"
+        f"  onnxruntime: {report['onnxruntime_providers']['landmarks']}",
+        f"weights: detector {report['weights']['detector']}, landmarks {report['weights']['landmarks']}",
+        f"source: {report['source']} {report['frame_size'][0]}x{report['frame_size'][1]}, "
+        f"{report['frames']} timed frames ({report['distinct_frames']} distinct) after {report['warmup']} warm-up",
+        f"MODE: {report['mode']}" + ("  (landmark stage fed the demo's ground-truth boxes; the detector still "
+                                      "runs and is timed)" if report["mode"] == "boxes-from-labels" else ""),
+        f"hands per frame: {report['hands_per_frame']:.2f} (max {report['max_hands']})",
+        "",
+        f"{'stage (ms)':<18}{'median':>9}{'p90':>9}{'p99':>9}",
+    ]
+    for name in STAGES:
+        s = report["stages_ms"][name]
+        label = "decode*" if name == "decode" else name
+        lines.append(f"{label:<18}{_ms(s['median'])}{_ms(s['p90'])}{_ms(s['p99'])}")
+    lines += [
+        f"* decode = {report['decode_measures']}, not part of end_to_end",
+        "",
+        f"FPS (1000 / median end_to_end): {report['fps']:.1f}   throughput: {report['throughput_fps']:.1f} frames/s",
+        landmark_line(report),
+        f"peak RSS: {report['peak_rss_mb']:.0f} MiB (after warm-up, before the frame cache: "
+        f"{report['runtime_peak_rss_mb']:.0f} MiB; frame cache {report['frame_cache_mb']:.0f} MiB)",
+        f"machine: {report['machine']['cpus']} CPUs, {report['machine']['platform']}; 1-min load average at the "
+        f"end {report['machine']['load_average_1min']:.1f} (this run counts; more than the CPU count = shared CPUs)",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.frames < 1 or args.warmup < 0 or args.max_hands < 1:
+        parser.error("--frames and --max-hands must be at least 1, --warmup at least 0")
+    try:
+        report = benchmark(args)
+    except FastHandError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(format_report(report))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        print(f"written: {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

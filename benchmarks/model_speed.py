@@ -1,0 +1,86 @@
+"""Latency of each exported FastHand ONNX model alone, on onnxruntime's CPU provider.
+
+    python benchmarks/model_speed.py --models exports --threads 2 --runs 200 [--json out.json]
+
+For each file: one session (intra-op threads ``--threads``, inter-op 1, full graph
+optimisation), ``--warmup`` untimed runs, then ``--runs`` timed runs of session.run on
+one fixed input; prints median, p90, mean and min wall-clock milliseconds, the median
+process CPU milliseconds per run, and the provider that actually ran. Latency does not
+depend on the pixel values, so the input is a fixed uniform [0, 1) tensor of the
+model's input shape. The machine may be shared: quote medians, and rerun when the
+spread (p90 / median) is large; wall time far above CPU time / threads means other
+processes took the cores (with --threads 1 the CPU time is the uncontended latency).
+Needs only the runtime's packages (numpy, onnxruntime): no torch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import onnxruntime as ort
+
+MODEL_FILES = ("fasthand_landmarks.onnx", "fasthand_detector.onnx")
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--models", type=Path, default=Path("exports"), help="folder of the .onnx files (default: exports)")
+    parser.add_argument("--threads", type=int, default=2, help="onnxruntime intra-op threads (default: 2)")
+    parser.add_argument("--runs", type=int, default=200, help="timed runs per model (default: 200)")
+    parser.add_argument("--warmup", type=int, default=20, help="untimed runs first (default: 20)")
+    parser.add_argument("--json", type=Path, help="also write the figures as JSON to this file")
+    return parser.parse_args(argv)
+
+
+def time_model(path: Path, threads: int, runs: int, warmup: int, seed: int = 0) -> dict:
+    """Latency figures (ms) of one ONNX file: median, p90, mean, min, plus provider and shape."""
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = threads
+    options.inter_op_num_threads = 1
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+    inp = session.get_inputs()[0]
+    x = np.random.default_rng(seed).random(inp.shape, dtype=np.float32)
+    feed = {inp.name: x}
+    for _ in range(warmup):
+        session.run(None, feed)
+    wall, cpu = np.empty(runs), np.empty(runs)
+    for i in range(runs):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        session.run(None, feed)
+        wall[i], cpu[i] = time.perf_counter() - start, time.process_time() - start_cpu
+    ms = wall * 1e3
+    return {"model": path.name, "provider": session.get_providers()[0], "threads": threads,
+            "input_shape": list(inp.shape), "runs": runs,
+            "median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
+            "mean_ms": float(ms.mean()), "min_ms": float(ms.min()),
+            "cpu_median_ms": float(np.median(cpu) * 1e3)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    if args.threads < 1 or args.runs < 1 or args.warmup < 0:
+        print("error: --threads and --runs must be at least 1, --warmup at least 0", file=sys.stderr)
+        return 2
+    paths = [args.models / name for name in MODEL_FILES]
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        print(f"error: missing {', '.join(missing)}; run `make export` (or pass --models DIR)", file=sys.stderr)
+        return 2
+    results = [time_model(p, args.threads, args.runs, args.warmup) for p in paths]
+    for r in results:
+        print(f"{r['model']:26s} {r['provider']}  threads={r['threads']}  median {r['median_ms']:.2f} ms  "
+              f"p90 {r['p90_ms']:.2f} ms  mean {r['mean_ms']:.2f} ms  min {r['min_ms']:.2f} ms  "
+              f"cpu {r['cpu_median_ms']:.2f} ms  ({r['runs']} runs)")
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

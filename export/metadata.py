@@ -1,0 +1,92 @@
+"""The ``metadata_props`` of the exported ONNX files, exactly as docs/onnx_contract.md lists.
+
+All values are strings; JSON where the contract says so.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+
+from models import config
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+RANDOM_WEIGHTS_WARNING = ("UNTRAINED MODEL: this {kind} network has random weights (no checkpoint "
+                          "was found in models/weights/); its outputs are meaningless. Train one "
+                          "and re-run `make export`, or pass --{kind}-weights PATH.")
+
+
+def package_version() -> str:
+    """Version of the installed fasthand package, else the version in pyproject.toml."""
+    try:
+        return importlib_metadata.version("fasthand")
+    except importlib_metadata.PackageNotFoundError:
+        with open(REPO_ROOT / "pyproject.toml", "rb") as handle:
+            return tomllib.load(handle)["project"]["version"]
+
+
+def training_entry(checkpoint: Path | None, meta: dict | None) -> dict:
+    """The ``training`` object: weights trained/random, checkpoint file name, data, steps and
+    the rest of the checkpoint's meta (metrics, command, ...; meta keys that clash with
+    the first four are left out)."""
+    if checkpoint is None:
+        return {"weights": "random", "checkpoint": None, "data": None, "steps": 0}
+    meta = dict(meta or {})
+    entry = {"weights": "trained", "checkpoint": checkpoint.name,
+             "data": meta.get("data"), "steps": meta.get("steps")}
+    entry.update({key: value for key, value in meta.items() if key not in entry})
+    return entry
+
+
+def _common(kind: str, output_layout: dict, checkpoint: Path | None, meta: dict | None) -> dict[str, str]:
+    """Keys both models carry."""
+    props = {
+        "fasthand.kind": kind,
+        "fasthand.version": package_version(),
+        "input_name": config.INPUT_NAME,
+        "input_size": json.dumps([config.INPUT_SIZE, config.INPUT_SIZE]),
+        "layout": "NCHW",
+        "color_order": config.COLOR_ORDER,
+        "normalization": json.dumps({"mean": list(config.PIXEL_MEAN), "std": list(config.PIXEL_STD)}),
+        "output_layout": json.dumps(output_layout),
+        "training": json.dumps(training_entry(checkpoint, meta), default=str),
+    }
+    if checkpoint is None:
+        props["weights_warning"] = RANDOM_WEIGHTS_WARNING.format(kind=kind)
+    return props
+
+
+def landmark_metadata(checkpoint: Path | None, meta: dict | None) -> dict[str, str]:
+    """metadata_props of fasthand_landmarks.onnx; checkpoint None means random weights."""
+    size = config.HEATMAP_SIZE
+    layout = {config.LANDMARK_OUTPUT: (
+        f"1x{config.NUM_KEYPOINTS}x{size}x{size} float32: one heatmap per keypoint in "
+        f"keypoint_names order; the peak is the landmark; heatmap pixel h maps to crop "
+        f"coordinate h * {config.INPUT_SIZE // size} + {(config.INPUT_SIZE // size - 1) / 2} "
+        f"(runtime/framing.py heatmap_to_crop)")}
+    props = _common("landmarks", layout, checkpoint, meta)
+    props.update({
+        "keypoint_names": json.dumps(list(config.KEYPOINT_NAMES)),
+        "heatmap_size": json.dumps([size, size]),
+        "crop_scale": str(config.CROP_SCALE),
+        "heatmap_sigma": str(config.HEATMAP_SIGMA),
+    })
+    return props
+
+
+def detector_metadata(num_boxes: int, checkpoint: Path | None, meta: dict | None) -> dict[str, str]:
+    """metadata_props of fasthand_detector.onnx (num_boxes = N anchors)."""
+    layout = {
+        "boxes": (f"1x{num_boxes}x4 float32: x1, y1, x2, y2 normalised to [0, 1] of the "
+                  f"{config.INPUT_SIZE}x{config.INPUT_SIZE} letterboxed input (0 = left/top edge, "
+                  f"1 = right/bottom edge; pixel-centre coordinate = value * {config.INPUT_SIZE} - 0.5); "
+                  f"anchors decoded in-graph; apply NMS in the runtime"),
+        "scores": f"1x{num_boxes} float32: hand probability of each box (sigmoid applied in-graph)",
+    }
+    props = _common("detector", layout, checkpoint, meta)
+    props["letterbox"] = json.dumps({"align": config.LETTERBOX_ALIGN,
+                                     "pad_value": config.LETTERBOX_PAD_VALUE})
+    return props

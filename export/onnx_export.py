@@ -1,0 +1,88 @@
+"""PyTorch -> ONNX conversion of one network: fixed shapes, one self-contained file.
+
+Uses the torch.export-based exporter (``torch.onnx.export(..., dynamo=True)``, the
+default of torch >= 2.9; the TorchScript exporter is deprecated). It folds BatchNorm
+into the convolutions and leaves a clean graph of Conv / Relu / Add / ... nodes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import logging
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import onnx
+import torch
+from torch import nn
+
+from models import config
+
+OPSET = 18
+"""ONNX opset of the exported files (the contract asks for 17 or newer)."""
+
+
+NOISY_LOGGERS = ("torch.onnx", "torch.export", "torch.__trace", "torch._dynamo", "torch.fx")
+"""Loggers the exporter floods with INFO/DEBUG records (slow when a handler listens, e.g. pytest)."""
+
+
+@contextlib.contextmanager
+def quiet_loggers(level: int = logging.ERROR):
+    """Raise NOISY_LOGGERS to ``level`` for the duration of the block, then restore them."""
+    loggers = [logging.getLogger(name) for name in NOISY_LOGGERS]
+    saved = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(level)
+    try:
+        yield
+    finally:
+        for logger, old in zip(loggers, saved):
+            logger.setLevel(old)
+
+
+def to_onnx_proto(model: nn.Module, output_names: tuple[str, ...], opset: int = OPSET) -> onnx.ModelProto:
+    """Export ``model`` (eval mode, input (1, 3, S, S) float32 named ``image``) to a ModelProto.
+
+    The exporter's console chatter is captured; it is re-raised with the error on failure.
+    """
+    model = model.eval()
+    example = torch.zeros(1, 3, config.INPUT_SIZE, config.INPUT_SIZE)
+    chatter = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(chatter), warnings.catch_warnings(), quiet_loggers():
+            warnings.simplefilter("ignore")
+            program = torch.onnx.export(model, (example,), dynamo=True, opset_version=opset,
+                                        input_names=[config.INPUT_NAME],
+                                        output_names=list(output_names), optimize=True)
+    except Exception as exc:
+        raise RuntimeError(f"ONNX export of {type(model).__name__} failed: {exc}\n"
+                           f"{chatter.getvalue()}") from exc
+    return program.model_proto
+
+
+def set_metadata(proto: onnx.ModelProto, props: dict[str, str]) -> None:
+    """Replace the proto's metadata_props with ``props`` (string keys and values)."""
+    del proto.metadata_props[:]
+    for key, value in props.items():
+        entry = proto.metadata_props.add()
+        entry.key, entry.value = key, value
+
+
+def save_single_file(proto: onnx.ModelProto, path: Path) -> int:
+    """Check ``proto`` with onnx.checker and write it to ``path`` as one file (weights
+    inside, no external data), atomically. Returns the file size in bytes."""
+    onnx.checker.check_model(proto, full_check=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(proto.SerializeToString())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path.stat().st_size

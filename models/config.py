@@ -1,0 +1,55 @@
+"""Constants every network, the exporter and the trainer share (one source of truth).
+
+The ONNX metadata written by ``export/`` is built from these values, and the runtime
+reads them back from the metadata, so nothing here is duplicated in ``runtime/``.
+"""
+
+from __future__ import annotations
+
+from runtime.framing import CROP_SCALE
+from runtime.keypoints import KEYPOINT_NAMES, NUM_KEYPOINTS
+
+INPUT_SIZE = 256
+"""Side of the square input of both networks (pixels)."""
+
+HEATMAP_SIZE = 64
+"""Side of the landmark heatmaps (pixels); stride 4 of the input."""
+
+HEATMAP_SIGMA = 2.0
+"""Gaussian sigma (heatmap pixels) of the training targets."""
+
+COLOR_ORDER = "RGB"
+"""Channel order of the network input."""
+
+PIXEL_MEAN = (0.0, 0.0, 0.0)
+PIXEL_STD = (255.0, 255.0, 255.0)
+"""Input normalisation per channel, in COLOR_ORDER, on 0..255 pixels: (pixel - mean) / std."""
+
+LETTERBOX_ALIGN = "centre"
+LETTERBOX_PAD_VALUE = 0
+"""How a frame is letterboxed into the detector input (aspect kept, centred, pad 0)."""
+
+BOX_VARIANCES = (0.1, 0.1, 0.2, 0.2)
+"""SSD box-encoding variances for (cx, cy, w, h); see models/anchors.py."""
+
+INPUT_NAME = "image"
+LANDMARK_OUTPUT = "heatmaps"
+DETECTOR_OUTPUTS = ("boxes", "scores")
+
+__all__ = [
+    "BOX_VARIANCES",
+    "COLOR_ORDER",
+    "CROP_SCALE",
+    "DETECTOR_OUTPUTS",
+    "HEATMAP_SIGMA",
+    "HEATMAP_SIZE",
+    "INPUT_NAME",
+    "INPUT_SIZE",
+    "KEYPOINT_NAMES",
+    "LANDMARK_OUTPUT",
+    "LETTERBOX_ALIGN",
+    "LETTERBOX_PAD_VALUE",
+    "NUM_KEYPOINTS",
+    "PIXEL_MEAN",
+    "PIXEL_STD",
+]

@@ -1,0 +1,94 @@
+"""FastHand landmark network: 1x3x256x256 crop -> 1x21x64x64 heatmaps.
+
+Architecture (paper, Sec. "Landmark Localization"; the encoder follows MediaPipe Hands):
+
+    stem       3x3 conv stride 2                           256 -> 128
+    entry      DownsampleBlock                             128 -> 64
+    Low        ResidualBlock x4, DownsampleBlock            64 -> 32
+    Middle     encoder: DownStage x2 (downsample + ResidualBlock x4)  32 -> 16 -> 8
+               decoder: UpStage x2 (residual blocks + 1x1 conv + resize, + skip)  8 -> 16 -> 32
+    High       DownStage x2                                 32 -> 16 -> 8   (encoder output 8x8)
+    decoder    3 x (ConvTranspose 4x4 stride 2 + BN + ReLU)  8 -> 16 -> 32 -> 64
+    head       1x1 conv to 21 heatmaps                       64x64
+
+Every block is built from depthwise separable convolutions, 1x1 convolutions and skip
+connections (models/blocks.py). Downsampling happens early (stem + entry) so the heavy
+blocks run at 64x64 and below, which keeps the CPU latency low.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from models.blocks import ConvBNReLU, DownsampleBlock, DownStage, ResidualBlock, UpStage
+from models.config import NUM_KEYPOINTS
+
+
+class DeconvBNReLU(nn.Sequential):
+    """ConvTranspose 4x4 stride 2 (doubles H, W) + BatchNorm + ReLU."""
+
+    def __init__(self, in_ch: int, out_ch: int) -> None:
+        super().__init__(
+            nn.ConvTranspose2d(in_ch, out_ch, 4, stride=2, padding=1, bias=False),
+            nn.BatchNorm2d(out_ch),
+            nn.ReLU(inplace=True),
+        )
+
+
+class LandmarkNet(nn.Module):
+    """Encoder-decoder heatmap network.
+
+    Constructor keyword arguments (all JSON-serialisable; they are stored as ``arch`` in
+    checkpoints):
+        stem_channels: width after the stride-2 stem (128x128).
+        low_channels: width of the Low part (64x64).
+        middle_channels: widths of the Middle part at 32, 16 and 8 pixels.
+        high_channels: widths of the High part at 16 and 8 pixels.
+        decoder_channels: output widths of the three deconvolutions.
+        repeats: residual blocks per stage (the paper's x4).
+        up_repeats: residual blocks in each upsampling module.
+        kernel: depthwise kernel size.
+        num_keypoints: heatmaps produced (21).
+
+    Attribute ``arch``: the constructor arguments as a JSON-serialisable dict.
+
+    forward(x): x (B, 3, 256, 256) float32, normalised as models/config.py says ->
+    (B, num_keypoints, 64, 64) float32 heatmaps.
+    """
+
+    def __init__(self, stem_channels: int = 24, low_channels: int = 48,
+                 middle_channels: tuple[int, int, int] | list[int] = (96, 160, 288),
+                 high_channels: tuple[int, int] | list[int] = (224, 448),
+                 decoder_channels: tuple[int, int, int] | list[int] = (128, 64, 32),
+                 repeats: int = 4, up_repeats: int = 1, kernel: int = 3,
+                 num_keypoints: int = NUM_KEYPOINTS) -> None:
+        super().__init__()
+        self.arch = {"stem_channels": stem_channels, "low_channels": low_channels,
+                     "middle_channels": list(middle_channels), "high_channels": list(high_channels),
+                     "decoder_channels": list(decoder_channels), "repeats": repeats,
+                     "up_repeats": up_repeats, "kernel": kernel, "num_keypoints": num_keypoints}
+        m32, m16, m8 = middle_channels
+        h16, h8 = high_channels
+        d16, d32, d64 = decoder_channels
+        self.stem = ConvBNReLU(3, stem_channels, 3, stride=2)
+        self.entry = DownsampleBlock(stem_channels, low_channels, kernel)
+        self.low = nn.Sequential(*[ResidualBlock(low_channels, kernel) for _ in range(repeats)],
+                                 DownsampleBlock(low_channels, m32, kernel))
+        self.middle_down16 = DownStage(m32, m16, repeats, kernel)
+        self.middle_down8 = DownStage(m16, m8, repeats, kernel)
+        self.middle_up16 = UpStage(m8, m16, up_repeats, kernel)
+        self.middle_up32 = UpStage(m16, m32, up_repeats, kernel)
+        self.high = nn.Sequential(DownStage(m32, h16, repeats, kernel),
+                                  DownStage(h16, h8, repeats, kernel))
+        self.decoder = nn.Sequential(DeconvBNReLU(h8, d16), DeconvBNReLU(d16, d32),
+                                     DeconvBNReLU(d32, d64))
+        self.head = nn.Conv2d(d64, num_keypoints, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        low = self.low(self.entry(self.stem(x)))          # (B, m32, 32, 32)
+        mid16 = self.middle_down16(low)                   # (B, m16, 16, 16)
+        mid8 = self.middle_down8(mid16)                   # (B, m8, 8, 8)
+        mid = self.middle_up32(self.middle_up16(mid8, mid16), low)  # (B, m32, 32, 32)
+        encoded = self.high(mid)                          # (B, h8, 8, 8)
+        return self.head(self.decoder(encoded))           # (B, K, 64, 64)

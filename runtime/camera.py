@@ -1,0 +1,216 @@
+"""Camera CLI: run the hand pipeline live or on files and show or save the results.
+
+    python -m runtime.camera --device 0
+    python -m runtime.camera --source demo --headless --output out/demo.mp4 --json out/demo.jsonl
+    python -m runtime.camera --source clip.mp4 --models exports --provider cuda
+
+Bad input (a camera that does not open, a file that is not a video or an image, a bad
+frame, missing model files) prints a clear message and exits with code 2. Ctrl-C (SIGINT)
+or SIGTERM stops after the current frame and closes every output file properly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import logging
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from runtime.drawing import draw_result
+from runtime.errors import FastHandError
+from runtime.frames import as_bgr_frame
+from runtime.outputs import JsonLinesOutput, VideoOutput
+from runtime.pipeline import HandPipeline
+from runtime.session import PROVIDER_NAMES
+from runtime.sources import DEMO_FRAMES, open_source
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+WINDOW = "FastHand"
+HEADLESS_VIDEO = "out/camera.mp4"
+HEADLESS_JSON = "out/camera.jsonl"
+PROGRESS_EVERY = 100
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def gui_available() -> bool:
+    """True when OpenCV can open a window here (a GUI backend is built in and a display exists)."""
+    info = cv2.getBuildInformation()
+    gui_lines = [line for line in info.splitlines() if line.strip().startswith("GUI:")]
+    if not gui_lines or gui_lines[0].split(":", 1)[1].strip().upper() == "NONE":
+        return False
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m runtime.camera", description=__doc__.split("\n\n")[0])
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--device", type=int, default=None, help="camera index (default 0 when no --source)")
+    where.add_argument("--source", default=None, help="video file, image file, folder of images, or 'demo'")
+    parser.add_argument("--models", default="exports", help="folder with the exported ONNX files (default: exports)")
+    parser.add_argument("--provider", choices=PROVIDER_NAMES, default="cpu", help="onnxruntime provider")
+    parser.add_argument("--allow-fallback", action="store_true", help="run on CPU if the GPU provider cannot load")
+    parser.add_argument("--fp16", action="store_true", help="TensorRT half precision (--provider tensorrt)")
+    parser.add_argument("--max-hands", type=int, default=2, help="most hands per frame (default 2)")
+    parser.add_argument("--threshold", type=float, default=0.5, help="least detector score (default 0.5)")
+    parser.add_argument("--no-stabilize", action="store_true", help="do not smooth boxes over frames")
+    parser.add_argument("--output", default=None, help="write the annotated video here (.mp4, .avi)")
+    parser.add_argument("--json", default=None, help="write one JSON line of results per frame here")
+    parser.add_argument("--headless", action="store_true", help="no window (files only)")
+    parser.add_argument("--max-frames", type=int, default=None, help="stop after N frames")
+    return parser
+
+
+@dataclass
+class StopFlag:
+    """Set by SIGINT or SIGTERM; the frame loop checks it between frames."""
+
+    stop: bool = False
+
+    def install(self) -> dict:
+        """Catch SIGINT and SIGTERM (a second SIGINT interrupts at once); returns the previous handlers."""
+        def handler(signum, frame):
+            self.stop = True
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+        return {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+
+
+def restore_handlers(previous: dict) -> None:
+    """Put back the handlers StopFlag.install replaced."""
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
+
+
+def _say(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+@dataclass
+class Outputs:
+    """Where results go: optional video and JSON Lines files, and whether a window shows them."""
+
+    video: VideoOutput | None
+    jsonl: JsonLinesOutput | None
+    show: bool
+    banner: str | None
+
+    def close(self) -> None:
+        for out in (self.video, self.jsonl):
+            if out:
+                out.close()
+        if self.show:
+            cv2.destroyAllWindows()
+
+
+def show_frame(canvas: np.ndarray, outputs: Outputs) -> bool:
+    """Show a frame in the window; returns True when the user pressed q or Esc.
+
+    A window that cannot open turns the window off (with a message) instead of failing.
+    """
+    try:
+        cv2.imshow(WINDOW, canvas)
+        return cv2.waitKey(1) & 0xFF in (ord("q"), 27)
+    except cv2.error as exc:
+        _say(f"cannot show a window ({str(exc).strip().splitlines()[-1]}); going on without one")
+        outputs.show = False
+        return False
+
+
+def frame_loop(source, pipeline: HandPipeline, outputs: Outputs, max_frames: int | None, flag: StopFlag,
+               totals: list[float]) -> None:
+    """Process frames until the source ends, max_frames, q/Esc or a stop signal.
+
+    Appends each frame's pipeline time (ms) to totals.
+    """
+    fps, last = 0.0, time.perf_counter()
+    for frame in source:
+        frame, _ = as_bgr_frame(frame)
+        if not source.sequential:
+            pipeline.reset()
+        result = pipeline.process(frame)
+        now = time.perf_counter()
+        rate = 1.0 / max(now - last, 1e-6)
+        fps, last = (0.9 * fps + 0.1 * rate if totals else rate), now
+        totals.append(result.time_ms["total"])
+        if outputs.jsonl:
+            outputs.jsonl.write(result.to_json())
+        if outputs.video or outputs.show:
+            canvas = draw_result(frame.copy(), result, fps=fps, warning=outputs.banner)
+            if outputs.video:
+                outputs.video.write(canvas)
+            if outputs.show and show_frame(canvas, outputs):
+                break
+        if len(totals) % PROGRESS_EVERY == 0:
+            _say(f"frame {len(totals)}: {fps:.1f} FPS")
+        if flag.stop or (max_frames and len(totals) >= max_frames):
+            break
+
+
+def run(args: argparse.Namespace) -> int:
+    """The CLI's work; raises FastHandError on bad input. Returns the exit code."""
+    show = not args.headless
+    if show and not gui_available():
+        _say("OpenCV has no GUI here (opencv-python-headless or no display): no window, writing files instead")
+        show = False
+        if args.output is None and args.json is None:
+            args.output, args.json = HEADLESS_VIDEO, HEADLESS_JSON
+
+    pipeline = HandPipeline(args.models, provider=args.provider, max_hands=args.max_hands,
+                            detection_threshold=args.threshold, allow_fallback=args.allow_fallback,
+                            fp16=args.fp16, stabilize=not args.no_stabilize)
+    _say(f"provider: {pipeline.provider} (requested {args.provider})")
+    banner = "RANDOM WEIGHTS: untrained models, results are meaningless" if pipeline.weights_warnings else None
+    spec = args.source if args.source is not None else (args.device if args.device is not None else 0)
+    flag, totals = StopFlag(), []
+    with contextlib.ExitStack() as stack:
+        source = stack.enter_context(open_source(spec, demo_frames=args.max_frames or DEMO_FRAMES))
+        _say(f"source: {source.name}")
+        outputs = Outputs(VideoOutput(args.output, source.fps) if args.output else None, None, show, banner)
+        stack.callback(outputs.close)
+        outputs.jsonl = JsonLinesOutput(args.json) if args.json else None
+        stack.callback(restore_handlers, flag.install())
+        try:
+            frame_loop(source, pipeline, outputs, args.max_frames, flag, totals)
+        except KeyboardInterrupt:
+            flag.stop = True
+    if flag.stop:
+        _say("interrupted: stopped cleanly, outputs closed")
+    median = float(np.median(totals)) if totals else float("nan")
+    _say(f"{len(totals)} frames, median {median:.2f} ms per frame in the pipeline, provider {pipeline.provider}")
+    for label, out in (("video", outputs.video), ("json", outputs.jsonl)):
+        if out:
+            _say(f"{label}: {out.path} ({out.frames if label == 'video' else out.lines} frames)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse arguments and run; bad input -> message on stderr and exit code 2."""
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.max_hands < 1:
+        parser.error(f"--max-hands must be at least 1, got {args.max_hands}")
+    if args.max_frames is not None and args.max_frames < 1:
+        parser.error(f"--max-frames must be at least 1, got {args.max_frames}")
+    try:
+        return run(args)
+    except FastHandError as exc:
+        _say(f"error: {exc}")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        _say("interrupted before the first frame")
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""Output files of the camera CLI: an annotated video and a JSON Lines file of results.
+
+Both flush what they have written on close(), so an interrupted run leaves readable files.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from runtime.errors import OutputError
+
+FOURCC = {".mp4": "mp4v", ".m4v": "mp4v", ".mov": "mp4v", ".avi": "MJPG", ".mkv": "MJPG"}
+
+
+class VideoOutput:
+    """Writes BGR frames to a video file; the size is fixed by the first frame (later frames are resized)."""
+
+    def __init__(self, path: str | Path, fps: float) -> None:
+        self.path = Path(path)
+        suffix = self.path.suffix.lower()
+        if suffix not in FOURCC:
+            raise OutputError(f"{self.path}: unsupported video type {suffix!r}; use one of {', '.join(FOURCC)}")
+        self.fps = fps
+        self.frames = 0
+        self._writer: cv2.VideoWriter | None = None
+        self._size: tuple[int, int] | None = None
+
+    def write(self, frame: np.ndarray) -> None:
+        """Append one HxWx3 uint8 BGR frame."""
+        if self._writer is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._size = (frame.shape[1], frame.shape[0])
+            fourcc = cv2.VideoWriter_fourcc(*FOURCC[self.path.suffix.lower()])
+            self._writer = cv2.VideoWriter(str(self.path), fourcc, self.fps, self._size)
+            if not self._writer.isOpened():
+                raise OutputError(f"{self.path}: OpenCV cannot write this video (check the folder is writable)")
+        if (frame.shape[1], frame.shape[0]) != self._size:
+            frame = cv2.resize(frame, self._size, interpolation=cv2.INTER_AREA)
+        self._writer.write(frame)
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finish the file (writes the container index); safe to call twice."""
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
+
+
+class JsonLinesOutput:
+    """Writes one JSON object a line, flushed after every line."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.lines = 0
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.path, "w", encoding="utf-8")
+        except OSError as exc:
+            raise OutputError(f"{self.path}: cannot write the JSON Lines file ({exc.strerror})") from None
+
+    def write(self, record: dict) -> None:
+        """Append one record as a line."""
+        self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
+        self._file.flush()
+        self.lines += 1
+
+    def close(self) -> None:
+        """Close the file; safe to call twice."""
+        if not self._file.closed:
+            self._file.close()

@@ -1,0 +1,201 @@
+"""The whole hand pose pipeline: detector -> stabilizer -> crop -> landmark network -> points.
+
+    pipeline = HandPipeline("exports", provider="cpu", max_hands=2)
+    result = pipeline.process(frame)          # frame: HxWx3 uint8 BGR
+    for hand in result.hands:
+        hand.box, hand.score, hand.track_id, hand.landmarks   # (4,), float, int, (21, 3)
+    result.to_json()                          # one JSON Lines record (DESIGN.md)
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from runtime.detector import Detection, HandDetector
+from runtime.frames import as_bgr_frame
+from runtime.landmarks import LandmarkEstimator
+from runtime.session import ModelSession, SessionConfig
+from runtime.stabilizer import HISTORY, BoxStabilizer
+
+log = logging.getLogger("fasthand")
+
+DETECTOR_FILE = "fasthand_detector.onnx"
+LANDMARKS_FILE = "fasthand_landmarks.onnx"
+STAGES = ("detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess", "total")
+"""Keys of FrameResult.time_ms (milliseconds). detector includes letterbox, model and NMS;
+detector_model is its network part alone; crop includes the input normalisation; crop,
+landmark_model and postprocess add up over the frame's hands; total is the whole call."""
+
+
+@dataclass
+class Hand:
+    """One hand in a frame.
+
+    box: (4,) float32 x1, y1, x2, y2 (stabilised) in frame pixels; score: detector score;
+    track_id: stable id while the hand is followed; landmarks: (21, 3) float32
+    [x, y, confidence] in frame pixels.
+    """
+
+    box: np.ndarray
+    score: float
+    track_id: int
+    landmarks: np.ndarray
+
+    def to_json(self) -> dict:
+        """The hand as a JSON-ready dict (DESIGN.md format)."""
+        return {
+            "box": [round(float(v), 2) for v in self.box],
+            "score": round(float(self.score), 4),
+            "track_id": int(self.track_id),
+            "landmarks": [[round(float(x), 2), round(float(y), 2), round(float(c), 4)] for x, y, c in self.landmarks],
+        }
+
+
+@dataclass
+class FrameResult:
+    """Everything found in one frame: frame_index, hands, time_ms per stage, notes on conversions."""
+
+    frame_index: int
+    hands: list[Hand] = field(default_factory=list)
+    time_ms: dict[str, float] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        """One JSON Lines record: {"frame", "time_ms", "hands"} (DESIGN.md format)."""
+        return {
+            "frame": int(self.frame_index),
+            "time_ms": {k: round(float(v), 3) for k, v in self.time_ms.items()},
+            "hands": [hand.to_json() for hand in self.hands],
+        }
+
+
+def _model_path(explicit, models_dir, filename: str) -> Path:
+    return Path(explicit) if explicit is not None else Path(models_dir) / filename
+
+
+class HandPipeline:
+    """Detects hands and their 21 landmarks in BGR frames.
+
+    models_dir: folder with fasthand_detector.onnx and fasthand_landmarks.onnx (written by
+    `make export`); detector_path / landmarks_path override one file each. provider:
+    "cpu", "cuda" or "tensorrt"; allow_fallback: run on a slower provider (with a warning)
+    instead of failing when it cannot load; fp16: TensorRT half precision. max_hands: most
+    hands per frame; detection_threshold: least detector score; nms_iou: NMS overlap;
+    stabilize: exponential box smoothing over the last frames (tracking runs either way).
+
+    Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
+    (LandmarkEstimator), detector_session / landmark_session (ModelSession, with .info
+    metadata), provider (the provider that actually runs), weights_warnings.
+    """
+
+    def __init__(self, models_dir="exports", *, detector_path=None, landmarks_path=None, provider="cpu",
+                 max_hands=2, detection_threshold=0.5, nms_iou=0.45, allow_fallback=False, fp16=False,
+                 stabilize=True) -> None:
+        if max_hands < 1:
+            raise ValueError(f"max_hands must be at least 1, got {max_hands}")
+        config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback)
+        self.detector_session = ModelSession(_model_path(detector_path, models_dir, DETECTOR_FILE), config, "detector")
+        self.landmark_session = ModelSession(_model_path(landmarks_path, models_dir, LANDMARKS_FILE), config, "landmarks")
+        self.detector = HandDetector(self.detector_session, detection_threshold, nms_iou, max_hands)
+        self.estimator = LandmarkEstimator(self.landmark_session)
+        self.stabilizer = BoxStabilizer(history=HISTORY if stabilize else 0)
+        self.frame_index = 0
+        self._noted: set[str] = set()
+        for warning in self.weights_warnings:
+            log.warning("\n%s\n!!! %s\n%s", "!" * 78, warning, "!" * 78)
+
+    def reset(self) -> None:
+        """Forget the tracked hands (call between unrelated images or videos)."""
+        self.stabilizer.reset()
+
+    @property
+    def provider(self) -> str:
+        """Provider that actually runs: "cpu", "cuda", "tensorrt", or "detector/landmarks" when they differ."""
+        det, lm = self.detector_session.provider, self.landmark_session.provider
+        return det if det == lm else f"{det}/{lm}"
+
+    @property
+    def weights_warnings(self) -> list[str]:
+        """The weights_warning of each model with untrained weights (empty when both are trained)."""
+        warnings = []
+        for session in (self.detector_session, self.landmark_session):
+            if session.info.weights_are_random:
+                text = session.info.weights_warning or "weights are random (untrained)"
+                warnings.append(f"{session.info.kind} model: {text}")
+        return warnings
+
+    def _frame(self, frame) -> tuple[np.ndarray, list[str]]:
+        frame, note = as_bgr_frame(frame)
+        if note is None:
+            return frame, []
+        if note not in self._noted:
+            self._noted.add(note)
+            log.warning("%s (further frames like this are converted silently)", note)
+        return frame, [note]
+
+    def detect(self, frame: np.ndarray, time_ms: dict) -> list[Detection]:
+        """Detector stage on a checked BGR frame; adds "detector" and "detector_model" (ms) to time_ms."""
+        start = time.perf_counter()
+        tensor, letterbox = self.detector.preprocess(frame)
+        model_start = time.perf_counter()
+        outputs = self.detector.infer(tensor)
+        model_end = time.perf_counter()
+        detections = self.detector.postprocess(*outputs, letterbox)
+        time_ms["detector"] = (time.perf_counter() - start) * 1e3
+        time_ms["detector_model"] = (model_end - model_start) * 1e3
+        return detections
+
+    def _hands(self, frame: np.ndarray, boxes: np.ndarray, scores, time_ms: dict) -> list[Hand]:
+        start = time.perf_counter()
+        tracked = self.stabilizer.update(boxes, scores)
+        time_ms["stabilizer"] = (time.perf_counter() - start) * 1e3
+        time_ms.update(crop=0.0, landmark_model=0.0, postprocess=0.0)
+        hands = []
+        for item in tracked:
+            t0 = time.perf_counter()
+            tensor, matrix = self.estimator.preprocess(frame, item.box)
+            t1 = time.perf_counter()
+            heatmaps = self.estimator.infer(tensor)
+            t2 = time.perf_counter()
+            points = self.estimator.postprocess(heatmaps, matrix)
+            t3 = time.perf_counter()
+            time_ms["crop"] += (t1 - t0) * 1e3
+            time_ms["landmark_model"] += (t2 - t1) * 1e3
+            time_ms["postprocess"] += (t3 - t2) * 1e3
+            hands.append(Hand(item.box, item.score, item.track_id, points))
+        return hands
+
+    def _result(self, hands: list[Hand], time_ms: dict, notes: list[str], start: float) -> FrameResult:
+        time_ms["total"] = (time.perf_counter() - start) * 1e3
+        result = FrameResult(self.frame_index, hands, time_ms, notes)
+        self.frame_index += 1
+        return result
+
+    def process(self, frame) -> FrameResult:
+        """Find the hands and landmarks in one frame (HxWx3 uint8 BGR; grayscale/BGRA converted)."""
+        start = time.perf_counter()
+        frame, notes = self._frame(frame)
+        time_ms: dict[str, float] = {}
+        detections = self.detect(frame, time_ms)
+        boxes = np.array([d.box for d in detections], dtype=np.float32).reshape(-1, 4)
+        hands = self._hands(frame, boxes, [d.score for d in detections], time_ms)
+        return self._result(hands, time_ms, notes, start)
+
+    def process_with_boxes(self, frame, boxes, scores=None) -> FrameResult:
+        """Like process, but with given hand boxes (N, 4) in frame pixels instead of the detector's.
+
+        For evaluation and benchmarks (e.g. ground-truth boxes). scores: (N,), default 1.
+        time_ms has no detector keys.
+        """
+        start = time.perf_counter()
+        frame, notes = self._frame(frame)
+        boxes = np.asarray(boxes, dtype=np.float32).reshape(-1, 4)
+        scores = np.ones(len(boxes), dtype=np.float32) if scores is None else np.asarray(scores, dtype=np.float32)
+        time_ms: dict[str, float] = {}
+        hands = self._hands(frame, boxes, scores, time_ms)
+        return self._result(hands, time_ms, notes, start)

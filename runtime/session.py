@@ -1,0 +1,205 @@
+"""The one place that creates and runs onnxruntime sessions.
+
+``ModelSession(path, provider=...)`` maps the provider names ``cpu``, ``cuda`` and
+``tensorrt`` to onnxruntime execution providers, checks after creation which provider
+really loaded (onnxruntime silently falls back to CPU), parses the file's FastHand
+metadata into ``ModelInfo`` and runs the graph: ``run(tensor) -> {output name: array}``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import onnxruntime as ort
+
+from runtime.errors import ModelFileError, ProviderUnavailableError
+from runtime.model_info import ModelInfo, check_tensors, parse_model_info
+
+log = logging.getLogger("fasthand")
+
+PROVIDER_NAMES = ("cpu", "cuda", "tensorrt")
+ORT_PROVIDERS = {
+    "cpu": "CPUExecutionProvider",
+    "cuda": "CUDAExecutionProvider",
+    "tensorrt": "TensorrtExecutionProvider",
+}
+SHORT_NAMES = {v: k for k, v in ORT_PROVIDERS.items()}
+GPU_LIBRARIES = {
+    "cuda": ("libcudart.so.12", "libcublas.so.12", "libcublasLt.so.12", "libcufft.so.11", "libcudnn.so.9"),
+    "tensorrt": ("libnvinfer.so.10", "libnvinfer_plugin.so.10", "libnvonnxparser.so.10"),
+}
+"""Shared libraries the onnxruntime-gpu 1.2x/1.3x wheels load for each provider (Linux)."""
+INSTALL_HINT = ("onnxruntime-gpu is not installed (this onnxruntime has providers {available}): "
+                "pip uninstall onnxruntime && pip install 'fasthand[gpu]'")
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """How to build a session.
+
+    provider: "cpu", "cuda" or "tensorrt". fp16: TensorRT half precision (tensorrt only).
+    allow_fallback: accept a slower provider (warn) instead of failing when the requested
+    one cannot load. intra_op_threads: CPU threads per session, 0 = onnxruntime's default
+    (one per physical core). trt_cache_dir: TensorRT engine and timing caches; None =
+    $XDG_CACHE_HOME/fasthand/trt (~/.cache/fasthand/trt).
+    """
+
+    provider: str = "cpu"
+    fp16: bool = False
+    allow_fallback: bool = False
+    intra_op_threads: int = 0
+    trt_cache_dir: str | None = None
+    device_id: int = 0
+
+
+def trt_cache_dir(config: SessionConfig) -> Path:
+    """Folder for TensorRT engine and timing caches (created on demand)."""
+    if config.trt_cache_dir:
+        return Path(config.trt_cache_dir)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "fasthand" / "trt"
+
+
+def provider_chain(config: SessionConfig) -> list[tuple[str, dict]]:
+    """onnxruntime providers with options, best first, for ``config.provider``.
+
+    Returns [(ORT provider name, options)]: tensorrt -> TensorRT, CUDA, CPU;
+    cuda -> CUDA, CPU; cpu -> CPU.
+    """
+    if config.provider not in PROVIDER_NAMES:
+        raise ProviderUnavailableError(f"unknown provider {config.provider!r}: use one of {PROVIDER_NAMES}")
+    if config.fp16 and config.provider != "tensorrt":
+        raise ProviderUnavailableError("fp16 needs provider 'tensorrt' (the cpu and cuda providers run the fp32 graph)")
+    cpu = (ORT_PROVIDERS["cpu"], {})
+    cuda = (ORT_PROVIDERS["cuda"], {
+        "device_id": config.device_id,
+        "cudnn_conv_algo_search": "EXHAUSTIVE",
+        "arena_extend_strategy": "kSameAsRequested",
+    })
+    if config.provider == "cpu":
+        return [cpu]
+    if config.provider == "cuda":
+        return [cuda, cpu]
+    cache = str(trt_cache_dir(config))
+    tensorrt = (ORT_PROVIDERS["tensorrt"], {
+        "device_id": config.device_id,
+        "trt_fp16_enable": config.fp16,
+        "trt_engine_cache_enable": True,
+        "trt_engine_cache_path": cache,
+        "trt_timing_cache_enable": True,
+        "trt_timing_cache_path": cache,
+        "trt_max_workspace_size": 1 << 30,
+    })
+    return [tensorrt, cuda, cpu]
+
+
+def missing_libraries(provider: str) -> list[str]:
+    """GPU shared libraries ``provider`` needs that cannot be loaded in this process."""
+    needed = GPU_LIBRARIES["cuda"] + (GPU_LIBRARIES["tensorrt"] if provider == "tensorrt" else ())
+    missing = []
+    for name in needed:
+        try:
+            ctypes.CDLL(name)
+        except OSError:
+            missing.append(name)
+    return missing
+
+
+def unavailable_reason(provider: str) -> str:
+    """Why ``provider`` ("cuda" or "tensorrt") did not load, with what to do about it."""
+    wanted = ORT_PROVIDERS[provider]
+    available = ort.get_available_providers()
+    if wanted not in available:
+        return INSTALL_HINT.format(available=available)
+    missing = missing_libraries(provider)
+    if missing:
+        return (f"{wanted} is installed but could not load: missing {', '.join(missing)} "
+                "(install CUDA 12, cuDNN 9" + (" and TensorRT 10" if provider == "tensorrt" else "")
+                + " or the nvidia-*-cu12 pip wheels, and put them on LD_LIBRARY_PATH)")
+    return (f"{wanted} is installed and its libraries load, but the session did not use it "
+            "(no visible CUDA GPU or driver? see onnxruntime's log above)")
+
+
+def _session_options(config: SessionConfig) -> ort.SessionOptions:
+    options = ort.SessionOptions()
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    options.intra_op_num_threads = config.intra_op_threads
+    options.inter_op_num_threads = 1
+    return options
+
+
+def _load_gpu_libraries() -> None:
+    """Let onnxruntime-gpu find CUDA/cuDNN from the nvidia pip wheels, where it can."""
+    preload = getattr(ort, "preload_dlls", None)
+    if preload is not None:
+        try:
+            preload()
+        except Exception as exc:  # a diagnosis aid only: the provider check below reports failures
+            log.debug("onnxruntime.preload_dlls failed: %s", exc)
+
+
+def _create_session(path: str, config: SessionConfig) -> ort.InferenceSession:
+    """An onnxruntime session of ``path`` with the providers of ``config`` that this build has."""
+    chain = provider_chain(config)
+    wanted = chain[0][0]
+    available = set(ort.get_available_providers())
+    if wanted not in available and not config.allow_fallback:
+        raise ProviderUnavailableError(f"provider {config.provider!r} unavailable: {unavailable_reason(config.provider)}")
+    if config.provider != "cpu" and wanted in available:
+        _load_gpu_libraries()
+    if config.provider == "tensorrt":
+        trt_cache_dir(config).mkdir(parents=True, exist_ok=True)
+    chain = [(name, opts) for name, opts in chain if name in available]
+    try:
+        return ort.InferenceSession(path, sess_options=_session_options(config),
+                                    providers=[name for name, _ in chain],
+                                    provider_options=[opts for _, opts in chain])
+    except Exception as exc:  # onnxruntime raises its own exception types
+        if config.provider != "cpu" and wanted in available:
+            raise ProviderUnavailableError(f"{path}: onnxruntime could not build a {config.provider} session "
+                                           f"({exc.__class__.__name__}: {exc})") from None
+        raise ModelFileError(f"{path}: onnxruntime cannot load it ({exc.__class__.__name__}: {exc}); "
+                             "re-export it with `make export`") from None
+
+
+class ModelSession:
+    """An onnxruntime session of one FastHand ONNX file.
+
+    Attributes: info (ModelInfo), provider (short name of the provider that actually
+    runs the graph: "cpu", "cuda" or "tensorrt"), requested_provider, ort_providers
+    (onnxruntime's list after creation).
+    """
+
+    def __init__(self, path: str | os.PathLike, config: SessionConfig = SessionConfig(),
+                 expected_kind: str | None = None) -> None:
+        path = str(path)
+        if not os.path.isfile(path):
+            raise ModelFileError(f"model file {path} does not exist: run `make export` "
+                                 "(python -m export --out exports) first, or pass the right --models folder")
+        self.requested_provider = config.provider
+        self._session = _create_session(path, config)
+        self.ort_providers = self._session.get_providers()
+        self.provider = SHORT_NAMES.get(self.ort_providers[0], self.ort_providers[0])
+        if self.ort_providers[0] != ORT_PROVIDERS[config.provider]:
+            reason = unavailable_reason(config.provider)
+            if not config.allow_fallback:
+                raise ProviderUnavailableError(f"provider {config.provider!r} unavailable: {reason}")
+            warnings.warn(f"provider {config.provider!r} unavailable, running on {self.provider!r}: {reason}",
+                          RuntimeWarning, stacklevel=2)
+        metadata = self._session.get_modelmeta().custom_metadata_map
+        self.info: ModelInfo = parse_model_info(metadata, path, expected_kind)
+        check_tensors(self.info, [(t.name, t.shape) for t in self._session.get_inputs()],
+                      [(t.name, t.shape) for t in self._session.get_outputs()])
+        self._output_names = [t.name for t in self._session.get_outputs()]
+
+    def run(self, tensor: np.ndarray) -> dict[str, np.ndarray]:
+        """Run the graph on one input tensor (1x3xHxW float32); returns {output name: array}."""
+        outputs = self._session.run(self._output_names, {self.info.input_name: tensor})
+        return dict(zip(self._output_names, outputs))

@@ -1,0 +1,209 @@
+"""Frame sources: camera, video file, image file, folder of images and the synthetic demo.
+
+Each source is an iterable of HxWx3 uint8 BGR frames with ``name``, ``fps`` (frames per
+second to write videos at) and ``close()``; it is also a context manager. Sources that
+cannot open raise SourceError with a message saying what to do; ``open_source(spec)``
+picks the source for a CLI argument ("demo", a camera index, a file or a folder).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from runtime.errors import SourceError
+
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff", ".ppm", ".pgm")
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv", ".flv")
+DEFAULT_FPS = 30.0
+DEMO_FRAMES = 300
+DEMO_SIZE = (640, 480)
+
+
+class FrameSource:
+    """Base of all sources: iterate to get frames, close() when done."""
+
+    name: str = "source"
+    fps: float = DEFAULT_FPS
+    sequential: bool = True
+    """True when consecutive frames show the same scene over time (tracking applies)."""
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release the device or file (no-op for sources that hold nothing open)."""
+
+    def __enter__(self) -> FrameSource:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _read_image(path: Path) -> np.ndarray:
+    """Decode an image file to HxWx3 uint8 BGR; SourceError if it cannot be decoded."""
+    data = np.fromfile(str(path), dtype=np.uint8)
+    image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    if image is None:
+        raise SourceError(f"{path}: cannot decode this image (the file is empty, corrupt or truncated, "
+                          "or not an image format OpenCV reads)")
+    return image
+
+
+class CameraSource(FrameSource):
+    """Frames from a camera device (index as cv2.VideoCapture takes it) until closed.
+
+    A camera that stops delivering frames raises SourceError (a camera never just ends).
+    """
+
+    def __init__(self, index: int, width: int | None = None, height: int | None = None) -> None:
+        self.name = f"camera {index}"
+        self._capture = cv2.VideoCapture(index)
+        if not self._capture.isOpened():
+            self._capture.release()
+            raise SourceError(f"camera {index} did not open: check that it is connected, that no other program "
+                              f"uses it and that you may read it (e.g. /dev/video{index}); try another --device")
+        self._capture.set(cv2.CAP_PROP_BUFFERSIZE, 1)  # newest frame, not a queue of old ones (less latency)
+        if width:
+            self._capture.set(cv2.CAP_PROP_FRAME_WIDTH, width)
+        if height:
+            self._capture.set(cv2.CAP_PROP_FRAME_HEIGHT, height)
+        fps = self._capture.get(cv2.CAP_PROP_FPS)
+        self.fps = fps if 0 < fps < 1000 else DEFAULT_FPS
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        delivered = 0
+        while True:
+            ok, frame = self._capture.read()
+            if not ok:
+                state = "stopped delivering frames (unplugged?)" if delivered else "opened but delivers no frames"
+                raise SourceError(f"{self.name} {state}; check the device and try again")
+            delivered += 1
+            yield frame
+
+    def close(self) -> None:
+        self._capture.release()
+
+
+class VideoSource(FrameSource):
+    """Frames of a video file. Opening reads the first frame, so a corrupt file fails here."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.name = str(self.path)
+        if not self.path.is_file():
+            raise SourceError(f"{self.path}: no such video file")
+        self._capture = cv2.VideoCapture(str(self.path))
+        ok, self._first = self._capture.read() if self._capture.isOpened() else (False, None)
+        if not ok or self._first is None:
+            self._capture.release()
+            raise SourceError(f"{self.path}: cannot read a frame from this video (the file is corrupt, empty or "
+                              "in a codec this OpenCV build lacks)")
+        fps = self._capture.get(cv2.CAP_PROP_FPS)
+        self.fps = fps if 0 < fps < 1000 else DEFAULT_FPS
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        if self._first is not None:
+            first, self._first = self._first, None
+            yield first
+        while True:
+            ok, frame = self._capture.read()
+            if not ok:
+                return
+            yield frame
+
+    def close(self) -> None:
+        self._capture.release()
+
+
+class ImageSource(FrameSource):
+    """A single image file as a one-frame source."""
+
+    sequential = False
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.name = str(self.path)
+        self._image = _read_image(self.path)
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        yield self._image
+
+
+class FolderSource(FrameSource):
+    """The images of a folder in file name order (not recursive), treated as unrelated photos."""
+
+    sequential = False
+
+    def __init__(self, path: str | Path, fps: float = 10.0) -> None:
+        self.path = Path(path)
+        self.name = str(self.path)
+        self.fps = fps
+        self.files = sorted(p for p in self.path.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES)
+        if not self.files:
+            folders = sorted(p.name for p in self.path.iterdir() if p.is_dir())
+            hint = f"; it has sub-folders ({', '.join(folders[:5])}): give one of them" if folders else ""
+            raise SourceError(f"{self.path}: folder has no images (looked for {', '.join(IMAGE_SUFFIXES)}){hint}")
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        for file in self.files:
+            yield _read_image(file)
+
+
+class DemoSource(FrameSource):
+    """The synthetic demo sequence of the data engine: no file, no camera needed.
+
+    ``samples()`` yields the training.sample.Sample records (image plus labelled hands).
+    """
+
+    name = "demo"
+
+    def __init__(self, num_frames: int = DEMO_FRAMES, seed: int = 0, size: tuple[int, int] = DEMO_SIZE) -> None:
+        try:
+            from training.synth.sequence import render_sequence
+        except ImportError as exc:
+            raise SourceError(f"the demo source needs the synthetic data engine (training/synth/sequence.py), "
+                              f"which cannot be imported here ({exc}); use --source PATH or --device N") from None
+        self._render = render_sequence
+        self.num_frames, self.seed, self.size = num_frames, seed, size
+
+    def samples(self):
+        """Iterator of training.sample.Sample (image HxWx3 uint8 BGR, hands with boxes and keypoints)."""
+        return self._render(self.num_frames, seed=self.seed, size=self.size)
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        for sample in self.samples():
+            yield sample.image
+
+
+def open_source(spec, demo_frames: int = DEMO_FRAMES) -> FrameSource:
+    """The source a CLI argument names.
+
+    spec: "demo", a camera index (int or digit string), a folder, an image file or a
+    video file. Raises SourceError when it does not exist or cannot be opened.
+    """
+    if isinstance(spec, int) or (isinstance(spec, str) and spec.isdigit()):
+        return CameraSource(int(spec))
+    if spec == "demo":
+        return DemoSource(demo_frames)
+    path = Path(spec)
+    if path.is_dir():
+        return FolderSource(path)
+    if not path.is_file():
+        raise SourceError(f"{path}: no such file or folder (give a video, an image, a folder of images, "
+                          "'demo' or a camera index)")
+    suffix = path.suffix.lower()
+    if suffix in IMAGE_SUFFIXES:
+        return ImageSource(path)
+    if suffix in VIDEO_SUFFIXES:
+        return VideoSource(path)
+    if cv2.imdecode(np.fromfile(str(path), dtype=np.uint8), cv2.IMREAD_COLOR) is not None:
+        return ImageSource(path)
+    try:
+        return VideoSource(path)
+    except SourceError:
+        raise SourceError(f"{path}: not a video or an image OpenCV can read") from None

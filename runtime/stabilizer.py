@@ -1,0 +1,110 @@
+"""Box stabilizer: per-track exponentially weighted average of the last boxes.
+
+The paper's rule: the current box is P_cur = sum_{k=0..n} P_k e^{-k} / sum_{j=0..n} e^{-j}
+with k = 0 the current frame's box and n = 6 (a track younger than n + 1 frames
+averages the boxes it has). Boxes are matched to tracks by IoU with the track's last
+detected box; a detection that overlaps no track by at least ``match_iou`` (its hand
+jumped or is new) starts a new track, and a track whose hand is not detected in a
+frame ends. So a track never averages two different hands, and track ids are stable
+while a hand is followed.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from runtime.boxes import box_iou
+
+HISTORY = 6
+"""n of the paper: previous boxes averaged with the current one."""
+
+
+@lru_cache(maxsize=64)
+def exponential_weights(count: int) -> np.ndarray:
+    """Weights e^{-k} / sum_j e^{-j} for k = 0..count-1 (k = 0 newest): (count,) float64, read-only."""
+    w = np.exp(-np.arange(count, dtype=np.float64))
+    w /= w.sum()
+    w.setflags(write=False)
+    return w
+
+
+def smooth_box(history: np.ndarray) -> np.ndarray:
+    """history: (m, 4) boxes, newest first -> (4,) float32 weighted average."""
+    history = np.asarray(history, dtype=np.float64).reshape(-1, 4)
+    return (exponential_weights(len(history)) @ history).astype(np.float32)
+
+
+@dataclass
+class Track:
+    """One followed hand: its id and its last detected boxes, newest first."""
+
+    track_id: int
+    boxes: deque = field(default_factory=deque)
+
+
+@dataclass
+class StableBox:
+    """A stabilised box: box (4,) float32 smoothed, raw_box (4,) float32 as detected, score, track_id."""
+
+    box: np.ndarray
+    raw_box: np.ndarray
+    score: float
+    track_id: int
+
+
+class BoxStabilizer:
+    """Follows hands across frames and smooths their boxes.
+
+    history: previous boxes averaged (n; 0 = no smoothing, tracking only).
+    match_iou: least IoU between a detection and a track's last box to continue it.
+    """
+
+    def __init__(self, history: int = HISTORY, match_iou: float = 0.3) -> None:
+        self.history = history
+        self.match_iou = match_iou
+        self.tracks: list[Track] = []
+        self._next_id = 1
+
+    def reset(self) -> None:
+        """Forget every track (ids keep increasing)."""
+        self.tracks = []
+
+    def _match(self, boxes: np.ndarray) -> dict[int, int]:
+        """Greedy IoU matching: {detection index: track index}."""
+        if not self.tracks or not len(boxes):
+            return {}
+        last = np.stack([t.boxes[0] for t in self.tracks])
+        iou = box_iou(boxes, last)
+        matches: dict[int, int] = {}
+        while True:
+            det, trk = np.unravel_index(np.argmax(iou), iou.shape)
+            if iou[det, trk] < self.match_iou or iou[det, trk] <= 0:
+                return matches
+            matches[int(det)] = int(trk)
+            iou[det, :] = -1
+            iou[:, trk] = -1
+
+    def update(self, boxes: np.ndarray, scores) -> list[StableBox]:
+        """Add one frame's detections.
+
+        boxes: (N, 4) frame pixels, scores: (N,). Returns N StableBoxes in input order.
+        Tracks without a detection in this frame end.
+        """
+        boxes = np.asarray(boxes, dtype=np.float32).reshape(-1, 4)
+        matches = self._match(boxes)
+        tracks, results = [], []
+        for i, box in enumerate(boxes):
+            if i in matches:
+                track = self.tracks[matches[i]]
+            else:
+                track = Track(self._next_id, deque(maxlen=self.history + 1))
+                self._next_id += 1
+            track.boxes.appendleft(box.copy())
+            tracks.append(track)
+            results.append(StableBox(smooth_box(np.stack(track.boxes)), box.copy(), float(scores[i]), track.track_id))
+        self.tracks = tracks
+        return results

@@ -1,0 +1,129 @@
+"""Augmentation keeps labels on the image content they label."""
+
+import cv2
+import numpy as np
+import pytest
+
+from runtime.landmarks import crop_hand
+from runtime.letterbox import Letterboxer, normalized_boxes_to_frame
+from training.augment import (CropAugment, FrameAugment, color_jitter, detector_example,
+                              landmark_example, transform_boxes, warp_antialiased)
+from training.sample import HandAnnotation, Sample
+
+STRONG_CROP = CropAugment(scale=0.3, rotation=180.0, shift=0.15, flip=0.5, color=0.3, blur=0.0)
+
+
+def dot_image(width, height, point, radius=3):
+    """Black BGR image with a white Gaussian blob centred exactly on a sub-pixel point."""
+    ys, xs = np.mgrid[0:height, 0:width]
+    blob = np.exp(-((xs - point[0]) ** 2 + (ys - point[1]) ** 2) / (2 * radius ** 2))
+    return np.repeat((blob * 255).astype(np.uint8)[..., None], 3, axis=2)
+
+
+def centroid(gray):
+    """Intensity-weighted centre (x, y) of an image's bright part (pixel-centre convention)."""
+    weights = np.where(gray > gray.max() * 0.3, gray.astype(np.float64), 0.0)
+    ys, xs = np.mgrid[0:gray.shape[0], 0:gray.shape[1]]
+    return np.array([(xs * weights).sum(), (ys * weights).sum()]) / weights.sum()
+
+
+def hand_around(point, side=60.0, handedness="left"):
+    keypoints = np.tile(np.asarray(point, np.float32), (21, 1))
+    keypoints[1:] += np.random.default_rng(0).uniform(-side / 2, side / 2, (20, 2)).astype(np.float32)
+    box = [point[0] - side / 2, point[1] - side / 2, point[0] + side / 2, point[1] + side / 2]
+    return HandAnnotation(keypoints, np.ones(21, bool), box, handedness)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_landmark_crop_moves_the_dot_with_its_keypoint(seed):
+    point = (143.3, 97.6)
+    image = dot_image(320, 240, point)
+    hand = hand_around(point)
+    example = landmark_example(image, hand, np.random.default_rng(seed), STRONG_CROP)
+    assert example.image.shape == (256, 256, 3) and example.image.dtype == np.uint8
+    found = centroid(example.image[..., 0].astype(np.float64))
+    # keypoint 0 sits on the dot; crop side is ~60 * 1.5 px -> ~2.8 crop px per frame px
+    np.testing.assert_allclose(found, example.keypoints[0], atol=1.0)
+
+
+def test_flip_swaps_handedness_and_mirrors_keypoints():
+    point = (120.0, 100.0)
+    image = dot_image(240, 200, point)
+    hand = hand_around(point, handedness="left")
+    plain = landmark_example(image, hand, np.random.default_rng(1), CropAugment(0, 0, 0, 0.0, 0, 0))
+    flipped = landmark_example(image, hand, np.random.default_rng(1), CropAugment(0, 0, 0, 1.0, 0, 0))
+    assert plain.handedness == "left" and flipped.handedness == "right"
+    np.testing.assert_allclose(flipped.keypoints[:, 0], 255.0 - plain.keypoints[:, 0], atol=1e-4)
+    np.testing.assert_allclose(flipped.keypoints[:, 1], plain.keypoints[:, 1], atol=1e-4)
+    np.testing.assert_array_equal(flipped.image, plain.image[:, ::-1])
+
+
+def test_unaugmented_crop_is_the_runtimes_crop_in_rgb():
+    rng = np.random.default_rng(3)
+    image = rng.integers(0, 255, (180, 260, 3), dtype=np.uint8)
+    hand = hand_around((130.0, 90.0), side=70.0)
+    example = landmark_example(image, hand, None)
+    runtime_crop, matrix = crop_hand(image, hand.box, 256, 1.5)
+    np.testing.assert_array_equal(example.image, runtime_crop[..., ::-1])
+    np.testing.assert_allclose(example.matrix, matrix)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_detector_box_stays_on_the_hand_it_labels(seed):
+    image = np.zeros((300, 480, 3), np.uint8)
+    box = np.array([200.0, 110.0, 259.0, 189.0])  # pixel centres of the filled rectangle's corners
+    image[110:190, 200:260] = 255
+    hand = HandAnnotation(np.tile(box[:2], (21, 1)), np.ones(21, bool), box)
+    aug = FrameAugment(crop_min=0.4, crop_max=1.3, plain_prob=0.2, min_visible=0.99, flip=0.5,
+                       color=0.0, blur=0.0)
+    example = detector_example(Sample(image, [hand]), np.random.default_rng(seed), aug)
+    assert example.image.shape == (256, 256, 3)
+    bright = np.argwhere(example.image[..., 0] > 127)
+    if len(example.boxes) == 0:  # the window cut the hand: nothing bright may be fully inside
+        return
+    (x1, y1, x2, y2), = example.boxes * 256  # input edges
+    # outer edges of the bright region vs. the box: the box spans the rectangle's pixel
+    # centres, so each side is within about half a scaled pixel + interpolation.
+    assert abs(bright[:, 1].min() - x1) < 1.5 and abs(bright[:, 1].max() + 1 - x2) < 1.5
+    assert abs(bright[:, 0].min() - y1) < 1.5 and abs(bright[:, 0].max() + 1 - y2) < 1.5
+
+
+def test_unaugmented_detector_input_is_the_runtimes_letterbox():
+    rng = np.random.default_rng(4)
+    image = rng.integers(0, 255, (200, 370, 3), dtype=np.uint8)
+    box = np.array([30.0, 40.0, 150.0, 170.0], np.float32)
+    hand = HandAnnotation(np.tile(box[:2], (21, 1)), np.ones(21, bool), box)
+    example = detector_example(Sample(image, [hand]), None)
+    canvas, letterbox = Letterboxer(256, 256, 0)(image)
+    np.testing.assert_array_equal(example.image, canvas[..., ::-1])
+    np.testing.assert_allclose(normalized_boxes_to_frame(example.boxes, letterbox)[0], box, atol=1e-3)
+
+
+def test_boxes_cut_by_the_input_edge_are_clipped_or_dropped():
+    shift = np.array([[1.0, 0.0, -50.0], [0.0, 1.0, 0.0]])  # frame x - 50 = input x
+    boxes = np.array([[60.0, 10.0, 89.5, 40.0],     # inside: kept as is
+                      [30.0, 10.0, 89.5, 40.0],     # 1/3 cut off on the left
+                      [140.0, 10.0, 200.0, 40.0]])  # right of the input
+    kept = transform_boxes(boxes, shift, 100, min_visible=0.5)
+    np.testing.assert_allclose(kept * 100, [[10.5, 10.5, 40.0, 40.5], [0.0, 10.5, 40.0, 40.5]])
+    assert len(transform_boxes(boxes, shift, 100, min_visible=0.7)) == 1
+
+
+def test_antialiased_warp_keeps_geometry_when_shrinking_a_lot():
+    point = (611.4, 402.8)
+    image = dot_image(1280, 720, point, radius=12)
+    matrix = np.array([[0.2, 0.0, 3.0], [0.0, 0.2, 50.0]])
+    out = warp_antialiased(image, matrix, 256)
+    expected = matrix[:, :2] @ np.array(point) + matrix[:, 2]
+    np.testing.assert_allclose(centroid(out[..., 0].astype(np.float64)), expected, atol=0.3)
+    plain = cv2.warpAffine(image, matrix, (256, 256), flags=cv2.INTER_LINEAR)
+    assert np.abs(out.astype(int) - plain.astype(int)).mean() < 2.0
+
+
+def test_color_jitter_keeps_shape_and_strength_zero_is_identity():
+    image = np.random.default_rng(0).integers(0, 255, (32, 32, 3), dtype=np.uint8)
+    rng = np.random.default_rng(1)
+    assert color_jitter(image, rng, 0.0) is image
+    jittered = color_jitter(image, rng, 0.5)
+    assert jittered.shape == image.shape and jittered.dtype == np.uint8
+    assert not np.array_equal(jittered, image)

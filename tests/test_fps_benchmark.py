@@ -1,0 +1,67 @@
+"""benchmarks/fps.py: per-stage statistics, modes, JSON report, and errors for unavailable providers."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import onnxruntime as ort
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+STAGES = ("decode", "detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess",
+          "runtime_overhead", "end_to_end")
+
+
+def fps(*args, timeout=180):
+    return subprocess.run([sys.executable, str(REPO / "benchmarks" / "fps.py"), *map(str, args)], cwd=REPO,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def check_report(report):
+    assert report["provider"] == "cpu" and report["provider_requested"] == "cpu"
+    for stage in STAGES:
+        stats = report["stages_ms"][stage]
+        assert stats["median"] <= stats["p90"] <= stats["p99"]
+    assert report["fps"] > 0 and report["peak_rss_mb"] > 0
+    assert report["runtime_peak_rss_mb"] <= report["peak_rss_mb"]
+
+
+def test_demo_with_ground_truth_boxes(exported_models, tmp_path):
+    pytest.importorskip("training.synth.sequence")
+    result = fps("--models", exported_models, "--frames", "6", "--warmup", "2", "--json", tmp_path / "r.json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    check_report(report)
+    assert report["mode"] == "boxes-from-labels" and "MODE: boxes-from-labels" in result.stdout
+    assert report["hands_per_frame"] == 1.0 and report["landmark_model_fps"] > 0
+    assert report["frame_size"] == [640, 480] and report["frames"] == 6
+    assert "landmark model only" in result.stdout
+
+
+def test_video_source_with_detector_boxes(exported_models, tmp_path):
+    writer = cv2.VideoWriter(str(tmp_path / "clip.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 10, (128, 96))
+    for i in range(4):
+        writer.write(np.full((96, 128, 3), 40 * i, np.uint8))
+    writer.release()
+    result = fps("--models", exported_models, "--source", tmp_path / "clip.mp4", "--frames", "8", "--warmup", "1",
+                 "--json", tmp_path / "r.json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    check_report(report)
+    assert report["mode"] == "detector-boxes" and report["frames"] == 8 and report["distinct_frames"] == 3
+
+
+@pytest.mark.skipif("CUDAExecutionProvider" in ort.get_available_providers(), reason="onnxruntime-gpu present")
+def test_unavailable_provider_is_an_error(exported_models):
+    result = fps("--models", exported_models, "--provider", "tensorrt", "--frames", "2")
+    assert result.returncode == 2 and "onnxruntime-gpu is not installed" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_labels_need_the_demo_source(exported_models, tmp_path):
+    cv2.imwrite(str(tmp_path / "f.png"), np.zeros((20, 20, 3), np.uint8))
+    result = fps("--models", exported_models, "--source", tmp_path / "f.png", "--boxes-from-labels", "--frames", "2")
+    assert result.returncode == 2 and "needs the demo source" in result.stderr

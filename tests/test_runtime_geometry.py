@@ -1,0 +1,79 @@
+"""Coordinate round trips: crop -> heatmap -> frame (upright and rotated regions) and letterbox."""
+
+import cv2
+import numpy as np
+import pytest
+
+from runtime.framing import apply_affine, crop_to_heatmap, frame_to_crop_matrix, region_from_box
+from runtime.landmarks import crop_hand, heatmap_points_to_frame
+from runtime.letterbox import Letterboxer, fit_letterbox, frame_to_input, input_to_frame, normalized_boxes_to_frame
+
+CROP, HEATMAP = 256, 64
+
+
+@pytest.mark.parametrize("angle", [0.0, 30.0, -75.0, 180.0])
+@pytest.mark.parametrize("box", [(100, 120, 180, 260), (-40, -10, 30, 90), (600, 400, 700, 520)])
+def test_frame_points_survive_crop_heatmap_frame(box, angle):
+    rng = np.random.default_rng(0)
+    region = region_from_box(box, scale=1.5, angle_deg=angle)
+    matrix = frame_to_crop_matrix(region, CROP)
+    frame_points = np.array([region.cx, region.cy]) + rng.uniform(-0.4, 0.4, (21, 2)) * region.side
+    heatmap_points = crop_to_heatmap(apply_affine(matrix, frame_points), CROP, HEATMAP)
+    back = heatmap_points_to_frame(heatmap_points, matrix, CROP, HEATMAP)
+    assert np.allclose(back, frame_points, atol=1e-9)
+
+
+@pytest.mark.parametrize("angle", [0.0, 40.0])
+def test_a_bright_pixel_lands_where_the_matrix_says(angle):
+    frame = np.zeros((480, 640, 3), np.uint8)
+    frame[200, 300] = 255
+    box = (250, 150, 350, 260)
+    crop, matrix = crop_hand(frame, box, CROP, 1.5, angle)
+    u, v = apply_affine(matrix, np.array([300.0, 200.0]))
+    peak = np.unravel_index(np.argmax(crop[..., 0].astype(float)), crop.shape[:2])
+    assert abs(peak[1] - u) <= 1.0 and abs(peak[0] - v) <= 1.0
+    assert crop.shape == (CROP, CROP, 3) and crop.dtype == np.uint8
+
+
+@pytest.mark.parametrize("size", [(640, 480), (480, 640), (1, 1), (1000, 7), (4000, 3000), (256, 256)])
+def test_letterbox_round_trip(size):
+    width, height = size
+    lb = fit_letterbox(width, height, 256, 256)
+    assert 1 <= lb.new_w <= 256 and 1 <= lb.new_h <= 256
+    assert max(lb.new_w, lb.new_h) == 256
+    points = np.random.default_rng(1).uniform([-0.5, -0.5], [width - 0.5, height - 0.5], (50, 2))
+    assert np.allclose(input_to_frame(frame_to_input(points, lb), lb), points, atol=1e-9)
+    corners = frame_to_input(np.array([[-0.5, -0.5], [width - 0.5, height - 0.5]]), lb)
+    assert np.allclose(corners, [[lb.pad_x - 0.5, lb.pad_y - 0.5],
+                                 [lb.pad_x + lb.new_w - 0.5, lb.pad_y + lb.new_h - 0.5]])
+
+
+def test_letterbox_image_is_centred_and_padded():
+    frame = np.full((480, 640, 3), 200, np.uint8)
+    canvas, lb = Letterboxer(256, 256, pad_value=0)(frame)
+    assert (lb.new_w, lb.new_h, lb.pad_x, lb.pad_y) == (256, 192, 0, 32)
+    assert canvas.shape == (256, 256, 3)
+    assert (canvas[:32] == 0).all() and (canvas[-32:] == 0).all()
+    assert (canvas[32:224] == 200).all()
+
+
+def test_letterbox_places_content_where_the_mapping_says():
+    frame = np.zeros((300, 900, 3), np.uint8)
+    cv2.rectangle(frame, (450, 100), (539, 189), (255, 255, 255), -1)
+    canvas, lb = Letterboxer(256, 256)(frame)
+    ys, xs = np.nonzero(canvas[..., 0] > 127)
+    expected = frame_to_input(np.array([[449.5, 99.5], [539.5, 189.5]]), lb)
+    assert abs(xs.min() - 0.5 - expected[0, 0]) <= 1 and abs(xs.max() + 0.5 - expected[1, 0]) <= 1
+    assert abs(ys.min() - 0.5 - expected[0, 1]) <= 1 and abs(ys.max() + 0.5 - expected[1, 1]) <= 1
+
+
+def test_normalised_boxes_map_back_to_frame_boxes():
+    lb = fit_letterbox(640, 480, 256, 256)
+    frame_box = np.array([[100.0, 50.0, 300.0, 400.0]])
+    corners = frame_to_input(frame_box.reshape(2, 2), lb)
+    normalised = ((corners + 0.5) / 256).reshape(1, 4)
+    assert np.allclose(normalized_boxes_to_frame(normalised, lb), frame_box, atol=1e-3)
+    swapped = normalised[:, [2, 3, 0, 1]]
+    assert np.allclose(normalized_boxes_to_frame(swapped, lb), frame_box, atol=1e-3)
+    outside = np.array([[-0.2, -0.2, 1.3, 1.3]])
+    assert np.allclose(normalized_boxes_to_frame(outside, lb), [[-0.5, -0.5, 639.5, 479.5]])

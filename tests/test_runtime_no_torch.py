@@ -1,0 +1,54 @@
+"""The runtime imports and runs with torch made unimportable (it must run on devices without PyTorch)."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+SCRIPT = textwrap.dedent("""
+    import importlib.abc, sys
+
+    class NoTorch(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path=None, target=None):
+            if name == "torch" or name.startswith("torch."):
+                raise ImportError(f"torch is blocked in this test (import of {name!r})")
+            return None
+
+    sys.meta_path.insert(0, NoTorch())
+    sys.modules.pop("torch", None)
+
+    import pkgutil, importlib
+    import runtime
+    for module in pkgutil.iter_modules(runtime.__path__):
+        importlib.import_module(f"runtime.{module.name}")
+
+    import numpy as np
+    from runtime.pipeline import HandPipeline
+    pipeline = HandPipeline(sys.argv[1], detection_threshold=0.0)
+    result = pipeline.process(np.random.default_rng(0).integers(0, 255, (480, 640, 3), dtype=np.uint8))
+    assert result.hands, "threshold 0 must give hands"
+
+    from runtime import camera
+    source = "demo" if importlib.util.find_spec("training.synth.sequence") else sys.argv[2]
+    assert camera.main(["--source", source, "--models", sys.argv[1], "--headless", "--max-frames", "2",
+                        "--json", sys.argv[3]]) == 0
+    assert "torch" not in sys.modules, "torch was imported"
+    print("ok without torch, source", source)
+""")
+
+
+def test_runtime_runs_without_torch(exported_models, tmp_path):
+    import cv2
+    import numpy as np
+
+    cv2.imwrite(str(tmp_path / "frame.png"), np.zeros((48, 64, 3), np.uint8))
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    result = subprocess.run([sys.executable, "-c", SCRIPT, str(exported_models), str(tmp_path / "frame.png"),
+                             str(tmp_path / "o.jsonl")], cwd=REPO, env=env, capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "ok without torch" in result.stdout
+    assert len((tmp_path / "o.jsonl").read_text().splitlines()) == 2

@@ -1,0 +1,52 @@
+"""SSD anchor matching on hand-made boxes."""
+
+import numpy as np
+import torch
+
+from models.detector import HandDetector, encode_boxes
+from training.anchors_match import box_iou, cxcywh_to_xyxy, match_anchors, match_batch
+
+ANCHORS = torch.tensor([[0.25, 0.25, 0.2, 0.2],   # 0: top-left
+                        [0.30, 0.25, 0.2, 0.2],   # 1: shifted right of 0 (IoU 0.6 with box A)
+                        [0.75, 0.75, 0.4, 0.4],   # 2: bottom-right, large
+                        [0.75, 0.75, 0.1, 0.1]])  # 3: bottom-right, small
+
+
+def test_iou_of_hand_made_boxes():
+    a = torch.tensor([[0.0, 0.0, 2.0, 2.0]])
+    b = torch.tensor([[1.0, 1.0, 3.0, 3.0], [0.0, 0.0, 2.0, 2.0], [5.0, 5.0, 6.0, 6.0]])
+    np.testing.assert_allclose(box_iou(a, b).numpy(), [[1 / 7, 1.0, 0.0]], rtol=1e-6)
+
+
+def test_threshold_positives_and_the_best_anchor_of_every_box():
+    box_a = cxcywh_to_xyxy(ANCHORS[0:1])            # identical to anchor 0
+    box_b = torch.tensor([[0.70, 0.70, 0.80, 0.80]])  # IoU 1.0 with anchor 3, 1/16 with anchor 2
+    positive, matched = match_anchors(torch.cat([box_a, box_b]), ANCHORS, 0.5)
+    assert positive.tolist() == [True, True, False, True]
+    np.testing.assert_allclose(matched[1].numpy(), box_a[0].numpy())
+    np.testing.assert_allclose(matched[3].numpy(), box_b[0].numpy())
+
+
+def test_a_box_below_the_threshold_still_gets_its_best_anchor():
+    box = torch.tensor([[0.60, 0.60, 0.75, 0.75]])  # IoU < 0.5 with every anchor, best is 2
+    iou = box_iou(box, cxcywh_to_xyxy(ANCHORS))[0]
+    assert float(iou.max()) < 0.5 and int(iou.argmax()) == 2
+    positive, matched = match_anchors(box, ANCHORS, 0.5)
+    assert positive.tolist() == [False, False, True, False]
+    np.testing.assert_allclose(matched[2].numpy(), box[0].numpy())
+
+
+def test_an_image_without_hands_has_no_positive():
+    positive, matched = match_anchors(torch.zeros(0, 4), ANCHORS)
+    assert not positive.any() and matched.shape == (4, 4)
+
+
+def test_batch_targets_encode_to_zero_for_a_box_equal_to_its_anchor():
+    detector = HandDetector(width=0.25, last_channels=32, extra_channels=[32, 16])
+    anchors = detector.anchors
+    boxes = [cxcywh_to_xyxy(anchors[100:101]), torch.zeros(0, 4)]
+    positive, deltas = match_batch(boxes, anchors, encode_boxes, 0.5)
+    assert positive.shape == (2, len(anchors)) and deltas.shape == (2, len(anchors), 4)
+    assert bool(positive[0, 100]) and not positive[1].any()
+    np.testing.assert_allclose(deltas[0, 100].numpy(), 0.0, atol=1e-5)
+    assert float(deltas[0][~positive[0]].abs().sum()) == 0.0

@@ -1,0 +1,79 @@
+"""``python -m training.train``: a tiny end-to-end run, and clear errors for bad input."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from models.checkpoint import load_weights
+from test_train_support import TINY_DETECTOR, TINY_LANDMARKS
+from training.train import main
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def run_cli(args, timeout=120):
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    return subprocess.run([sys.executable, "-m", "training.train", *args], cwd=REPO, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_tiny_landmark_run_writes_log_curves_checkpoint_and_weights(tmp_path):
+    out = tmp_path / "run"
+    result = run_cli(["landmarks", "--data", "synth-crops:24", "--val-size", "4", "--epoch-size", "8",
+                      "--batch-size", "4", "--epochs", "2", "--arch", json.dumps(TINY_LANDMARKS),
+                      "--workers", "0", "--log-every", "1", "--out", str(out)])
+    assert result.returncode == 0, result.stderr
+    rows = list(csv.DictReader((out / "log.csv").open()))
+    assert [r["step"] for r in rows if r["train_loss"]] == ["1", "2", "3", "4"]
+    assert [r["step"] for r in rows if r["val_metric"]] == ["2", "4"]
+    assert all(0.0 <= float(r["val_metric"]) <= 1.0 for r in rows if r["val_metric"])
+    assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "checkpoint.pt").is_file() and not (out / "checkpoint.pt.tmp").exists()
+    model, meta = load_weights(out / "landmarks.pt", expected_kind="landmarks")
+    assert model.arch["stem_channels"] == 8
+    assert meta["steps"] == 4 and meta["data"] == ["synth-crops:24"]
+    assert "training.train landmarks" in meta["command"]
+    assert meta["metrics"]["metric"] == "PCK@0.2" and "val_metric" in meta["metrics"]
+    assert json.loads(result.stdout.strip().splitlines()[-1])["steps"] == 4
+
+
+def test_tiny_detector_run_reports_ap(tmp_path):
+    out = tmp_path / "det"
+    code = main(["detector", "--data", "synth-frames:12", "--val-size", "4", "--batch-size", "4",
+                 "--epochs", "1", "--arch", json.dumps(TINY_DETECTOR), "--workers", "0",
+                 "--cls-loss", "focal", "--no-progress", "--out", str(out)])
+    assert code == 0
+    _, meta = load_weights(out / "detector.pt", expected_kind="detector")
+    assert meta["metrics"]["metric"] == "AP@0.5" and meta["steps"] == 2
+
+
+@pytest.mark.parametrize("args, message", [
+    (["landmarks", "--data", "nosuchkind:1"], "cannot parse dataset spec"),
+    (["landmarks", "--data", "synth-crops:0"], "holds no samples"),
+    (["landmarks", "--data", "rhd:/nonexistent/RHD"], "not found"),
+    (["landmarks"], "no training data"),
+    (["landmarks", "--data", "synth-crops:9", "--lr", "-1"], "--lr must be > 0"),
+    (["landmarks", "--data", "synth-crops:9", "--val-size", "20"], "lower --val-size"),
+    (["landmarks", "--data", "synth-crops:30", "--val-size", "4", "--batch-size", "64"],
+     "larger than the epoch"),
+    (["landmarks", "--data", "synth-crops:30", "--val-size", "4", "--arch",
+      '{"no_such_arg": 1}'], "does not fit"),
+    (["detector", "--data", "synth-frames:9", "--resume"], "no checkpoint"),
+])
+def test_bad_input_is_a_clear_error_with_exit_code_2(tmp_path, capsys, args, message):
+    assert main([*args, "--out", str(tmp_path / "x"), "--workers", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err and "Traceback" not in err
+
+
+def test_argparse_errors_exit_2_without_traceback():
+    result = run_cli(["landmarks", "--data", "synth-crops:9", "--epochs", "many"], timeout=60)
+    assert result.returncode == 2 and "invalid int value" in result.stderr
+    assert "Traceback" not in result.stderr
+    result = run_cli(["landmarks", "--arch", "{bad json"], timeout=60)
+    assert result.returncode == 2 and "not valid JSON" in result.stderr

@@ -1,0 +1,46 @@
+"""TrainConfig: the paper's defaults, one explained option per setting, the lr schedule."""
+
+from dataclasses import fields
+
+import pytest
+
+from training.config import ConfigError, TrainConfig, build_parser, parse_config
+from training.train import lr_factor
+
+
+def test_defaults_are_the_papers_recipe():
+    config = parse_config(["landmarks", "--data", "synth-crops:10"])
+    assert (config.lr, config.batch_size, config.epochs, config.lr_decay_after) == (1e-2, 64, 50, 3.0)
+    assert config.heatmap_sigma == 2.0 and config.data == ["synth-crops:10"]
+
+
+def test_every_setting_has_an_explained_command_line_option():
+    text = build_parser().format_help()
+    for f in fields(TrainConfig):
+        assert len(f.metadata["help"]) > 15, f.name
+        if f.name != "task":
+            assert "--" + f.name.replace("_", "-") in text
+
+
+def test_repeated_data_options_accumulate_and_json_arch_parses():
+    config = parse_config(["detector", "--data", "a:1@0.7", "--data", "b:2@0.3",
+                           "--arch", '{"width": 0.35}', "--no-channels-last", "--cls-loss", "focal"])
+    assert config.data == ["a:1@0.7", "b:2@0.3"] and config.arch == {"width": 0.35}
+    assert config.task == "detector" and not config.channels_last and config.cls_loss == "focal"
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"data": []}, "no training data"), ({"aug_flip": 1.5}, "--aug-flip must be in [0, 1]"),
+    ({"cls_loss": "hinge"}, "--cls-loss"), ({"det_crop_min": 2.0}, "--det-crop-min"),
+])
+def test_invalid_settings_name_the_option(changes, message):
+    config = TrainConfig(**{"data": ["synth-crops:1"], **changes})
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        config.validate()
+
+
+def test_learning_rate_is_constant_for_three_epochs_then_decays_exponentially():
+    factor = lr_factor(TrainConfig(lr_decay=0.5, lr_decay_after=3), steps_per_epoch=10)
+    assert factor(0) == factor(30) == 1.0
+    assert factor(40) == pytest.approx(0.5) and factor(50) == pytest.approx(0.25)
+    assert factor(35) == pytest.approx(0.5 ** 0.5)

@@ -1,0 +1,55 @@
+"""--resume continues a stopped run exactly: 2 steps + resume 2 steps == 4 straight steps."""
+
+import dataclasses
+
+import pytest
+import torch
+
+from test_train_support import TINY_LANDMARKS, ToySource
+from training.config import TrainConfig
+from training.loops.state import ResumeError
+from training.train import train
+
+
+def tiny_config(out, **changes) -> TrainConfig:
+    # 3 steps per epoch, so the resumed part crosses an epoch end (shuffle, validation).
+    config = TrainConfig(task="landmarks", data=["toy"], out=str(out), arch=TINY_LANDMARKS,
+                         batch_size=2, epochs=5, epoch_size=6, val_size=4, lr_decay_after=0.5,
+                         workers=0, threads=1, log_every=1, checkpoint_every=0, progress=False)
+    return dataclasses.replace(config, **changes)
+
+
+def run(config):
+    return train(config, ToySource(20, seed=1), ToySource(4, seed=2))
+
+
+def final_state(out):
+    return torch.load(out / "checkpoint.pt", weights_only=False)
+
+
+def test_two_steps_then_resume_two_steps_equals_four_straight_steps(tmp_path):
+    run(tiny_config(tmp_path / "straight", max_steps=4))
+    run(tiny_config(tmp_path / "split", max_steps=2))
+    run(tiny_config(tmp_path / "split", max_steps=4, resume=True))
+    straight, split = final_state(tmp_path / "straight"), final_state(tmp_path / "split")
+    assert straight["step"] == split["step"] == 4
+    assert (straight["epoch"], straight["batch_in_epoch"]) == (split["epoch"], split["batch_in_epoch"]) == (1, 1)
+    for name, tensor in straight["model"].items():
+        assert torch.equal(tensor, split["model"][name]), name
+    for a, b in zip(straight["optimizer"]["state"].values(), split["optimizer"]["state"].values()):
+        assert torch.equal(a["exp_avg"], b["exp_avg"]) and torch.equal(a["exp_avg_sq"], b["exp_avg_sq"])
+    assert straight["scheduler"] == split["scheduler"]
+    steps = [line.split(",")[0] for line in (tmp_path / "split" / "log.csv").read_text().splitlines()[1:]]
+    assert steps == [line.split(",")[0] for line in
+                     (tmp_path / "straight" / "log.csv").read_text().splitlines()[1:]]
+
+
+def test_resume_refuses_other_settings_and_a_missing_checkpoint(tmp_path):
+    with pytest.raises(ResumeError, match="no checkpoint"):
+        run(tiny_config(tmp_path / "none", resume=True))
+    run(tiny_config(tmp_path / "run", max_steps=1))
+    with pytest.raises(ResumeError, match="--lr: checkpoint 0.01, now 0.002"):
+        run(tiny_config(tmp_path / "run", lr=0.002, max_steps=2, resume=True))
+    (tmp_path / "run" / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ResumeError, match="cannot read"):
+        run(tiny_config(tmp_path / "run", max_steps=2, resume=True))

@@ -1,0 +1,70 @@
+"""Assigning ground-truth hand boxes to detector anchors (SSD matching).
+
+Boxes are (x1, y1, x2, y2) normalised to [0, 1] of the 256x256 detector input; anchors
+are (cx, cy, w, h) in the same units, as the detector's ``anchors`` buffer holds them.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import torch
+
+
+def cxcywh_to_xyxy(boxes: torch.Tensor) -> torch.Tensor:
+    """(..., 4) centre/size boxes to (..., 4) corner boxes."""
+    cx, cy, w, h = boxes.unbind(-1)
+    return torch.stack([cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2], dim=-1)
+
+
+def box_iou(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Intersection over union of every pair: a (G, 4), b (N, 4) corner boxes -> (G, N)."""
+    top_left = torch.maximum(a[:, None, :2], b[None, :, :2])
+    bottom_right = torch.minimum(a[:, None, 2:], b[None, :, 2:])
+    inter = (bottom_right - top_left).clamp(min=0).prod(dim=-1)
+    area_a = (a[:, 2:] - a[:, :2]).clamp(min=0).prod(dim=-1)
+    area_b = (b[:, 2:] - b[:, :2]).clamp(min=0).prod(dim=-1)
+    return inter / (area_a[:, None] + area_b[None, :] - inter).clamp(min=1e-12)
+
+
+def match_anchors(gt_boxes: torch.Tensor, anchors: torch.Tensor,
+                  iou_threshold: float = 0.5) -> tuple[torch.Tensor, torch.Tensor]:
+    """Match one image's hand boxes to anchors.
+
+    gt_boxes: (G, 4) corner boxes (G may be 0); anchors: (N, 4) centre/size boxes.
+    An anchor is positive when its IoU with some box is >= iou_threshold; in addition the
+    anchor with the highest IoU for each box is positive (so no box goes unmatched).
+    Returns positive (N,) bool and matched (N, 4): the box each anchor is assigned to
+    (its highest-IoU box; the forced best anchor is assigned to its own box), zeros
+    where G is 0.
+    """
+    n = anchors.shape[0]
+    if gt_boxes.shape[0] == 0:
+        return (torch.zeros(n, dtype=torch.bool, device=anchors.device),
+                torch.zeros(n, 4, dtype=anchors.dtype, device=anchors.device))
+    iou = box_iou(gt_boxes.to(anchors.dtype), cxcywh_to_xyxy(anchors))  # (G, N)
+    best_iou, best_gt = iou.max(dim=0)  # per anchor
+    best_anchor = iou.argmax(dim=1)  # per box
+    for g in range(gt_boxes.shape[0]):
+        best_gt[best_anchor[g]] = g
+        best_iou[best_anchor[g]] = 2.0
+    positive = best_iou >= iou_threshold
+    return positive, gt_boxes.to(anchors.dtype)[best_gt]
+
+
+def match_batch(gt_boxes: list[torch.Tensor], anchors: torch.Tensor,
+                encode: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
+                iou_threshold: float = 0.5) -> tuple[torch.Tensor, torch.Tensor]:
+    """Targets of a batch: positive (B, N) bool and target deltas (B, N, 4) float.
+
+    gt_boxes: B tensors of shape (G_b, 4) corner boxes; encode: boxes (N, 4), anchors
+    (N, 4) -> deltas (N, 4), i.e. models.detector.encode_boxes. Deltas of negative
+    anchors are zero.
+    """
+    positives, deltas = [], []
+    for boxes in gt_boxes:
+        positive, matched = match_anchors(boxes.to(anchors.device), anchors, iou_threshold)
+        target = encode(matched, anchors) if boxes.shape[0] else torch.zeros_like(matched)
+        positives.append(positive)
+        deltas.append(torch.where(positive[:, None], target, torch.zeros_like(target)))
+    return torch.stack(positives), torch.stack(deltas)

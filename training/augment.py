@@ -1,0 +1,274 @@
+"""Building network inputs from Samples, with random augmentation.
+
+Landmark network: each hand box is framed with runtime.framing.region_from_box(box,
+CROP_SCALE), jittered (scale, rotation, shift), warped to a 256x256 crop with the same
+2x3 matrix that moves the keypoints, optionally flipped (handedness swapped), then
+colour-jittered and blurred.
+
+Detector: the frame is letterboxed to 256x256 as the runtime does it (aspect kept,
+centred, padded with 0; runtime/letterbox.py) or, for augmentation, a random square
+window of the frame is mapped onto the input instead (zoom in / out), optionally
+flipped and colour-jittered.
+Boxes come out normalised: n = (u + 0.5) / 256 for an input-pixel coordinate u in the
+pixel-centre convention, so 0 and 1 are the outer edges of the 256x256 input.
+
+All randomness comes from the ``numpy.random.Generator`` passed in; ``None`` means no
+augmentation (the view the runtime produces). Images stay H x W x 3 uint8 BGR until
+the last step, which returns RGB.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from models.config import INPUT_SIZE
+from runtime.framing import (CROP_SCALE, CropRegion, apply_affine, frame_to_crop_matrix,
+                             invert_affine, region_from_box)
+from runtime.letterbox import Letterbox, Letterboxer
+from training.sample import HandAnnotation, Sample
+
+CROP_SIZE = INPUT_SIZE
+"""Side of the landmark network's input crop, pixels (256)."""
+DETECTOR_SIZE = INPUT_SIZE
+"""Side of the detector's letterboxed input, pixels (256)."""
+SWAPPED_HANDEDNESS = {"left": "right", "right": "left", "unknown": "unknown"}
+
+
+@dataclass(frozen=True)
+class CropAugment:
+    """Random changes of a landmark crop (see TrainConfig for the meaning of each)."""
+
+    scale: float = 0.25
+    rotation: float = 30.0
+    shift: float = 0.1
+    flip: float = 0.5
+    color: float = 0.3
+    blur: float = 0.2
+
+
+@dataclass(frozen=True)
+class FrameAugment:
+    """Random changes of a detector input (see TrainConfig for the meaning of each)."""
+
+    crop_min: float = 0.3
+    crop_max: float = 1.2
+    plain_prob: float = 0.25
+    min_visible: float = 0.4
+    flip: float = 0.5
+    color: float = 0.3
+    blur: float = 0.2
+
+
+@dataclass
+class LandmarkExample:
+    """A landmark-network input and its labels.
+
+    image: (256, 256, 3) uint8 RGB crop. keypoints: (21, 2) float32 crop pixels.
+    visible: (21,) bool. handedness: of the hand as it appears in the crop.
+    matrix: (2, 3) float64 frame -> crop affine matrix that made the crop.
+    """
+
+    image: np.ndarray
+    keypoints: np.ndarray
+    visible: np.ndarray
+    handedness: str
+    matrix: np.ndarray
+
+
+@dataclass
+class DetectorExample:
+    """A detector input and its labels.
+
+    image: (256, 256, 3) uint8 RGB letterboxed frame. boxes: (K, 4) float32 x1, y1, x2,
+    y2 normalised to [0, 1] of the input (K may be 0).
+    """
+
+    image: np.ndarray
+    boxes: np.ndarray
+
+
+def compose_affine(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """2x3 matrix applying ``inner`` first, then ``outer``."""
+    full = np.vstack([outer, [0.0, 0.0, 1.0]]) @ np.vstack([inner, [0.0, 0.0, 1.0]])
+    return full[:2]
+
+
+def horizontal_flip_matrix(size: int) -> np.ndarray:
+    """2x3 matrix mirroring a size x size image left-right (pixel-centre convention)."""
+    return np.array([[-1.0, 0.0, size - 1.0], [0.0, 1.0, 0.0]])
+
+
+def warp_antialiased(image: np.ndarray, matrix: np.ndarray, size: int) -> np.ndarray:
+    """cv2.warpAffine of ``image`` (H x W x C uint8) to size x size, pad 0, bilinear.
+
+    When the warp shrinks by more than 2x, the needed part of the image is first
+    downscaled with INTER_AREA so that the result does not alias; the geometry is the
+    same as a plain warpAffine with ``matrix``.
+    """
+    scale = float(np.sqrt(abs(np.linalg.det(matrix[:, :2]))))
+    if scale < 0.5:
+        corners = np.array([[-0.5, -0.5], [size - 0.5, -0.5], [-0.5, size - 0.5],
+                            [size - 0.5, size - 0.5]])
+        src = apply_affine(invert_affine(matrix), corners)
+        h, w = image.shape[:2]
+        x0, y0 = (max(int(np.floor(v)) - 1, 0) for v in src.min(axis=0))
+        x1 = min(int(np.ceil(src[:, 0].max())) + 2, w)
+        y1 = min(int(np.ceil(src[:, 1].max())) + 2, h)
+        if x1 - x0 >= 2 and y1 - y0 >= 2:
+            roi = image[y0:y1, x0:x1]
+            small_w = max(int(round((x1 - x0) * scale)), 1)
+            small_h = max(int(round((y1 - y0) * scale)), 1)
+            rx, ry = small_w / (x1 - x0), small_h / (y1 - y0)
+            # frame -> roi -> downscaled roi, in the pixel-centre convention.
+            to_small = np.array([[rx, 0.0, (0.5 - x0) * rx - 0.5],
+                                 [0.0, ry, (0.5 - y0) * ry - 0.5]])
+            image = cv2.resize(roi, (small_w, small_h), interpolation=cv2.INTER_AREA)
+            matrix = compose_affine(matrix, invert_affine(to_small))
+    return cv2.warpAffine(image, matrix, (size, size), flags=cv2.INTER_LINEAR,
+                          borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+
+
+def color_jitter(image: np.ndarray, rng: np.random.Generator, strength: float) -> np.ndarray:
+    """Random brightness, contrast and saturation, each by a factor in 1 +- strength.
+
+    image: H x W x 3 uint8 (any channel order). Returns the same shape and dtype.
+    """
+    if strength <= 0:
+        return image
+    out = image.astype(np.float32)
+    out *= 1.0 + rng.uniform(-strength, strength)
+    out = (out - out.mean()) * (1.0 + rng.uniform(-strength, strength)) + out.mean()
+    gray = out.mean(axis=2, keepdims=True)
+    out = gray + (out - gray) * (1.0 + rng.uniform(-strength, strength))
+    return np.clip(out, 0, 255).astype(np.uint8)
+
+
+def random_blur(image: np.ndarray, rng: np.random.Generator, prob: float) -> np.ndarray:
+    """With probability ``prob``, a Gaussian blur of sigma in [0.3, 1.5] pixels."""
+    if rng.random() >= prob:
+        return image
+    return cv2.GaussianBlur(image, (0, 0), sigmaX=float(rng.uniform(0.3, 1.5)))
+
+
+def jittered_region(box: np.ndarray, rng: np.random.Generator | None,
+                    aug: CropAugment) -> CropRegion:
+    """The crop region of a hand box (region_from_box with CROP_SCALE), randomly jittered."""
+    region = region_from_box(box, CROP_SCALE)
+    if rng is None:
+        return region
+    side = region.side * float(np.exp(rng.uniform(-np.log1p(aug.scale), np.log1p(aug.scale))))
+    dx, dy = rng.uniform(-aug.shift, aug.shift, size=2) * region.side
+    angle = float(rng.uniform(-aug.rotation, aug.rotation))
+    return CropRegion(region.cx + float(dx), region.cy + float(dy), side, angle)
+
+
+def landmark_example(image: np.ndarray, hand: HandAnnotation, rng: np.random.Generator | None,
+                     aug: CropAugment = CropAugment()) -> LandmarkExample:
+    """Crop one hand out of ``image`` (H x W x 3 uint8 BGR) for the landmark network.
+
+    With rng None the crop is the runtime's (region_from_box, no jitter, no flip).
+    """
+    matrix = frame_to_crop_matrix(jittered_region(hand.box, rng, aug), CROP_SIZE)
+    handedness = hand.handedness
+    if rng is not None and rng.random() < aug.flip:
+        matrix = compose_affine(horizontal_flip_matrix(CROP_SIZE), matrix)
+        handedness = SWAPPED_HANDEDNESS[handedness]
+    # Plain bilinear warp, as runtime/landmarks.py crop_hand does it.
+    crop = cv2.warpAffine(image, matrix, (CROP_SIZE, CROP_SIZE), flags=cv2.INTER_LINEAR,
+                          borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    if rng is not None:
+        crop = random_blur(color_jitter(crop, rng, aug.color), rng, aug.blur)
+    keypoints = apply_affine(matrix, hand.keypoints).astype(np.float32)
+    return LandmarkExample(np.ascontiguousarray(crop[..., ::-1]), keypoints,
+                           hand.visible.copy(), handedness, matrix)
+
+
+def letterbox_matrix(box: Letterbox) -> np.ndarray:
+    """2x3 frame -> input matrix of the runtime's plain letterbox (runtime/letterbox.py)."""
+    sx, sy = box.scale_x, box.scale_y
+    return np.array([[sx, 0.0, 0.5 * sx - 0.5 + box.pad_x],
+                     [0.0, sy, 0.5 * sy - 0.5 + box.pad_y]])
+
+
+def window_matrix(window: tuple[float, float, float], size: int) -> np.ndarray:
+    """2x3 matrix (pixel-centre convention) mapping a square window onto size x size.
+
+    window: centre x, centre y and side in pixel-edge coordinates (pixel j spans
+    [j, j + 1], i.e. edge = centre-convention coordinate + 0.5).
+    """
+    cx, cy, side = window
+    s = size / side
+    # edge coordinates e = x + 0.5: e_out = s * (e_in - window corner).
+    return np.array([[s, 0.0, s * (0.5 - (cx - side / 2)) - 0.5],
+                     [0.0, s, s * (0.5 - (cy - side / 2)) - 0.5]])
+
+
+def random_window(width: int, height: int, hands: list[HandAnnotation],
+                  rng: np.random.Generator, aug: FrameAugment) -> tuple[float, float, float]:
+    """A random square window (edge coordinates, see window_matrix): side a random
+    fraction of the larger frame side; when the frame has hands, one of them has its
+    centre inside."""
+    side = max(width, height) * float(np.exp(rng.uniform(np.log(aug.crop_min), np.log(aug.crop_max))))
+    centre = []
+    for extent, axis in ((width, 0), (height, 1)):
+        low, high = sorted((side / 2.0, extent - side / 2.0))
+        if hands:
+            hand = hands[int(rng.integers(len(hands)))]
+            hand_centre = (hand.box[axis] + hand.box[axis + 2]) / 2.0 + 0.5
+            low, high = max(low, hand_centre - side / 2.0), min(high, hand_centre + side / 2.0)
+            if low > high:
+                low = high = hand_centre
+        centre.append(float(rng.uniform(low, high)))
+    return centre[0], centre[1], side
+
+
+def transform_boxes(boxes: np.ndarray, matrix: np.ndarray, size: int,
+                    min_visible: float) -> np.ndarray:
+    """Boxes (K, 4) frame pixels -> normalised boxes (M, 4) of the size x size input.
+
+    matrix: axis-aligned 2x3 frame -> input matrix (scale may be negative for a flip).
+    Boxes are clipped to the input; those keeping less than ``min_visible`` of their
+    area or narrower than one input pixel are dropped. Returns float32.
+    """
+    if len(boxes) == 0:
+        return np.zeros((0, 4), np.float32)
+    corners = apply_affine(matrix, boxes.reshape(-1, 2)).reshape(-1, 4) + 0.5
+    x1 = np.minimum(corners[:, 0], corners[:, 2])
+    x2 = np.maximum(corners[:, 0], corners[:, 2])
+    y1 = np.minimum(corners[:, 1], corners[:, 3])
+    y2 = np.maximum(corners[:, 1], corners[:, 3])
+    area = (x2 - x1) * (y2 - y1)
+    cx1, cy1 = np.clip(x1, 0, size), np.clip(y1, 0, size)
+    cx2, cy2 = np.clip(x2, 0, size), np.clip(y2, 0, size)
+    kept_area = (cx2 - cx1) * (cy2 - cy1)
+    keep = (kept_area >= min_visible * np.maximum(area, 1e-9)) & (cx2 - cx1 >= 1) & (cy2 - cy1 >= 1)
+    return (np.stack([cx1, cy1, cx2, cy2], axis=1)[keep] / size).astype(np.float32)
+
+
+def detector_example(sample: Sample, rng: np.random.Generator | None,
+                     aug: FrameAugment = FrameAugment()) -> DetectorExample:
+    """Letterbox a frame (H x W x 3 uint8 BGR) for the detector, with its hand boxes.
+
+    With rng None (and with probability aug.plain_prob when augmenting) the frame is
+    letterboxed exactly as the runtime does it (runtime.letterbox.Letterboxer);
+    otherwise a random window of it is.
+    """
+    height, width = sample.image.shape[:2]
+    if rng is None or rng.random() < aug.plain_prob:
+        canvas, box = Letterboxer(DETECTOR_SIZE, DETECTOR_SIZE, pad_value=0)(sample.image)
+        image, matrix = canvas.copy(), letterbox_matrix(box)
+    else:
+        matrix = window_matrix(random_window(width, height, sample.hands, rng, aug), DETECTOR_SIZE)
+        image = warp_antialiased(sample.image, matrix, DETECTOR_SIZE)
+    if rng is not None and rng.random() < aug.flip:
+        image = image[:, ::-1]
+        matrix = compose_affine(horizontal_flip_matrix(DETECTOR_SIZE), matrix)
+    if rng is not None:
+        image = random_blur(color_jitter(image, rng, aug.color), rng, aug.blur)
+    boxes = np.array([hand.box for hand in sample.hands], np.float64).reshape(-1, 4)
+    min_visible = aug.min_visible if rng is not None else 0.0
+    return DetectorExample(np.ascontiguousarray(image[..., ::-1]),
+                           transform_boxes(boxes, matrix, DETECTOR_SIZE, min_visible))

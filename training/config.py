@@ -1,0 +1,203 @@
+"""Every setting of a training run, in one dataclass, and its command-line parser.
+
+Defaults are the paper's recipe for the landmark network (Adam, learning rate 1e-2,
+batch 64, 50 epochs, exponential decay after the first 3 epochs). Each field carries
+its explanation in ``help``; ``python -m training.train landmarks --help`` prints them.
+Fields map one-to-one onto ``--kebab-case`` options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import MISSING, asdict, dataclass, field, fields
+
+TASKS = ("landmarks", "detector")
+
+
+class ConfigError(ValueError):
+    """A setting is invalid; the message says which and what to do."""
+
+
+def setting(default, help: str):
+    """A dataclass field with a default and an explanation (shown by --help)."""
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda: type(default)(default), metadata={"help": help})
+    return field(default=default, metadata={"help": help})
+
+
+@dataclass
+class TrainConfig:
+    """A training run of the landmark network or the hand detector."""
+
+    # --- what to train, on what, where to write -------------------------------------
+    task: str = setting("landmarks", "which network: 'landmarks' (heatmap net) or 'detector' (SSD)")
+    data: list = setting([], "training dataset spec (training.datasets.open_dataset); repeat "
+                             "--data to mix several sources")
+    val_data: list = setting([], "validation dataset spec(s); when none are given the last "
+                                 "--val-size items of the training data are held out")
+    out: str = setting("runs/default", "run folder: checkpoint.pt, log.csv, curves.png, weights")
+    resume: bool = setting(False, "continue the run in --out from its checkpoint.pt exactly "
+                                  "where it stopped (same settings required)")
+    arch: dict = setting({}, "JSON object of keyword arguments for the model constructor "
+                             "(models.landmark_net.LandmarkNet / models.detector.HandDetector)")
+
+    # --- optimisation (paper defaults) ----------------------------------------------
+    epochs: int = setting(50, "number of passes over the training data")
+    batch_size: int = setting(64, "images per optimiser step, summed over all processes")
+    lr: float = setting(1e-2, "initial Adam learning rate")
+    lr_decay_after: float = setting(3.0, "epochs trained at the initial learning rate before "
+                                         "the exponential decay starts")
+    lr_decay: float = setting(0.9, "learning-rate factor per epoch after --lr-decay-after "
+                                   "(applied smoothly, every step)")
+    weight_decay: float = setting(0.0, "Adam L2 weight decay")
+    grad_clip: float = setting(0.0, "clip the gradient norm to this value (0: no clipping)")
+    epoch_size: int = setting(0, "training items per epoch (0: the whole training source); "
+                                 "use it with on-the-fly synthetic sources")
+    val_size: int = setting(256, "validation items evaluated after every epoch")
+    max_steps: int = setting(0, "stop after this many optimiser steps in total (0: no limit); "
+                                "a checkpoint is written when it stops")
+    seed: int = setting(0, "seed of shuffling, augmentation and weight initialisation")
+
+    # --- landmark network -----------------------------------------------------------
+    heatmap_sigma: float = setting(2.0, "Gaussian sigma of the heatmap targets, heatmap pixels")
+    invisible_weight: float = setting(0.0, "loss weight of keypoints marked not visible "
+                                           "(1 for visible ones)")
+    pck_threshold: float = setting(0.2, "validation PCK threshold, fraction of max(w, h) of "
+                                        "the ground-truth hand box")
+
+    # --- landmark augmentation (crop around the hand box) ---------------------------
+    aug_scale: float = setting(0.25, "crop side multiplied by a factor in [1/(1+s), 1+s] "
+                                     "(log-uniform)")
+    aug_rotation: float = setting(30.0, "crop rotated by an angle uniform in +-this, degrees")
+    aug_shift: float = setting(0.1, "crop centre moved by up to this fraction of its side")
+    aug_flip: float = setting(0.5, "probability of a horizontal flip (handedness swapped)")
+    aug_color: float = setting(0.3, "strength of brightness / contrast / saturation jitter "
+                                    "(0: none)")
+    aug_blur: float = setting(0.2, "probability of a Gaussian blur, sigma up to 1.5 px")
+
+    # --- detector -------------------------------------------------------------------
+    det_crop_min: float = setting(0.3, "detector crops: smallest square window side as a "
+                                       "fraction of the frame's larger side")
+    det_crop_max: float = setting(1.2, "detector crops: largest window side (above 1 zooms "
+                                       "out, padding with 0)")
+    det_plain_prob: float = setting(0.25, "probability of the plain letterboxed frame instead "
+                                          "of a random window")
+    det_min_visible: float = setting(0.4, "a box cut by the crop is kept when at least this "
+                                          "fraction of its area remains")
+    iou_positive: float = setting(0.5, "anchors with IoU >= this to a hand box are positives "
+                                       "(the best anchor of every box is positive too)")
+    cls_loss: str = setting("hnm", "detector classification loss: 'hnm' (cross-entropy with "
+                                   "hard-negative mining) or 'focal'")
+    neg_pos_ratio: float = setting(3.0, "hard-negative mining: negatives kept per positive")
+    focal_gamma: float = setting(2.0, "focal loss: focusing exponent")
+    focal_alpha: float = setting(0.25, "focal loss: weight of the positive class")
+    box_weight: float = setting(1.0, "weight of the smooth-L1 box loss against the "
+                                     "classification loss")
+
+    # --- system ---------------------------------------------------------------------
+    device: str = setting("auto", "'auto' (cuda when available, else cpu), 'cpu' or 'cuda'")
+    threads: int = setting(0, "torch intra-op threads per process (0: cores / processes)")
+    workers: int = setting(-1, "DataLoader worker processes per process (-1: automatic, "
+                               "0: load in the main process)")
+    channels_last: bool = setting(True, "NHWC memory format for the network (faster convs "
+                                        "on CPU and tensor cores)")
+    amp: bool = setting(True, "bfloat16 autocast on CUDA (ignored on CPU)")
+    checkpoint_every: int = setting(200, "also write checkpoint.pt every this many steps "
+                                         "(0: only at epoch ends)")
+    log_every: int = setting(10, "steps between rows of log.csv and progress-bar updates")
+    progress: bool = setting(True, "show tqdm progress bars")
+
+    def validate(self) -> None:
+        """Raise ConfigError naming the first setting that cannot work."""
+        if self.task not in TASKS:
+            raise ConfigError(f"unknown task {self.task!r}: use one of {', '.join(TASKS)}")
+        if not self.data:
+            raise ConfigError("no training data: pass at least one --data SPEC")
+        positive = ("epochs", "batch_size", "lr", "lr_decay", "heatmap_sigma", "pck_threshold",
+                    "det_crop_min", "det_crop_max", "neg_pos_ratio")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
+        non_negative = ("lr_decay_after", "weight_decay", "grad_clip", "epoch_size", "val_size",
+                        "max_steps", "invisible_weight", "aug_scale", "aug_rotation", "aug_shift",
+                        "aug_color", "threads", "checkpoint_every", "box_weight", "focal_gamma")
+        for name in non_negative:
+            if getattr(self, name) < 0:
+                raise ConfigError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(self, name)}")
+        for name in ("aug_flip", "aug_blur", "det_plain_prob", "det_min_visible", "iou_positive",
+                     "focal_alpha"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ConfigError(f"--{name.replace('_', '-')} must be in [0, 1], got {getattr(self, name)}")
+        if self.det_crop_min > self.det_crop_max:
+            raise ConfigError("--det-crop-min must not exceed --det-crop-max")
+        if self.cls_loss not in ("hnm", "focal"):
+            raise ConfigError(f"--cls-loss must be 'hnm' or 'focal', got {self.cls_loss!r}")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ConfigError(f"--device must be auto, cpu or cuda, got {self.device!r}")
+        if self.workers < -1:
+            raise ConfigError(f"--workers must be -1 (automatic) or >= 0, got {self.workers}")
+        if self.log_every < 1:
+            raise ConfigError(f"--log-every must be >= 1, got {self.log_every}")
+
+    def to_dict(self) -> dict:
+        """Plain JSON-serialisable copy of every setting."""
+        return asdict(self)
+
+
+RESUME_MAY_CHANGE = ("resume", "epochs", "max_steps", "progress", "workers", "threads",
+                     "device", "log_every", "checkpoint_every")
+"""Settings a resumed run may change; all others must equal the checkpoint's."""
+
+
+def _json_object(text: str) -> dict:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise argparse.ArgumentTypeError(f"not valid JSON ({err.msg}): {text!r}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object like '{{\"width\": 16}}', got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """argparse parser with one option per TrainConfig field (task is positional)."""
+    parser = argparse.ArgumentParser(
+        prog="python -m training.train",
+        description="Train the FastHand landmark network or hand detector. Runs on CPU, one "
+                    "GPU, or many GPUs/machines under torchrun.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument("task", choices=TASKS, help="which network to train")
+    for f in fields(TrainConfig):
+        if f.name == "task":
+            continue
+        option = "--" + f.name.replace("_", "-")
+        default = f.default if f.default is not MISSING else f.default_factory()
+        helptext = f.metadata["help"]
+        if f.type == "bool":
+            parser.add_argument(option, action=argparse.BooleanOptionalAction, default=default,
+                                help=helptext)
+        elif f.type == "list":
+            parser.add_argument(option, action="append", default=None, metavar="SPEC", help=helptext)
+        elif f.type == "dict":
+            parser.add_argument(option, type=_json_object, default=default, metavar="JSON",
+                                help=helptext)
+        else:
+            kind = {"int": int, "float": float, "str": str}[f.type]
+            parser.add_argument(option, type=kind, default=default, help=helptext)
+    return parser
+
+
+def parse_config(argv: list[str] | None = None) -> TrainConfig:
+    """Parse command-line arguments into a validated TrainConfig.
+
+    Bad syntax exits with code 2 through argparse; bad values raise ConfigError.
+    """
+    args = vars(build_parser().parse_args(argv))
+    for f in fields(TrainConfig):
+        if f.type == "list" and args[f.name] is None:
+            args[f.name] = []
+    config = TrainConfig(**args)
+    config.validate()
+    return config

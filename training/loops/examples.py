@@ -1,0 +1,123 @@
+"""torch Datasets that turn Samples of any source into network inputs and labels.
+
+A *source* is anything with ``len(source)`` and ``source[i] -> training.sample.Sample``
+(dataset loaders, the synthetic engine, mixes). Items are indexed by *draws*
+(training/loops/sampler.py): draw d reads ``source[d % len(source)]`` and, when
+augmenting, seeds its randomness with (seed, d).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from models.config import HEATMAP_SIZE
+from runtime.framing import crop_to_heatmap, invert_affine
+from training.augment import (CROP_SIZE, CropAugment, FrameAugment, detector_example,
+                              landmark_example)
+from training.sample import Sample
+
+MAX_HANDLESS_SKIP = 32
+"""A landmark item whose sample has no hand moves on to the next sample, this many times at most."""
+
+
+class DataError(ValueError):
+    """A data source cannot be used for training; the message says why."""
+
+
+class SourceSlice:
+    """Items start .. stop - 1 of a source, as a source of their own."""
+
+    def __init__(self, source, start: int, stop: int) -> None:
+        self.source, self.start, self.stop = source, start, stop
+
+    def __len__(self) -> int:
+        return self.stop - self.start
+
+    def __getitem__(self, index: int) -> Sample:
+        if not 0 <= index < len(self):
+            raise IndexError(f"index {index} out of range for {len(self)} items")
+        return self.source[self.start + index]
+
+
+def _draw_rng(seed: int, draw: int, augment: bool) -> np.random.Generator | None:
+    return np.random.default_rng([seed, draw]) if augment else None
+
+
+def _image_tensor(image: np.ndarray) -> torch.Tensor:
+    """(H, W, 3) uint8 RGB -> (3, H, W) uint8 tensor."""
+    return torch.from_numpy(np.ascontiguousarray(image.transpose(2, 0, 1)))
+
+
+class LandmarkExamples(Dataset):
+    """Landmark crops: item -> dict of
+
+    image (3, 256, 256) uint8 RGB; keypoints (21, 2) float32 heatmap pixels; visible
+    (21,) bool; crop_to_frame (2, 3) float64 matrix from crop to source-image pixels;
+    frame_keypoints (21, 2) float32 and box (4,) float32 of the hand in source pixels.
+    """
+
+    def __init__(self, source, seed: int = 0, augment: CropAugment | None = None) -> None:
+        if len(source) == 0:
+            raise DataError("the dataset is empty: it has no samples to train or validate on")
+        self.source, self.seed, self.augment = source, seed, augment
+
+    def __len__(self) -> int:
+        return len(self.source)
+
+    def __getitem__(self, draw: int) -> dict:
+        rng = _draw_rng(self.seed, draw, self.augment is not None)
+        n = len(self.source)
+        for skip in range(MAX_HANDLESS_SKIP):
+            sample = self.source[(draw + skip) % n]
+            if sample.hands:
+                break
+        else:
+            raise DataError(f"{MAX_HANDLESS_SKIP} consecutive samples from index {draw % n} have "
+                            "no labelled hand: the landmark network needs hands (use a crops "
+                            "or annotated source)")
+        hand = sample.hands[int(rng.integers(len(sample.hands))) if rng is not None else 0]
+        example = landmark_example(sample.image, hand, rng, self.augment or CropAugment())
+        return {
+            "image": _image_tensor(example.image),
+            "keypoints": torch.from_numpy(crop_to_heatmap(example.keypoints, CROP_SIZE,
+                                                          HEATMAP_SIZE).astype(np.float32)),
+            "visible": torch.from_numpy(example.visible),
+            "crop_to_frame": torch.from_numpy(invert_affine(example.matrix)),
+            "frame_keypoints": torch.from_numpy(hand.keypoints.copy()),
+            "box": torch.from_numpy(hand.box.copy()),
+        }
+
+
+class DetectorExamples(Dataset):
+    """Letterboxed frames: item -> dict of image (3, 256, 256) uint8 RGB, boxes (K, 4)
+    float32 normalised x1, y1, x2, y2 of the input, frame_boxes (G, 4) float32 all hand
+    boxes in source pixels and frame_size (2,) int64 source width, height."""
+
+    def __init__(self, source, seed: int = 0, augment: FrameAugment | None = None) -> None:
+        if len(source) == 0:
+            raise DataError("the dataset is empty: it has no samples to train or validate on")
+        self.source, self.seed, self.augment = source, seed, augment
+
+    def __len__(self) -> int:
+        return len(self.source)
+
+    def __getitem__(self, draw: int) -> dict:
+        rng = _draw_rng(self.seed, draw, self.augment is not None)
+        sample = self.source[draw % len(self.source)]
+        example = detector_example(sample, rng, self.augment or FrameAugment())
+        frame_boxes = np.array([hand.box for hand in sample.hands], np.float32).reshape(-1, 4)
+        height, width = sample.image.shape[:2]
+        return {"image": _image_tensor(example.image), "boxes": torch.from_numpy(example.boxes),
+                "frame_boxes": torch.from_numpy(frame_boxes),
+                "frame_size": torch.tensor([width, height])}
+
+
+def collate_detector(items: list[dict]) -> dict:
+    """Stack images to (B, 3, 256, 256) uint8 and frame sizes to (B, 2); boxes and
+    frame_boxes stay lists of B (K_b, 4) tensors."""
+    return {"image": torch.stack([item["image"] for item in items]),
+            "frame_size": torch.stack([item["frame_size"] for item in items]),
+            "boxes": [item["boxes"] for item in items],
+            "frame_boxes": [item["frame_boxes"] for item in items]}

@@ -1,0 +1,208 @@
+"""The two training tasks: what the network is, how a batch becomes a loss, how a
+validation pass becomes a metric.
+
+Both tasks take batches of uint8 RGB images (B, 3, 256, 256), normalise them as
+models/config.py says ((pixel - mean) / std) and feed the network in channels_last
+when asked. ``train_module`` is what the optimiser steps through (and what DDP wraps);
+``model`` is the plain network that checkpoints and shipped weights hold.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from contextlib import nullcontext
+
+import numpy as np
+import torch
+from torch import nn
+from torch.utils.data import Dataset
+from tqdm import tqdm
+
+from models.config import HEATMAP_SIZE, INPUT_SIZE, PIXEL_MEAN, PIXEL_STD
+from models.detector import decode_boxes, encode_boxes
+from models.registry import build_model
+from runtime.detector import decode_detections
+from runtime.framing import apply_affine, heatmap_to_crop
+from runtime.heatmaps import decode_heatmaps
+from runtime.letterbox import fit_letterbox
+from training import metrics
+from training.anchors_match import match_batch
+from training.augment import CropAugment, FrameAugment
+from training.config import TrainConfig
+from training.loops.examples import DetectorExamples, LandmarkExamples, collate_detector
+from training.losses import (box_regression_loss, focal_loss, hard_negative_mining_loss,
+                             heatmap_mse)
+from training.targets import gaussian_heatmaps, keypoint_weights
+
+VAL_SCORE_THRESHOLD = 0.01
+"""Detections scoring below this are not ranked for AP@0.5."""
+VAL_NMS_IOU = 0.45
+VAL_MAX_DETECTIONS = 100
+
+
+def to_input(images: torch.Tensor, device: torch.device, channels_last: bool) -> torch.Tensor:
+    """(B, 3, H, W) uint8 RGB -> normalised float32 network input on ``device``."""
+    x = images.to(device, non_blocking=True).float()
+    mean = torch.tensor(PIXEL_MEAN, device=device).view(1, 3, 1, 1)
+    std = torch.tensor(PIXEL_STD, device=device).view(1, 3, 1, 1)
+    x = (x - mean) / std
+    return x.contiguous(memory_format=torch.channels_last) if channels_last else x
+
+
+def autocast(device: torch.device, enabled: bool):
+    """bfloat16 autocast on CUDA when enabled; a no-op context elsewhere."""
+    if enabled and device.type == "cuda":
+        return torch.autocast("cuda", dtype=torch.bfloat16)
+    return nullcontext()
+
+
+def progress(loader, config: TrainConfig):
+    """The validation loader wrapped in a transient tqdm bar (when progress bars are on)."""
+    return tqdm(loader, desc="validate", leave=False, disable=not config.progress, file=sys.stderr,
+                dynamic_ncols=True)
+
+
+class RawDetector(nn.Module):
+    """Wraps a HandDetector so that forward() returns forward_raw() (deltas, logits):
+    DDP synchronises gradients only through forward()."""
+
+    def __init__(self, detector: nn.Module) -> None:
+        super().__init__()
+        self.detector = detector
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.detector.forward_raw(x)
+
+
+class LandmarkTask:
+    """Heatmap regression of the 21 landmarks; validation metric PCK@pck_threshold of the
+    ground-truth box size, measured in source-image pixels with the runtime's decoder."""
+
+    name = "landmarks"
+    metric_name = "PCK@0.2"
+
+    def __init__(self, config: TrainConfig, device: torch.device) -> None:
+        self.config, self.device = config, device
+        self.metric_name = f"PCK@{config.pck_threshold:g}"
+        self.model = build_model("landmarks", **config.arch)
+        self.train_module = self.model
+        self.collate = None
+
+    def train_dataset(self, source) -> Dataset:
+        c = self.config
+        augment = CropAugment(c.aug_scale, c.aug_rotation, c.aug_shift, c.aug_flip, c.aug_color,
+                              c.aug_blur)
+        return LandmarkExamples(source, c.seed, augment)
+
+    def val_dataset(self, source) -> Dataset:
+        return LandmarkExamples(source, self.config.seed, None)
+
+    def _predict_and_loss(self, module: nn.Module, batch: dict):
+        x = to_input(batch["image"], self.device, self.config.channels_last)
+        with autocast(self.device, self.config.amp):
+            pred = module(x)
+        keypoints = batch["keypoints"].to(self.device)
+        visible = batch["visible"].to(self.device)
+        target = gaussian_heatmaps(keypoints, pred.shape[-1], self.config.heatmap_sigma)
+        weights = keypoint_weights(visible, self.config.invisible_weight)
+        return pred, heatmap_mse(pred, target, weights)
+
+    def loss(self, batch: dict) -> torch.Tensor:
+        """Scalar training loss of one batch (through train_module)."""
+        return self._predict_and_loss(self.train_module, batch)[1]
+
+    @torch.no_grad()
+    def validate(self, loader) -> dict:
+        """{"val_loss", "val_metric", "epe_px", "auc"} over the validation loader (eval mode)."""
+        self.model.eval()
+        losses, preds, gts, visible, boxes = [], [], [], [], []
+        for batch in progress(loader, self.config):
+            pred, loss = self._predict_and_loss(self.model, batch)
+            losses.append(float(loss) * len(pred))
+            heatmaps = pred.float().cpu().numpy()
+            for i in range(len(heatmaps)):
+                peaks = decode_heatmaps(heatmaps[i])[:, :2]
+                crop_points = heatmap_to_crop(peaks, INPUT_SIZE, HEATMAP_SIZE)
+                preds.append(apply_affine(batch["crop_to_frame"][i].numpy(), crop_points))
+            gts.append(batch["frame_keypoints"].numpy())
+            visible.append(batch["visible"].numpy())
+            boxes.append(batch["box"].numpy())
+        self.model.train()
+        pred_xy, gt_xy = np.stack(preds), np.concatenate(gts)
+        vis, box = np.concatenate(visible), np.concatenate(boxes)
+        return {"val_loss": sum(losses) / len(pred_xy),
+                "val_metric": metrics.box_pck(pred_xy, gt_xy, vis, box, self.config.pck_threshold),
+                "epe_px": metrics.epe_px(pred_xy, gt_xy, vis),
+                "auc": metrics.pck_auc(pred_xy, gt_xy, vis)}
+
+
+class DetectorTask:
+    """SSD training of the hand detector; validation metric AP@0.5 in frame pixels after
+    the runtime's own post-processing (runtime.detector.decode_detections: NMS)."""
+
+    name = "detector"
+    metric_name = "AP@0.5"
+
+    def __init__(self, config: TrainConfig, device: torch.device) -> None:
+        self.config, self.device = config, device
+        self.model = build_model("detector", **config.arch)
+        self.train_module = RawDetector(self.model)
+        self.collate = collate_detector
+
+    def train_dataset(self, source) -> Dataset:
+        c = self.config
+        augment = FrameAugment(c.det_crop_min, c.det_crop_max, c.det_plain_prob, c.det_min_visible,
+                               c.aug_flip, c.aug_color, c.aug_blur)
+        return DetectorExamples(source, c.seed, augment)
+
+    def val_dataset(self, source) -> Dataset:
+        return DetectorExamples(source, self.config.seed, None)
+
+    def _outputs_and_loss(self, module: nn.Module, batch: dict):
+        c = self.config
+        x = to_input(batch["image"], self.device, c.channels_last)
+        with autocast(self.device, c.amp):
+            deltas, logits = module(x)
+        anchors = self.model.anchors
+        positive, target_deltas = match_batch(batch["boxes"], anchors, encode_boxes, c.iou_positive)
+        if c.cls_loss == "focal":
+            cls = focal_loss(logits, positive, c.focal_gamma, c.focal_alpha)
+        else:
+            cls = hard_negative_mining_loss(logits, positive, c.neg_pos_ratio)
+        box = box_regression_loss(deltas, target_deltas, positive)
+        return deltas, logits, cls + c.box_weight * box
+
+    def loss(self, batch: dict) -> torch.Tensor:
+        """Scalar training loss of one batch (classification + box_weight * box)."""
+        return self._outputs_and_loss(self.train_module, batch)[2]
+
+    @torch.no_grad()
+    def validate(self, loader) -> dict:
+        """{"val_loss", "val_metric" (AP@0.5), "recall@0.5"} over the validation loader."""
+        self.model.eval()
+        raw = RawDetector(self.model)
+        losses, detections, truths, count = [], [], [], 0
+        for batch in progress(loader, self.config):
+            deltas, logits, loss = self._outputs_and_loss(raw, batch)
+            losses.append(float(loss) * len(deltas))
+            count += len(deltas)
+            boxes = decode_boxes(deltas.float(), self.model.anchors).cpu().numpy()
+            scores = torch.sigmoid(logits.float()).cpu().numpy()
+            for i in range(len(boxes)):
+                width, height = (int(v) for v in batch["frame_size"][i])
+                letterbox = fit_letterbox(width, height, INPUT_SIZE, INPUT_SIZE)
+                found = decode_detections(boxes[i], scores[i], letterbox, VAL_SCORE_THRESHOLD,
+                                          VAL_NMS_IOU, VAL_MAX_DETECTIONS)
+                detections.append(np.array([[*d.box, d.score] for d in found]).reshape(-1, 5))
+                truths.append(batch["frame_boxes"][i].numpy())
+        self.model.train()
+        ap = metrics.average_precision(detections, truths, 0.5)
+        return {"val_loss": sum(losses) / count,
+                "val_metric": ap if math.isfinite(ap) else float("nan"),
+                "recall@0.5": metrics.recall_at(detections, truths, 0.5)}
+
+
+def make_task(config: TrainConfig, device: torch.device):
+    """The LandmarkTask or DetectorTask of config.task (builds a fresh network)."""
+    return {"landmarks": LandmarkTask, "detector": DetectorTask}[config.task](config, device)

@@ -1,0 +1,346 @@
+"""Train the landmark network or the hand detector.
+
+    python -m training.train landmarks --data synth-crops:1000000 --epoch-size 20000 --out runs/lm
+    python -m training.train detector --data synth-frames:1000000 --epoch-size 8000 --out runs/det
+    torchrun --nproc_per_node 8 -m training.train landmarks --data ... --out runs/lm8
+
+The same command runs on this CPU, one GPU, or many GPUs and machines under torchrun
+(DistributedDataParallel; rank 0 alone logs and writes files). The run folder receives
+``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything ``--resume`` needs) and at the
+end ``<task>.pt``, the compact shipped weights (models.checkpoint.save_weights).
+Every setting is explained in training/config.py and by ``--help``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import torch
+from torch.nn.parallel import DistributedDataParallel
+from torch.utils.data import DataLoader
+from tqdm import tqdm
+
+from models.checkpoint import save_weights
+from training.config import ConfigError, TrainConfig, parse_config
+from training.datasets import AnnotationError
+from training.loops.csv_log import CsvLog
+from training.loops.distributed import (DistEnv, barrier, cleanup, load_on_rank0,
+                                        mean_over_processes, setup_distributed)
+from training.loops.examples import DataError
+from training.loops.sampler import EpochSampler
+from training.loops.sources import split_sources
+from training.loops.state import (CHECKPOINT_NAME, ResumeError, check_same_settings,
+                                  load_checkpoint, restore_rng, rng_state, save_atomic)
+from training.loops.tasks import make_task
+from training.plots import plot_training_curves
+
+MAX_AUTO_WORKERS = 8
+
+
+def auto_workers(config: TrainConfig, env: DistEnv) -> int:
+    """DataLoader workers per process: config.workers, or when -1 one per spare core
+    (cores / processes - 1, at most MAX_AUTO_WORKERS)."""
+    if config.workers >= 0:
+        return config.workers
+    cores = (os.cpu_count() or 1) // env.local_world_size
+    return max(0, min(MAX_AUTO_WORKERS, cores - 1))
+
+
+def configure_threads(config: TrainConfig, env: DistEnv) -> int:
+    """Set torch's intra-op threads (config.threads, or cores / processes); returns it."""
+    threads = config.threads or max(1, (os.cpu_count() or 1) // env.local_world_size)
+    torch.set_num_threads(threads)
+    return threads
+
+
+def lr_factor(config: TrainConfig, steps_per_epoch: int):
+    """Learning-rate multiplier per step: 1 for lr_decay_after epochs, then lr_decay per epoch."""
+    def factor(step: int) -> float:
+        return config.lr_decay ** max(0.0, step / steps_per_epoch - config.lr_decay_after)
+    return factor
+
+
+class StopFlag:
+    """Set by SIGINT / SIGTERM in a single-process run: the loop stops after the current
+    step and writes a checkpoint (a second signal kills at once)."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.raised = False
+        if enabled:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, self._handle)
+
+    def _handle(self, signum, frame) -> None:
+        self.raised = True
+        signal.signal(signum, signal.SIG_DFL)
+
+
+def single_threaded_worker(worker_id: int) -> None:
+    """DataLoader worker set-up: one OpenCV thread per worker (torch already uses one),
+    so workers and the training threads do not oversubscribe the cores."""
+    cv2.setNumThreads(1)
+
+
+def make_loader(dataset, sampler, batch_size: int, workers: int, collate, env: DistEnv,
+                seed: int) -> DataLoader:
+    """DataLoader over ``sampler``; its own generator keeps the global RNG untouched."""
+    return DataLoader(dataset, batch_size=batch_size, sampler=sampler, drop_last=True,
+                      num_workers=workers, collate_fn=collate, persistent_workers=workers > 0,
+                      pin_memory=env.device.type == "cuda", worker_init_fn=single_threaded_worker,
+                      generator=torch.Generator().manual_seed(seed))
+
+
+class Trainer:
+    """One training run: set up from a config, then ``fit()``.
+
+    Attributes other code may read: ``task`` (LandmarkTask / DetectorTask, holding the
+    plain ``model``), ``optimizer``, ``scheduler``, ``sampler``, ``step`` (optimiser
+    steps done), ``epoch`` and ``batch_in_epoch`` (where the run stands), ``metrics``
+    (the last validation results).
+    """
+
+    def __init__(self, config: TrainConfig, env: DistEnv, train_source=None, val_source=None,
+                 command: str = "") -> None:
+        self.config, self.env, self.command = config, env, command
+        self.out = Path(config.out)
+        self.threads = configure_threads(config, env)
+        self.workers = auto_workers(config, env)
+        if config.batch_size % env.world_size:
+            raise ConfigError(f"--batch-size {config.batch_size} must be a multiple of the "
+                              f"{env.world_size} processes")
+        per_process = config.batch_size // env.world_size
+        checkpoint = None
+        if config.resume:
+            checkpoint = load_on_rank0(lambda: load_checkpoint(self.out / CHECKPOINT_NAME), env)
+            check_same_settings(checkpoint["config"], config)
+
+        self.train_source, self.val_source = split_sources(config, train_source, val_source)
+        self.epoch_size = config.epoch_size or len(self.train_source)
+        torch.manual_seed(config.seed)
+        try:
+            self.task = make_task(config, env.device)
+        except TypeError as err:
+            raise ConfigError(f"--arch {json.dumps(config.arch)} does not fit the {config.task} "
+                              f"network: {err}") from None
+        self.sampler = EpochSampler(self.epoch_size, per_process, config.seed, env.rank, env.world_size)
+        if self.sampler.steps_per_epoch == 0:
+            raise ConfigError(f"--batch-size {config.batch_size} is larger than the epoch "
+                              f"({self.epoch_size} items): lower it or raise --epoch-size")
+        self.loader = make_loader(self.task.train_dataset(self.train_source), self.sampler,
+                                  per_process, self.workers, self.task.collate, env, config.seed)
+        self.val_loader = None
+        if self.val_source is not None and env.is_main:
+            self.val_loader = DataLoader(self.task.val_dataset(self.val_source),
+                                         batch_size=min(per_process, 64), shuffle=False,
+                                         num_workers=self.workers, collate_fn=self.task.collate,
+                                         persistent_workers=self.workers > 0,
+                                         worker_init_fn=single_threaded_worker)
+        if env.device.type == "cuda":
+            torch.backends.cudnn.benchmark = True
+        self.model = self.task.model.to(env.device)
+        if config.channels_last:
+            self.model.to(memory_format=torch.channels_last)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.lr,
+                                          weight_decay=config.weight_decay)
+        self.scheduler = torch.optim.lr_scheduler.LambdaLR(
+            self.optimizer, lr_factor(config, self.sampler.steps_per_epoch))
+        self.epoch, self.batch_in_epoch, self.step, self.metrics = 0, 0, 0, {}
+        if checkpoint is not None:
+            self.restore(checkpoint)
+        if env.distributed:
+            self.task.train_module = DistributedDataParallel(
+                self.task.train_module,
+                device_ids=[env.device.index] if env.device.type == "cuda" else None)
+        self.log = None
+        if env.is_main:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self.log = CsvLog(self.out / "log.csv", resume_step=self.step if checkpoint else None,
+                              mid_epoch=self.batch_in_epoch > 0)
+            (self.out / "config.json").write_text(json.dumps(config.to_dict(), indent=2) + "\n")
+        self.saved_at = self.validated_at = None
+        self.start = time.perf_counter()
+
+    def restore(self, checkpoint: dict) -> None:
+        """Load model, optimiser, scheduler, RNG and position from a checkpoint dict."""
+        try:
+            self.model.load_state_dict(checkpoint["model"])
+            self.optimizer.load_state_dict(checkpoint["optimizer"])
+        except (RuntimeError, ValueError) as err:
+            raise ResumeError(f"--resume: {self.out / CHECKPOINT_NAME} does not fit this network "
+                              f"({str(err).splitlines()[0]}); it was written by other code") from None
+        self.scheduler.load_state_dict(checkpoint["scheduler"])
+        restore_rng(checkpoint["rng"])
+        self.epoch, self.batch_in_epoch = checkpoint["epoch"], checkpoint["batch_in_epoch"]
+        self.step, self.metrics = checkpoint["step"], checkpoint.get("metrics", {})
+
+    def describe(self) -> str:
+        """One line saying what this run trains on, with what."""
+        c, env = self.config, self.env
+        n_val = len(self.val_source) if self.val_source is not None else 0
+        resumed = f"; resuming at step {self.step}" if c.resume else ""
+        return (f"[train] {c.task}: {len(self.train_source)} training items ({self.epoch_size} per "
+                f"epoch, {self.sampler.steps_per_epoch} steps of {c.batch_size}), {n_val} "
+                f"validation items; {env.world_size} process(es) on {env.device}, {self.threads} "
+                f"threads, {self.workers} workers{resumed}")
+
+    def save(self) -> None:
+        """Write checkpoint.pt (rank 0, atomically); every process waits for it."""
+        self.saved_at = self.step
+        if self.env.is_main:
+            save_atomic({"model": self.model.state_dict(), "optimizer": self.optimizer.state_dict(),
+                         "scheduler": self.scheduler.state_dict(), "epoch": self.epoch,
+                         "batch_in_epoch": self.batch_in_epoch, "step": self.step,
+                         "rng": rng_state(), "config": self.config.to_dict(),
+                         "metrics": self.metrics}, self.out / CHECKPOINT_NAME)
+        barrier(self.env)
+
+    def validate(self) -> None:
+        """Validation pass on rank 0 (others wait): updates metrics, logs a CSV row."""
+        self.validated_at = self.step
+        if self.env.is_main and self.val_loader is not None:
+            self.metrics = self.task.validate(self.val_loader)
+            self.log.write(step=self.step, epoch=self.step / self.sampler.steps_per_epoch,
+                           lr=self.scheduler.get_last_lr()[0], val_loss=self.metrics["val_loss"],
+                           val_metric=self.metrics["val_metric"],
+                           elapsed_s=time.perf_counter() - self.start)
+            extras = ", ".join(f"{k} {v:.4g}" for k, v in self.metrics.items())
+            tqdm.write(f"[val] step {self.step}: {self.task.metric_name} "
+                       f"{self.metrics['val_metric']:.4f} ({extras})", file=sys.stderr)
+        barrier(self.env)
+
+    def train_step(self, batch) -> torch.Tensor:
+        """One optimiser step on a batch; returns the detached loss."""
+        loss = self.task.loss(batch)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.config.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.config.grad_clip)
+        self.optimizer.step()
+        self.scheduler.step()
+        self.step += 1
+        self.batch_in_epoch += 1
+        return loss.detach()
+
+    def log_training(self, loss_sum: torch.Tensor, steps: int, seconds: float, bar) -> None:
+        """CSV row and progress-bar text for the last ``steps`` steps (mean over processes)."""
+        mean_loss = float(mean_over_processes(loss_sum, self.env)) / steps
+        speed = steps * self.config.batch_size / seconds
+        if not self.env.is_main:
+            return
+        if not math.isfinite(mean_loss):
+            tqdm.write(f"[train] warning: loss is {mean_loss} at step {self.step}; lower --lr",
+                       file=sys.stderr)
+        lr = self.scheduler.get_last_lr()[0]
+        self.log.write(step=self.step, epoch=self.step / self.sampler.steps_per_epoch, lr=lr,
+                       train_loss=mean_loss, images_per_s=speed,
+                       elapsed_s=time.perf_counter() - self.start)
+        bar.set_postfix(loss=f"{mean_loss:.3g}", lr=f"{lr:.2g}", img_s=f"{speed:.1f}")
+
+    def reached_max_steps(self) -> bool:
+        return bool(self.config.max_steps) and self.step >= self.config.max_steps
+
+    def fit(self) -> dict:
+        """Train until config.epochs or config.max_steps (or SIGINT/SIGTERM), validating
+        and checkpointing after every epoch; returns the last validation metrics."""
+        c, env = self.config, self.env
+        if env.is_main:
+            print(self.describe(), file=sys.stderr)
+        stop = StopFlag(enabled=not env.distributed)
+        interrupted = False
+        while self.epoch < c.epochs and not self.reached_max_steps():
+            self.sampler.set_epoch(self.epoch, self.batch_in_epoch)
+            bar = tqdm(total=self.sampler.steps_per_epoch, initial=self.batch_in_epoch,
+                       desc=f"epoch {self.epoch + 1}/{c.epochs}", file=sys.stderr,
+                       disable=not (env.is_main and c.progress), dynamic_ncols=True)
+            loss_sum, since, since_step = torch.zeros((), device=env.device), time.perf_counter(), self.step
+            for batch in self.loader:
+                loss_sum += self.train_step(batch)
+                bar.update(1)
+                if self.step % c.log_every == 0:
+                    self.log_training(loss_sum, self.step - since_step, time.perf_counter() - since, bar)
+                    loss_sum.zero_()
+                    since, since_step = time.perf_counter(), self.step
+                interrupted = stop.raised
+                if interrupted or self.reached_max_steps():
+                    break
+                if c.checkpoint_every and self.step % c.checkpoint_every == 0:
+                    self.save()
+            bar.close()
+            if self.batch_in_epoch < self.sampler.steps_per_epoch:
+                break  # stopped inside the epoch
+            self.validate()
+            self.epoch, self.batch_in_epoch = self.epoch + 1, 0
+            self.save()
+        if self.saved_at != self.step:
+            self.save()
+        if interrupted:
+            if env.is_main:
+                print(f"[train] stopped at step {self.step}; continue with the same command plus "
+                      "--resume", file=sys.stderr)
+            return self.metrics
+        if self.validated_at != self.step:
+            self.validate()
+        self.finish()
+        return self.metrics
+
+    def finish(self) -> None:
+        """Rank 0: curves.png and the shipped weights <task>.pt with their meta."""
+        c = self.config
+        if self.env.is_main:
+            plot_training_curves(self.out / "log.csv", self.out / "curves.png", self.task.metric_name)
+            meta = {"data": list(c.data), "val_data": list(c.val_data), "steps": self.step,
+                    "epochs": self.step / self.sampler.steps_per_epoch, "command": self.command,
+                    "metrics": {"metric": self.task.metric_name, **self.metrics},
+                    "config": c.to_dict(), "checkpoint": str(self.out / CHECKPOINT_NAME)}
+            weights = save_weights(self.out / f"{c.task}.pt", self.model, c.task, meta)
+            print(json.dumps({"task": c.task, "steps": self.step, "weights": str(weights),
+                              self.task.metric_name: self.metrics.get("val_metric")}))
+        barrier(self.env)
+
+
+def train(config: TrainConfig, train_source=None, val_source=None, command: str = "") -> dict:
+    """Run (or resume) the training described by ``config``; returns the final metrics.
+
+    train_source / val_source: optional ready sources (len + getitem -> Sample) that
+    replace config.data / config.val_data. Raises ConfigError, DataError or ResumeError
+    for unusable input.
+    """
+    env = setup_distributed(config.device)
+    try:
+        return Trainer(config, env, train_source, val_source, command).fit()
+    finally:
+        cleanup(env)
+
+
+def error_message(err: Exception) -> str:
+    """The useful line of an error; DataLoader workers wrap theirs in a traceback text."""
+    text = str(err)
+    return text.strip().splitlines()[-1] if "Traceback" in text else text
+
+
+def main(argv: list[str] | None = None) -> int:
+    """CLI entry point; returns the exit status (2 for unusable input)."""
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        config = parse_config(argv)
+        train(config, command="python -m training.train " + " ".join(argv))
+    except (ConfigError, DataError, ResumeError, AnnotationError, FileNotFoundError) as err:
+        print(f"error: {error_message(err)}", file=sys.stderr)
+        return 2
+    except RuntimeError as err:
+        if "--device" not in str(err):
+            raise
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
