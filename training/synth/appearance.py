@@ -199,7 +199,7 @@ def shade(canvas: Canvas, prim_hand: np.ndarray, prim_kind: np.ndarray, prim_pal
 def _smooth_normals(nx: np.ndarray, ny: np.ndarray, cover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Normals (h, w) float32 blurred over covered pixels only (normalised convolution),
     which hides the seams where primitives meet; the kernel grows with the drawn area."""
-    k = int(np.clip(0.02 * max(nx.shape), 3, 7)) | 1
+    k = int(np.clip(0.035 * max(nx.shape), 3, 11)) | 1
     c = cover.astype(np.float32)
     weight = cv2.GaussianBlur(c, (k, k), 0) + 1e-4
     bx = cv2.GaussianBlur(nx * c, (k, k), 0) / weight
