@@ -1,6 +1,6 @@
 """Latency of each exported FastHand ONNX model alone, on onnxruntime's CPU provider.
 
-    python benchmarks/model_speed.py --models exports --threads 2 --runs 200 [--json out.json]
+    python benchmarks/model_speed.py --models exports --threads 2 --runs 200 [--int8] [--json out.json]
 
 For each file: one session (intra-op threads ``--threads``, inter-op 1, full graph
 optimisation), ``--warmup`` untimed runs, then ``--runs`` timed runs of session.run on
@@ -33,15 +33,22 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--threads", type=int, default=2, help="onnxruntime intra-op threads (default: 2)")
     parser.add_argument("--runs", type=int, default=200, help="timed runs per model (default: 200)")
     parser.add_argument("--warmup", type=int, default=20, help="untimed runs first (default: 20)")
+    parser.add_argument("--no-spin", action="store_true",
+                        help="disable onnxruntime's busy-waiting worker threads (helps when other "
+                             "processes occupy the cores)")
+    parser.add_argument("--int8", action="store_true",
+                        help="also time fasthand_*_int8.onnx (written by `python -m export --int8`)")
     parser.add_argument("--json", type=Path, help="also write the figures as JSON to this file")
     return parser.parse_args(argv)
 
 
-def time_model(path: Path, threads: int, runs: int, warmup: int, seed: int = 0) -> dict:
+def time_model(path: Path, threads: int, runs: int, warmup: int, spin: bool = True, seed: int = 0) -> dict:
     """Latency figures (ms) of one ONNX file: median, p90, mean, min, plus provider and shape."""
     options = ort.SessionOptions()
     options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1
+    if not spin:
+        options.add_session_config_entry("session.intra_op.allow_spinning", "0")
     options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
     inp = session.get_inputs()[0]
@@ -55,7 +62,7 @@ def time_model(path: Path, threads: int, runs: int, warmup: int, seed: int = 0) 
         session.run(None, feed)
         wall[i], cpu[i] = time.perf_counter() - start, time.process_time() - start_cpu
     ms = wall * 1e3
-    return {"model": path.name, "provider": session.get_providers()[0], "threads": threads,
+    return {"model": path.name, "provider": session.get_providers()[0], "threads": threads, "spin": spin,
             "input_shape": list(inp.shape), "runs": runs,
             "median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
             "mean_ms": float(ms.mean()), "min_ms": float(ms.min()),
@@ -67,14 +74,19 @@ def main(argv: list[str] | None = None) -> int:
     if args.threads < 1 or args.runs < 1 or args.warmup < 0:
         print("error: --threads and --runs must be at least 1, --warmup at least 0", file=sys.stderr)
         return 2
-    paths = [args.models / name for name in MODEL_FILES]
+    names = list(MODEL_FILES)
+    if args.int8:
+        names += [name.replace(".onnx", "_int8.onnx") for name in MODEL_FILES]
+    paths = [args.models / name for name in names]
     missing = [str(p) for p in paths if not p.is_file()]
     if missing:
-        print(f"error: missing {', '.join(missing)}; run `make export` (or pass --models DIR)", file=sys.stderr)
+        hint = "python -m export --int8" if args.int8 else "make export"
+        print(f"error: missing {', '.join(missing)}; run `{hint}` (or pass --models DIR)", file=sys.stderr)
         return 2
-    results = [time_model(p, args.threads, args.runs, args.warmup) for p in paths]
+    results = [time_model(p, args.threads, args.runs, args.warmup, spin=not args.no_spin) for p in paths]
     for r in results:
-        print(f"{r['model']:26s} {r['provider']}  threads={r['threads']}  median {r['median_ms']:.2f} ms  "
+        spin = "" if r["spin"] else " no-spin"
+        print(f"{r['model']:30s} {r['provider']}  threads={r['threads']}{spin}  median {r['median_ms']:.2f} ms  "
               f"p90 {r['p90_ms']:.2f} ms  mean {r['mean_ms']:.2f} ms  min {r['min_ms']:.2f} ms  "
               f"cpu {r['cpu_median_ms']:.2f} ms  ({r['runs']} runs)")
     if args.json:

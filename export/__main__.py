@@ -14,6 +14,7 @@ import tempfile
 from pathlib import Path
 
 from export.exporter import ExportSettings, export_all, report_table, reports_as_dicts
+from export.onnx_export import ConversionError
 from export.parity import ParityError
 from export.sample_images import DEFAULT_PHOTO_DIR
 from models.checkpoint import WEIGHTS_DIR, CheckpointError
@@ -56,6 +57,8 @@ def settings_from(args: argparse.Namespace) -> ExportSettings:
     check_writable(args.out)
     if args.parity_images is not None and not args.parity_images.is_dir():
         raise BadInput(f"--parity-images {args.parity_images} is not a folder")
+    if args.weights_dir != WEIGHTS_DIR and not args.weights_dir.is_dir():
+        raise BadInput(f"--weights-dir {args.weights_dir} is not a folder")
     if args.parity_count < 1:
         raise BadInput("--parity-count must be at least 1")
     weights = {}
@@ -76,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     except (BadInput, CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except ParityError as exc:
+    except (ParityError, ConversionError) as exc:
         print(f"export failed: {exc}", file=sys.stderr)
         return 1
     print(report_table(reports))

@@ -43,10 +43,15 @@ def quiet_loggers(level: int = logging.ERROR):
             logger.setLevel(old)
 
 
+class ConversionError(RuntimeError):
+    """torch.onnx could not convert the network."""
+
+
 def to_onnx_proto(model: nn.Module, output_names: tuple[str, ...], opset: int = OPSET) -> onnx.ModelProto:
     """Export ``model`` (eval mode, input (1, 3, S, S) float32 named ``image``) to a ModelProto.
 
-    The exporter's console chatter is captured; it is re-raised with the error on failure.
+    The exporter's console chatter is captured; on failure it is part of the
+    ConversionError raised.
     """
     model = model.eval()
     example = torch.zeros(1, 3, config.INPUT_SIZE, config.INPUT_SIZE)
@@ -58,7 +63,7 @@ def to_onnx_proto(model: nn.Module, output_names: tuple[str, ...], opset: int = 
                                         input_names=[config.INPUT_NAME],
                                         output_names=list(output_names), optimize=True)
     except Exception as exc:
-        raise RuntimeError(f"ONNX export of {type(model).__name__} failed: {exc}\n"
+        raise ConversionError(f"ONNX export of {type(model).__name__} failed: {exc}\n"
                            f"{chatter.getvalue()}") from exc
     return program.model_proto
 

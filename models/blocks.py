@@ -1,8 +1,8 @@
 """Building blocks shared by the landmark network and the detector.
 
-All blocks keep the spatial layout NCHW and are plain PyTorch modules that export to
-ONNX as Conv / BatchNormalization / Relu / MaxPool / Pad / Resize / Add nodes
-(onnxruntime fuses Conv + BN + ReLU at load time).
+All blocks keep the layout NCHW and are plain PyTorch modules that export to ONNX as
+Conv / Relu / Clip / MaxPool / ConvTranspose / Resize / Add nodes (the exporter folds
+BatchNorm into the convolutions; onnxruntime fuses Conv + Add + ReLU at load time).
 """
 
 from __future__ import annotations

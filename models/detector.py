@@ -1,7 +1,8 @@
 """FastHand hand detector: MobileNetV2 backbone + SSDLite head, one class (hand).
 
     image (B, 3, 256, 256) -> MobileNetV2 (width multiplier ``width``)
-        stride 8  (32x32)  output of the 32-channel stage
+        stride 8  (32x32)  output of the 32-channel stage, fused with the upsampled
+                           stride-16 features (a one-step feature pyramid for small hands)
         stride 16 (16x16)  output of the 96-channel stage
         stride 32 (8x8)    output of the 320-channel stage + 1x1 conv to last_channels
         stride 64 (4x4), 128 (2x2), 256 (1x1)   SSDLite extra blocks (one per extra_channels entry)
@@ -11,6 +12,10 @@
 
 Anchors, box encoding and decoding live in models/anchors.py (re-exported here); the
 decoding is part of the exported graph so the runtime needs no anchor code.
+
+The default width 0.5 (0.67 M parameters, 123 M MACs) keeps the detector under 4 ms on
+onnxruntime's CPU provider even when only one of two cores is free; width 1.0 is the
+paper's backbone, at about twice the latency (time both with benchmarks/model_speed.py).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from __future__ import annotations
 import math
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from models.anchors import decode_boxes, default_levels, encode_boxes, make_anchors
@@ -84,6 +90,24 @@ class ExtraBlock(nn.Sequential):
         )
 
 
+class SmallHandFusion(nn.Module):
+    """Stride-8 features enriched with context from stride 16 (one top-down pyramid step).
+
+    relu6(BN(1x1(f8)) + upsample2x(BN(1x1(f16)))): f8 (B, c8, H, W), f16 (B, c16, H/2, W/2)
+    -> (B, out_ch, H, W).
+    """
+
+    def __init__(self, c8: int, c16: int, out_ch: int) -> None:
+        super().__init__()
+        self.lateral = ConvBNReLU(c8, out_ch, 1, act=False)
+        self.top_down = ConvBNReLU(c16, out_ch, 1, act=False)
+        self.act = nn.ReLU6(inplace=True)
+
+    def forward(self, f8: torch.Tensor, f16: torch.Tensor) -> torch.Tensor:
+        up = F.interpolate(self.top_down(f16), scale_factor=2.0, mode="nearest")
+        return self.act(self.lateral(f8) + up)
+
+
 class Predictor(nn.Sequential):
     """SSDLite predictor: depthwise 3x3 + BN + ReLU6, then 1x1 conv (with bias) to out_ch."""
 
@@ -100,6 +124,7 @@ class HandDetector(nn.Module):
     Constructor keyword arguments (JSON-serialisable, stored as ``arch`` in checkpoints):
         width: MobileNetV2 width multiplier (1.0 = the paper's backbone).
         last_channels: width of the 1x1 conv after the last MobileNetV2 stage (stride 32).
+        small_channels: width of the fused stride-8 features (SmallHandFusion).
         extra_channels: widths of the extra blocks, each halving the resolution (strides 64,
             128, 256 for three entries; the number of entries sets the number of levels).
         min_anchor: smallest anchor side in input pixels (hands from ~12 px).
@@ -113,13 +138,13 @@ class HandDetector(nn.Module):
     (cx, cy, w, h), see models/anchors.py.
     """
 
-    def __init__(self, width: float = 0.75, last_channels: int = 256,
+    def __init__(self, width: float = 0.5, last_channels: int = 256, small_channels: int = 64,
                  extra_channels: tuple[int, int, int] | list[int] = (256, 128, 128),
                  min_anchor: float = 12.0,
                  ratios: tuple[float, ...] | list[float] = (1.0, 0.5, 2.0),
                  prior: float = 0.01, input_size: int = INPUT_SIZE) -> None:
         super().__init__()
-        self.arch = {"width": width, "last_channels": last_channels,
+        self.arch = {"width": width, "last_channels": last_channels, "small_channels": small_channels,
                      "extra_channels": list(extra_channels), "min_anchor": min_anchor,
                      "ratios": list(ratios), "prior": prior, "input_size": input_size}
         self.strides = tuple([8, 16, 32] + [64 * 2 ** k for k in range(len(extra_channels))])
@@ -128,13 +153,14 @@ class HandDetector(nn.Module):
         self.input_size = input_size
         self.backbone = MobileNetV2Features(width)
         c8, c16, c32 = self.backbone.out_channels
+        self.small = SmallHandFusion(c8, c16, small_channels)
         self.last = ConvBNReLU(c32, last_channels, 1, relu6=True)
         widths = [last_channels, *extra_channels]
         self.extras = nn.ModuleList([ExtraBlock(i, o) for i, o in zip(widths[:-1], widths[1:])])
         levels = default_levels(input_size, self.strides, float(min_anchor), tuple(ratios))
         self.anchors_per_cell = len(levels[0].shapes)
         a = self.anchors_per_cell
-        level_channels = (c8, c16, *widths)
+        level_channels = (small_channels, c16, *widths)
         self.box_heads = nn.ModuleList([Predictor(c, a * 4) for c in level_channels])
         self.score_heads = nn.ModuleList([Predictor(c, a) for c in level_channels])
         for head in self.score_heads:
@@ -144,7 +170,7 @@ class HandDetector(nn.Module):
     def _levels(self, x: torch.Tensor) -> list[torch.Tensor]:
         """Feature maps of the six levels (strides 8 ... 256) for input x (B, 3, S, S)."""
         f8, f16, f32 = self.backbone(x)
-        levels = [f8, f16, self.last(f32)]
+        levels = [self.small(f8, f16), f16, self.last(f32)]
         for extra in self.extras:
             levels.append(extra(levels[-1]))
         return levels

@@ -13,7 +13,11 @@ Architecture (paper, Sec. "Landmark Localization"; the encoder follows MediaPipe
 
 Every block is built from depthwise separable convolutions, 1x1 convolutions and skip
 connections (models/blocks.py). Downsampling happens early (stem + entry) so the heavy
-blocks run at 64x64 and below, which keeps the CPU latency low.
+blocks run at 64x64 and below, which keeps the CPU latency low. With the defaults the
+network has 3.16 M parameters (12.8 MB in fp32) and 417 M MACs; most parameters sit in
+the cheap 8x8 High blocks and the first deconvolution, while the deconvolutions that
+run at 16x16 and 32x32 input are kept narrow (64, 32) because their MACs grow with the
+resolution.
 """
 
 from __future__ import annotations

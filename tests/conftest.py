@@ -15,6 +15,7 @@ import pytest
 
 @pytest.fixture(scope="session")
 def exported_models(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Folder holding fasthand_detector.onnx and fasthand_landmarks.onnx (random weights)."""
     from export.exporter import ExportSettings, export_all
 
     out = tmp_path_factory.mktemp("exports")
@@ -28,8 +29,8 @@ def exported_metadata(exported_models: Path) -> dict[str, dict[str, str]]:
     """metadata_props of the session's exported files: kind -> {key: value}."""
     import onnx
 
-    reports = {}
+    metadata = {}
     for kind, name in (("detector", "fasthand_detector.onnx"), ("landmarks", "fasthand_landmarks.onnx")):
         proto = onnx.load(str(exported_models / name), load_external_data=False)
-        reports[kind] = {p.key: p.value for p in proto.metadata_props}
-    return reports
+        metadata[kind] = {p.key: p.value for p in proto.metadata_props}
+    return metadata
