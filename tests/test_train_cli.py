@@ -3,11 +3,14 @@
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
+import torch
 
 from models.checkpoint import load_weights
 from test_train_support import TINY_DETECTOR, TINY_LANDMARKS
@@ -77,3 +80,33 @@ def test_argparse_errors_exit_2_without_traceback():
     assert "Traceback" not in result.stderr
     result = run_cli(["landmarks", "--arch", "{bad json"], timeout=60)
     assert result.returncode == 2 and "not valid JSON" in result.stderr
+
+
+def test_sigterm_to_the_process_group_stops_with_a_checkpoint_and_resume_finishes(tmp_path):
+    """As a cluster's pre-emption or `timeout` does it: the DataLoader worker gets the
+    signal too and must not take the main process down before it checkpoints."""
+    out = tmp_path / "term"
+    args = ["landmarks", "--data", "synth-crops:100", "--val-size", "4", "--epoch-size", "400",
+            "--batch-size", "2", "--epochs", "1", "--arch", json.dumps(TINY_LANDMARKS),
+            "--workers", "1", "--log-every", "1", "--checkpoint-every", "0", "--no-progress",
+            "--out", str(out)]
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    process = subprocess.Popen([sys.executable, "-m", "training.train", *args], cwd=REPO, env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and process.poll() is None:
+        log = out / "log.csv"
+        if log.is_file() and len(log.read_text().splitlines()) >= 3:  # header + 2 steps
+            break
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGTERM)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGTERM, stderr
+    assert "stopped by signal" in stderr and "--resume" in stderr
+    stopped_at = torch.load(out / "checkpoint.pt", weights_only=False)["step"]
+    assert 2 <= stopped_at < 200 and not (out / "landmarks.pt").exists()
+    result = run_cli([*args, "--resume", "--max-steps", str(stopped_at + 2), "--workers", "0"])
+    assert result.returncode == 0, result.stderr
+    assert torch.load(out / "checkpoint.pt", weights_only=False)["step"] == stopped_at + 2
+    assert (out / "landmarks.pt").is_file()

@@ -7,7 +7,7 @@ import torch
 
 from test_train_support import TINY_LANDMARKS, ToySource
 from training.config import TrainConfig
-from training.loops.state import ResumeError
+from training.loops.state import ResumeError, check_same_settings
 from training.train import train
 
 
@@ -53,3 +53,12 @@ def test_resume_refuses_other_settings_and_a_missing_checkpoint(tmp_path):
     (tmp_path / "run" / "checkpoint.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(ResumeError, match="cannot read"):
         run(tiny_config(tmp_path / "run", max_steps=2, resume=True))
+
+
+def test_settings_added_after_a_checkpoint_count_as_their_defaults():
+    config = tiny_config("unused")
+    saved = config.to_dict()
+    del saved["focal_gamma"]  # as if the checkpoint predates this setting
+    check_same_settings(saved, config)
+    with pytest.raises(ResumeError, match="--focal-gamma: checkpoint 2.0, now 1.0"):
+        check_same_settings(saved, dataclasses.replace(config, focal_gamma=1.0))

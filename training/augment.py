@@ -212,11 +212,11 @@ def random_window(width: int, height: int, hands: list[HandAnnotation],
     fraction of the larger frame side; when the frame has hands, one of them has its
     centre inside."""
     side = max(width, height) * float(np.exp(rng.uniform(np.log(aug.crop_min), np.log(aug.crop_max))))
+    hand = hands[int(rng.integers(len(hands)))] if hands else None
     centre = []
     for extent, axis in ((width, 0), (height, 1)):
         low, high = sorted((side / 2.0, extent - side / 2.0))
-        if hands:
-            hand = hands[int(rng.integers(len(hands)))]
+        if hand is not None:
             hand_centre = (hand.box[axis] + hand.box[axis + 2]) / 2.0 + 0.5
             low, high = max(low, hand_centre - side / 2.0), min(high, hand_centre + side / 2.0)
             if low > high:

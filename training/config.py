@@ -71,10 +71,12 @@ class TrainConfig:
                                      "(log-uniform)")
     aug_rotation: float = setting(30.0, "crop rotated by an angle uniform in +-this, degrees")
     aug_shift: float = setting(0.1, "crop centre moved by up to this fraction of its side")
-    aug_flip: float = setting(0.5, "probability of a horizontal flip (handedness swapped)")
-    aug_color: float = setting(0.3, "strength of brightness / contrast / saturation jitter "
-                                    "(0: none)")
-    aug_blur: float = setting(0.2, "probability of a Gaussian blur, sigma up to 1.5 px")
+    aug_flip: float = setting(0.5, "probability of a horizontal flip, both networks (a "
+                                   "flipped hand's handedness is swapped)")
+    aug_color: float = setting(0.3, "strength of brightness / contrast / saturation jitter, "
+                                    "both networks (0: none)")
+    aug_blur: float = setting(0.2, "probability of a Gaussian blur, sigma up to 1.5 px, both "
+                                   "networks")
 
     # --- detector -------------------------------------------------------------------
     det_crop_min: float = setting(0.3, "detector crops: smallest square window side as a "

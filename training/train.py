@@ -18,7 +18,9 @@ import math
 import os
 import signal
 import sys
+import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -44,18 +46,26 @@ from training.plots import plot_training_curves
 MAX_AUTO_WORKERS = 8
 
 
+def usable_cores() -> int:
+    """CPU cores this process may run on (its affinity mask, else os.cpu_count())."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # platforms without sched_getaffinity
+        return os.cpu_count() or 1
+
+
 def auto_workers(config: TrainConfig, env: DistEnv) -> int:
     """DataLoader workers per process: config.workers, or when -1 one per spare core
     (cores / processes - 1, at most MAX_AUTO_WORKERS)."""
     if config.workers >= 0:
         return config.workers
-    cores = (os.cpu_count() or 1) // env.local_world_size
+    cores = usable_cores() // env.local_world_size
     return max(0, min(MAX_AUTO_WORKERS, cores - 1))
 
 
 def configure_threads(config: TrainConfig, env: DistEnv) -> int:
     """Set torch's intra-op threads (config.threads, or cores / processes); returns it."""
-    threads = config.threads or max(1, (os.cpu_count() or 1) // env.local_world_size)
+    threads = config.threads or max(1, usable_cores() // env.local_world_size)
     torch.set_num_threads(threads)
     return threads
 
@@ -68,24 +78,48 @@ def lr_factor(config: TrainConfig, steps_per_epoch: int):
 
 
 class StopFlag:
-    """Set by SIGINT / SIGTERM in a single-process run: the loop stops after the current
-    step and writes a checkpoint (a second signal kills at once)."""
+    """While entered (single process, main thread), SIGINT / SIGTERM only set ``signum``:
+    the loop then stops after the current step and writes a checkpoint. A second signal
+    gets the previous behaviour (kill / KeyboardInterrupt). Handlers are restored on exit."""
 
     def __init__(self, enabled: bool) -> None:
-        self.raised = False
-        if enabled:
+        self.enabled = enabled and threading.current_thread() is threading.main_thread()
+        self.signum: int | None = None
+        self._previous: dict = {}
+
+    def __enter__(self) -> "StopFlag":
+        if self.enabled:
             for sig in (signal.SIGINT, signal.SIGTERM):
-                signal.signal(sig, self._handle)
+                self._previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
 
     def _handle(self, signum, frame) -> None:
-        self.raised = True
-        signal.signal(signum, signal.SIG_DFL)
+        self.signum = signum
+        signal.signal(signum, self._previous[signum])
 
 
-def single_threaded_worker(worker_id: int) -> None:
-    """DataLoader worker set-up: one OpenCV thread per worker (torch already uses one),
-    so workers and the training threads do not oversubscribe the cores."""
+@dataclass
+class TrainResult:
+    """What a run ended with: last validation metrics, optimiser steps done, and the
+    signal number that stopped it early (None when it ran to the end)."""
+
+    metrics: dict
+    steps: int
+    stopped_by_signal: int | None = None
+
+
+def init_worker(worker_id: int) -> None:
+    """DataLoader worker set-up: one OpenCV thread (torch already uses one), so workers
+    and training threads do not oversubscribe the cores; SIGINT / SIGTERM ignored, so a
+    signal sent to the whole process group (Ctrl-C, timeout, a cluster's pre-emption)
+    leaves the main process to stop cleanly and write its checkpoint."""
     cv2.setNumThreads(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def make_loader(dataset, sampler, batch_size: int, workers: int, collate, env: DistEnv,
@@ -93,7 +127,7 @@ def make_loader(dataset, sampler, batch_size: int, workers: int, collate, env: D
     """DataLoader over ``sampler``; its own generator keeps the global RNG untouched."""
     return DataLoader(dataset, batch_size=batch_size, sampler=sampler, drop_last=True,
                       num_workers=workers, collate_fn=collate, persistent_workers=workers > 0,
-                      pin_memory=env.device.type == "cuda", worker_init_fn=single_threaded_worker,
+                      pin_memory=env.device.type == "cuda", worker_init_fn=init_worker,
                       generator=torch.Generator().manual_seed(seed))
 
 
@@ -141,7 +175,7 @@ class Trainer:
                                          batch_size=min(per_process, 64), shuffle=False,
                                          num_workers=self.workers, collate_fn=self.task.collate,
                                          persistent_workers=self.workers > 0,
-                                         worker_init_fn=single_threaded_worker)
+                                         worker_init_fn=init_worker)
         if env.device.type == "cuda":
             torch.backends.cudnn.benchmark = True
         self.model = self.task.model.to(env.device)
@@ -246,14 +280,30 @@ class Trainer:
     def reached_max_steps(self) -> bool:
         return bool(self.config.max_steps) and self.step >= self.config.max_steps
 
-    def fit(self) -> dict:
+    def fit(self) -> TrainResult:
         """Train until config.epochs or config.max_steps (or SIGINT/SIGTERM), validating
-        and checkpointing after every epoch; returns the last validation metrics."""
-        c, env = self.config, self.env
+        and checkpointing after every epoch; at the end write curves and weights."""
+        env = self.env
         if env.is_main:
             print(self.describe(), file=sys.stderr)
-        stop = StopFlag(enabled=not env.distributed)
-        interrupted = False
+        with StopFlag(enabled=not env.distributed) as stop:
+            self.run_epochs(stop)
+        if self.saved_at != self.step:
+            self.save()
+        if stop.signum is not None:
+            if env.is_main:
+                print(f"[train] stopped by signal {stop.signum} at step {self.step}; continue with "
+                      "the same command plus --resume", file=sys.stderr)
+            return TrainResult(self.metrics, self.step, stop.signum)
+        if self.validated_at != self.step:
+            self.validate()
+        self.finish()
+        return TrainResult(self.metrics, self.step)
+
+    def run_epochs(self, stop: StopFlag) -> None:
+        """The training loop proper: epochs of steps, each epoch ending in validation and
+        a checkpoint; returns at config.epochs, config.max_steps or a stop signal."""
+        c, env = self.config, self.env
         while self.epoch < c.epochs and not self.reached_max_steps():
             self.sampler.set_epoch(self.epoch, self.batch_in_epoch)
             bar = tqdm(total=self.sampler.steps_per_epoch, initial=self.batch_in_epoch,
@@ -267,8 +317,7 @@ class Trainer:
                     self.log_training(loss_sum, self.step - since_step, time.perf_counter() - since, bar)
                     loss_sum.zero_()
                     since, since_step = time.perf_counter(), self.step
-                interrupted = stop.raised
-                if interrupted or self.reached_max_steps():
+                if stop.signum is not None or self.reached_max_steps():
                     break
                 if c.checkpoint_every and self.step % c.checkpoint_every == 0:
                     self.save()
@@ -278,17 +327,6 @@ class Trainer:
             self.validate()
             self.epoch, self.batch_in_epoch = self.epoch + 1, 0
             self.save()
-        if self.saved_at != self.step:
-            self.save()
-        if interrupted:
-            if env.is_main:
-                print(f"[train] stopped at step {self.step}; continue with the same command plus "
-                      "--resume", file=sys.stderr)
-            return self.metrics
-        if self.validated_at != self.step:
-            self.validate()
-        self.finish()
-        return self.metrics
 
     def finish(self) -> None:
         """Rank 0: curves.png and the shipped weights <task>.pt with their meta."""
@@ -305,8 +343,8 @@ class Trainer:
         barrier(self.env)
 
 
-def train(config: TrainConfig, train_source=None, val_source=None, command: str = "") -> dict:
-    """Run (or resume) the training described by ``config``; returns the final metrics.
+def train(config: TrainConfig, train_source=None, val_source=None, command: str = "") -> TrainResult:
+    """Run (or resume) the training described by ``config``.
 
     train_source / val_source: optional ready sources (len + getitem -> Sample) that
     replace config.data / config.val_data. Raises ConfigError, DataError or ResumeError
@@ -326,11 +364,12 @@ def error_message(err: Exception) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """CLI entry point; returns the exit status (2 for unusable input)."""
+    """CLI entry point; returns the exit status: 0 done, 2 unusable input, 128 + signal
+    number when SIGINT / SIGTERM stopped the run (its checkpoint is written)."""
     argv = sys.argv[1:] if argv is None else argv
     try:
         config = parse_config(argv)
-        train(config, command="python -m training.train " + " ".join(argv))
+        result = train(config, command="python -m training.train " + " ".join(argv))
     except (ConfigError, DataError, ResumeError, AnnotationError, FileNotFoundError) as err:
         print(f"error: {error_message(err)}", file=sys.stderr)
         return 2
@@ -339,7 +378,7 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"error: {err}", file=sys.stderr)
         return 2
-    return 0
+    return 128 + result.stopped_by_signal if result.stopped_by_signal else 0
 
 
 if __name__ == "__main__":

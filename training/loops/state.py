@@ -73,11 +73,13 @@ def load_checkpoint(path: Path) -> dict:
 
 def check_same_settings(saved: dict, config: TrainConfig) -> None:
     """ResumeError listing the settings that differ from the checkpoint's (except those a
-    resumed run may change: training.config.RESUME_MAY_CHANGE)."""
+    resumed run may change: training.config.RESUME_MAY_CHANGE). A setting the checkpoint
+    lacks (added to TrainConfig after it was written) counts as its default value."""
     current = config.to_dict()
-    differences = [f"--{key.replace('_', '-')}: checkpoint {saved.get(key)!r}, now {value!r}"
+    defaults = TrainConfig().to_dict()
+    differences = [f"--{key.replace('_', '-')}: checkpoint {saved.get(key, defaults[key])!r}, now {value!r}"
                    for key, value in current.items()
-                   if key not in RESUME_MAY_CHANGE and saved.get(key) != value]
+                   if key not in RESUME_MAY_CHANGE and saved.get(key, defaults[key]) != value]
     if differences:
         raise ResumeError("--resume: the checkpoint was made with other settings; use the "
                           "original ones or start a new run (--out elsewhere):\n  "
