@@ -57,3 +57,15 @@ def test_box_loss_counts_only_positive_anchors():
     positive = torch.tensor([[True, False, True]])
     # smooth L1 (beta 1): 0.5 * 0.5^2 = 0.125 and 2 - 0.5 = 1.5; two positives.
     np.testing.assert_allclose(float(box_regression_loss(deltas, target, positive)), (0.125 + 1.5) / 2)
+
+
+def test_heatmap_mse_foreground_weight_scales_errors_by_the_target():
+    target = torch.zeros(1, 21, 4, 4)
+    target[0, :, 1, 1] = 1.0
+    pred = torch.zeros(1, 21, 4, 4)
+    pred[0, :, 0, 0] = 0.5
+    weights = torch.ones(1, 21)
+    # Peak pixel: error 1 weighted 1 + 10 * 1; background pixel: 0.25 weighted 1.
+    expected = (1.0 * 11.0 + 0.25) / 16
+    np.testing.assert_allclose(float(heatmap_mse(pred, target, weights, 10.0)), expected, rtol=1e-6)
+    np.testing.assert_allclose(float(heatmap_mse(pred, target, weights)), 1.25 / 16, rtol=1e-6)
