@@ -61,6 +61,9 @@ class TrainConfig:
 
     # --- landmark network -----------------------------------------------------------
     heatmap_sigma: float = setting(2.0, "Gaussian sigma of the heatmap targets, heatmap pixels")
+    heatmap_foreground_weight: float = setting(
+        10.0, "heatmap MSE: a pixel's error weighs 1 + this * its target value, so the "
+              "peaks are learnt early instead of a long plateau of all-zero heatmaps")
     invisible_weight: float = setting(0.0, "loss weight of keypoints marked not visible "
                                            "(1 for visible ones)")
     pck_threshold: float = setting(0.2, "validation PCK threshold, fraction of max(w, h) of "
@@ -122,7 +125,7 @@ class TrainConfig:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
         non_negative = ("lr_decay_after", "weight_decay", "grad_clip", "epoch_size", "val_size",
-                        "max_steps", "invisible_weight", "aug_scale", "aug_rotation", "aug_shift",
+                        "max_steps", "invisible_weight", "heatmap_foreground_weight", "aug_scale", "aug_rotation", "aug_shift",
                         "aug_color", "threads", "checkpoint_every", "box_weight", "focal_gamma")
         for name in non_negative:
             if getattr(self, name) < 0:

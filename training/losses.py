@@ -6,15 +6,23 @@ import torch
 import torch.nn.functional as F
 
 
-def heatmap_mse(pred: torch.Tensor, target: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
+def heatmap_mse(pred: torch.Tensor, target: torch.Tensor, weights: torch.Tensor,
+                foreground_weight: float = 0.0) -> torch.Tensor:
     """Visibility-weighted mean squared error between heatmaps.
 
     pred, target: (B, K, H, W) float. weights: (B, K) float, one weight per keypoint
-    (0 removes a keypoint from the loss). Returns a scalar: the per-pixel squared error
-    averaged over the heatmap, weighted by keypoint, divided by the sum of weights
-    (at least 1), so a batch whose keypoints are all invisible gives 0.
+    (0 removes a keypoint from the loss). foreground_weight: each pixel's squared error
+    is multiplied by ``1 + foreground_weight * target``, so the few pixels around a peak
+    are not drowned by thousands of background pixels (0: plain MSE). Returns a scalar:
+    the weighted per-pixel squared error averaged over the heatmap, weighted by
+    keypoint, divided by the sum of weights (at least 1), so a batch whose keypoints are
+    all invisible gives 0.
     """
-    per_keypoint = (pred.float() - target.float()).pow(2).mean(dim=(-2, -1))
+    target = target.float()
+    squared = (pred.float() - target).pow(2)
+    if foreground_weight:
+        squared = squared * (1.0 + foreground_weight * target)
+    per_keypoint = squared.mean(dim=(-2, -1))
     return (per_keypoint * weights).sum() / weights.sum().clamp(min=1.0)
 
 

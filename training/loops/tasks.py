@@ -106,7 +106,7 @@ class LandmarkTask:
         visible = batch["visible"].to(self.device)
         target = gaussian_heatmaps(keypoints, pred.shape[-1], self.config.heatmap_sigma)
         weights = keypoint_weights(visible, self.config.invisible_weight)
-        return pred, heatmap_mse(pred, target, weights)
+        return pred, heatmap_mse(pred, target, weights, self.config.heatmap_foreground_weight)
 
     def loss(self, batch: dict) -> torch.Tensor:
         """Scalar training loss of one batch (through train_module)."""
