@@ -8,7 +8,7 @@ OUT_DIR    ?= out
 PROVIDER   ?= cpu
 EVAL_DATA  ?= labels:../shared/data/real_val
 
-.PHONY: setup test export demo bench eval synth-sheets clean
+.PHONY: setup test export demo bench eval train-landmarks train-detector synth-sheets clean
 
 setup: $(STAMP)
 
@@ -33,6 +33,18 @@ bench: export
 
 eval: export
 	$(PY) -m training.evaluate --models $(EXPORT_DIR) --data $(EVAL_DATA) --out $(OUT_DIR)/eval --provider $(PROVIDER)
+
+# Shipped weights are trained with these two commands (each on one core, both at once on
+# a 2-core CPU; under torchrun they scale to GPUs). Copy RUN/<kind>.pt to models/weights/.
+train-landmarks: $(STAMP)
+	$(PY) -m training.train landmarks --data synth-crops:10000000:1 --val-data synth-crops:128:777 \
+		--out runs/lm_synth --epochs 60 --epoch-size 2048 --batch-size 32 --lr 2e-3 --lr-decay 0.97 \
+		--invisible-weight 0.5 --workers 1 --threads 1
+
+train-detector: $(STAMP)
+	$(PY) -m training.train detector --data synth-frames:10000000:1 --val-data synth-frames:64:777 \
+		--out runs/det_synth --epochs 60 --epoch-size 2000 --batch-size 16 --lr 3e-3 --lr-decay 0.95 \
+		--workers 1 --threads 1
 
 synth-sheets: $(STAMP)
 	$(PY) -m training.synth --kind crops --count 36 --seed 0 --out $(OUT_DIR)/synth_crops --sheet $(OUT_DIR)/sheet_crops.png
