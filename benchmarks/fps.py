@@ -164,8 +164,6 @@ def benchmark(args) -> dict:
 
     stream = frame_stream(args, args.warmup + args.frames)
     warm_frames, warm_boxes, warm_decode = take_frames(args.warmup, stream)
-    if not warm_frames and args.warmup:
-        raise FastHandError(f"source {args.source} gave no frames")
     for frame, boxes in zip(warm_frames, warm_boxes):
         run_frame(pipeline, frame, boxes, use_labels)
     runtime_rss = peak_rss_mb()
@@ -173,6 +171,8 @@ def benchmark(args) -> dict:
     frames, boxes, decode = take_frames(args.frames, stream)
     if not frames:
         frames, boxes = warm_frames, warm_boxes
+    if not frames:
+        raise FastHandError(f"source {args.source} gave no frames")
     decode = decode or warm_decode
     del warm_frames
     cache_mb = sum(f.nbytes for f in frames) / 2 ** 20
@@ -268,8 +268,13 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     print(format_report(report))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        try:
+            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        except OSError as exc:
+            print(f"error: cannot write --json {args.json} ({exc.strerror or exc}); choose another path",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
         print(f"written: {args.json}")
     return 0
 

@@ -6,7 +6,6 @@ All values are strings; JSON where the contract says so.
 from __future__ import annotations
 
 import json
-import tomllib
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 
@@ -24,6 +23,8 @@ def package_version() -> str:
     try:
         return importlib_metadata.version("fasthand")
     except importlib_metadata.PackageNotFoundError:
+        import tomllib  # Python >= 3.11; only needed when the package is not installed
+
         with open(REPO_ROOT / "pyproject.toml", "rb") as handle:
             return tomllib.load(handle)["project"]["version"]
 
@@ -59,6 +60,15 @@ def _common(kind: str, output_layout: dict, checkpoint: Path | None, meta: dict 
     return props
 
 
+def training_heatmap_sigma(meta: dict | None) -> float:
+    """The heatmap sigma the weights were trained with: ``meta["config"]["heatmap_sigma"]``
+    as training/train.py records it, else models.config.HEATMAP_SIGMA (the default)."""
+    sigma = ((meta or {}).get("config") or {}).get("heatmap_sigma")
+    if isinstance(sigma, (int, float)) and not isinstance(sigma, bool) and sigma > 0:
+        return float(sigma)
+    return config.HEATMAP_SIGMA
+
+
 def landmark_metadata(checkpoint: Path | None, meta: dict | None) -> dict[str, str]:
     """metadata_props of fasthand_landmarks.onnx; checkpoint None means random weights."""
     size = config.HEATMAP_SIZE
@@ -72,7 +82,7 @@ def landmark_metadata(checkpoint: Path | None, meta: dict | None) -> dict[str, s
         "keypoint_names": json.dumps(list(config.KEYPOINT_NAMES)),
         "heatmap_size": json.dumps([size, size]),
         "crop_scale": str(config.CROP_SCALE),
-        "heatmap_sigma": str(config.HEATMAP_SIGMA),
+        "heatmap_sigma": str(training_heatmap_sigma(meta)),
     })
     return props
 

@@ -10,8 +10,6 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
-import os
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -20,6 +18,7 @@ import torch
 from torch import nn
 
 from models import config
+from models.atomic_file import write_atomically
 
 OPSET = 18
 """ONNX opset of the exported files (the contract asks for 17 or newer)."""
@@ -80,14 +79,5 @@ def save_single_file(proto: onnx.ModelProto, path: Path) -> int:
     """Check ``proto`` with onnx.checker and write it to ``path`` as one file (weights
     inside, no external data), atomically. Returns the file size in bytes."""
     onnx.checker.check_model(proto, full_check=True)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(proto.SerializeToString())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path.stat().st_size
+    data = proto.SerializeToString()
+    return write_atomically(path, lambda handle: handle.write(data)).stat().st_size

@@ -91,8 +91,9 @@ def to_network_input(bgr: np.ndarray) -> np.ndarray:
 def parity_inputs(kind: str, count: int, folder: Path = DEFAULT_PHOTO_DIR,
                   seed: int = 0, half: int = 0) -> tuple[list[np.ndarray], str]:
     """``count`` network inputs for ``kind`` ("landmarks": square crops, "detector":
-    letterboxed frames) and a description of where they came from. ``half`` as in
-    photo_paths; procedural images then use seeds offset by 1000 * half."""
+    letterboxed frames), each (1, 3, 256, 256) float32 normalised RGB, and a description
+    of where they came from. ``half`` as in photo_paths; procedural images then use seeds
+    offset by 1000 * half."""
     rng = np.random.default_rng(seed)
     photos = [cv2.imread(str(p), cv2.IMREAD_COLOR) for p in photo_paths(folder, count, half)]
     photos = [p for p in photos if p is not None]

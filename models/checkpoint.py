@@ -15,13 +15,13 @@ wrong and what to do.
 from __future__ import annotations
 
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
 import torch
 from torch import nn
 
+from models.atomic_file import write_atomically
 from models.registry import KINDS, MODEL_CLASSES, build_model
 
 FORMAT = "fasthand-weights-v1"
@@ -50,22 +50,9 @@ def save_weights(path: str | os.PathLike, model: nn.Module, kind: str, meta: dic
     if not isinstance(model, MODEL_CLASSES[kind]):
         raise TypeError(f"a {kind} checkpoint needs a {MODEL_CLASSES[kind].__name__}, "
                         f"got {type(model).__name__}")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "kind": kind, "arch": dict(model.arch),
                "state_dict": _half_state_dict(model), "meta": dict(meta)}
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            torch.save(payload, handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomically(path, lambda handle: torch.save(payload, handle))
 
 
 def read_checkpoint(path: str | os.PathLike, mmap: bool = False) -> dict:

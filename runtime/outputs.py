@@ -32,7 +32,10 @@ class VideoOutput:
     def write(self, frame: np.ndarray) -> None:
         """Append one HxWx3 uint8 BGR frame."""
         if self._writer is None:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise OutputError(f"{self.path}: cannot create the video's folder ({exc.strerror or exc})") from None
             self._size = (frame.shape[1], frame.shape[0])
             fourcc = cv2.VideoWriter_fourcc(*FOURCC[self.path.suffix.lower()])
             self._writer = cv2.VideoWriter(str(self.path), fourcc, self.fps, self._size)

@@ -36,7 +36,8 @@ def test_tiny_landmark_run_writes_log_curves_checkpoint_and_weights(tmp_path):
     assert [r["step"] for r in rows if r["val_metric"]] == ["2", "4"]
     assert all(0.0 <= float(r["val_metric"]) <= 1.0 for r in rows if r["val_metric"])
     assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert (out / "checkpoint.pt").is_file() and not (out / "checkpoint.pt.tmp").exists()
+    assert (out / "checkpoint.pt").is_file()
+    assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")], "a temporary file was left behind"
     model, meta = load_weights(out / "landmarks.pt", expected_kind="landmarks")
     assert model.arch["stem_channels"] == 8
     assert meta["steps"] == 4 and meta["data"] == ["synth-crops:24"]

@@ -147,7 +147,10 @@ def color_jitter(image: np.ndarray, rng: np.random.Generator, strength: float) -
 
 
 def random_blur(image: np.ndarray, rng: np.random.Generator, prob: float) -> np.ndarray:
-    """With probability ``prob``, a Gaussian blur of sigma in [0.3, 1.5] pixels."""
+    """With probability ``prob``, a Gaussian blur of sigma in [0.3, 1.5] pixels.
+
+    image: H x W x 3 uint8 (any channel order). Returns the same shape and dtype.
+    """
     if rng.random() >= prob:
         return image
     return cv2.GaussianBlur(image, (0, 0), sigmaX=float(rng.uniform(0.3, 1.5)))

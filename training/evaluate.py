@@ -35,7 +35,7 @@ from runtime.errors import FastHandError
 from runtime.keypoints import KEYPOINT_NAMES
 from runtime.landmarks import LandmarkEstimator
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
-from runtime.session import ModelSession, SessionConfig
+from runtime.session import PROVIDER_NAMES, ModelSession, SessionConfig
 from training import metrics
 from training.datasets import KINDS, open_dataset
 from training.datasets.base import HandDataset
@@ -345,6 +345,10 @@ def evaluate(config: EvalConfig) -> dict:
     """Run the evaluation described by ``config``; writes report.json and the curve; returns the report."""
     datasets = open_data(config.data, config.limit)
     models = open_models(config)
+    try:
+        config.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"cannot create report folder {config.out}: {exc.strerror or exc}") from None
     records = Records()
     total = sum(n for _, _, n in datasets)
     with tqdm(total=total, desc="evaluate", unit="sample") as bar:
@@ -361,10 +365,6 @@ def evaluate(config: EvalConfig) -> dict:
         "data": [{"spec": spec, "samples": count, "dataset_size": len(ds)} for spec, ds, count in datasets],
         "samples": total,
     }
-    try:
-        config.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise BadInput(f"cannot create report folder {config.out}: {exc.strerror or exc}") from None
     if models.estimator is not None:
         if not records.keypoints.pred:
             raise BadInput(f"{', '.join(config.data)}: no labelled hand to run the landmark model on")
@@ -406,7 +406,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--models", type=Path, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
     parser.add_argument("--data", action="append", default=[], metavar="SPEC", help="dataset spec (repeatable)")
     parser.add_argument("--out", type=Path, default=Path("eval"), help="report folder (default: eval)")
-    parser.add_argument("--provider", default="cpu", choices=("cpu", "cuda", "tensorrt"), help="onnxruntime provider")
+    parser.add_argument("--provider", default="cpu", choices=PROVIDER_NAMES, help="onnxruntime provider")
     parser.add_argument("--limit", type=int, default=0, help="evaluate the first N samples of each dataset (0 = all)")
     parser.add_argument("--score-threshold", type=float, default=0.5, help="detector score for the recall figure")
     return parser.parse_args(argv)

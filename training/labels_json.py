@@ -6,7 +6,7 @@
     [{"image": "images/000000.jpg",            # path relative to the labels file's folder
       "width": 256, "height": 256,             # optional
       "hands": [{"keypoints": [[x, y, v], ... 21 rows],  # pixels; v = 1 visible, 0 not
-                 "box": [x1, y1, x2, y2],                # pixels (pixel-edge convention)
+                 "box": [x1, y1, x2, y2],                # pixels; the hand's outer edges (-0.5 = image's left/top edge)
                  "source": "synth:crops",                # where the hand came from
                  "handedness": "left",                   # optional: left / right / unknown
                  "keypoints_3d": [[X, Y, Z], ... 21 rows]  # optional: camera coords, metres

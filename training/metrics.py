@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from runtime.boxes import box_iou as pairwise_iou
+
 PAPER_SIGMA = 0.2
 AUC_MAX_PX = 30.0
 AUC_STEPS = 20
@@ -130,20 +132,9 @@ def pck_auc(pred, gt, visible, max_px: float = AUC_MAX_PX, steps: int = AUC_STEP
     return float(np.trapezoid(curve, thresholds) / max_px)
 
 
-def _area(boxes: np.ndarray) -> np.ndarray:
-    """Area of boxes (..., 4) x1, y1, x2, y2 (0 for inverted boxes)."""
-    return np.clip(boxes[..., 2] - boxes[..., 0], 0, None) * np.clip(boxes[..., 3] - boxes[..., 1], 0, None)
-
-
 def box_iou(box, boxes) -> np.ndarray:
-    """IoU of one box (4,) x1, y1, x2, y2 with boxes (M, 4) -> (M,) float64."""
-    box = np.asarray(box, dtype=np.float64)
-    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
-    iw = np.clip(np.minimum(box[2], boxes[:, 2]) - np.maximum(box[0], boxes[:, 0]), 0, None)
-    ih = np.clip(np.minimum(box[3], boxes[:, 3]) - np.maximum(box[1], boxes[:, 1]), 0, None)
-    inter = iw * ih
-    union = _area(box) + _area(boxes) - inter
-    return np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
+    """IoU of one box (4,) x1, y1, x2, y2 with boxes (M, 4) -> (M,) float64 (runtime.boxes.box_iou)."""
+    return pairwise_iou(box, boxes)[0]
 
 
 def match_detections(detections, ground_truth, iou_threshold: float = 0.5):

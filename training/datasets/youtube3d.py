@@ -53,7 +53,7 @@ class YouTubeCropConfig:
 
 
 def read_vertex_groups(path) -> list[np.ndarray]:
-    """21 int arrays of vertex indices (FastHand order) from a groups JSON file (module docstring)."""
+    """21 1-D int64 arrays of vertex indices (FastHand order) from a groups JSON file (module docstring)."""
     path = require_file(path, "YouTube3D joint-to-vertex groups file")
     data = read_json(path)
     if isinstance(data, dict):

@@ -50,21 +50,26 @@ def _image_tensor(image: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(image.transpose(2, 0, 1)))
 
 
-class LandmarkExamples(Dataset):
-    """Landmark crops: item -> dict of
+class _Examples(Dataset):
+    """Items of a non-empty source; ``augment`` (a CropAugment or FrameAugment, None for
+    the runtime's plain view) and ``seed`` drive each draw's randomness."""
 
-    image (3, 256, 256) uint8 RGB; keypoints (21, 2) float32 heatmap pixels; visible
-    (21,) bool; crop_to_frame (2, 3) float64 matrix from crop to source-image pixels;
-    frame_keypoints (21, 2) float32 and box (4,) float32 of the hand in source pixels.
-    """
-
-    def __init__(self, source, seed: int = 0, augment: CropAugment | None = None) -> None:
+    def __init__(self, source, seed: int = 0, augment: CropAugment | FrameAugment | None = None) -> None:
         if len(source) == 0:
             raise DataError("the dataset is empty: it has no samples to train or validate on")
         self.source, self.seed, self.augment = source, seed, augment
 
     def __len__(self) -> int:
         return len(self.source)
+
+
+class LandmarkExamples(_Examples):
+    """Landmark crops: item -> dict of
+
+    image (3, 256, 256) uint8 RGB; keypoints (21, 2) float32 heatmap pixels; visible
+    (21,) bool; crop_to_frame (2, 3) float64 matrix from crop to source-image pixels;
+    frame_keypoints (21, 2) float32 and box (4,) float32 of the hand in source pixels.
+    """
 
     def __getitem__(self, draw: int) -> dict:
         rng = _draw_rng(self.seed, draw, self.augment is not None)
@@ -90,18 +95,10 @@ class LandmarkExamples(Dataset):
         }
 
 
-class DetectorExamples(Dataset):
+class DetectorExamples(_Examples):
     """Letterboxed frames: item -> dict of image (3, 256, 256) uint8 RGB, boxes (K, 4)
     float32 normalised x1, y1, x2, y2 of the input, frame_boxes (G, 4) float32 all hand
     boxes in source pixels and frame_size (2,) int64 source width, height."""
-
-    def __init__(self, source, seed: int = 0, augment: FrameAugment | None = None) -> None:
-        if len(source) == 0:
-            raise DataError("the dataset is empty: it has no samples to train or validate on")
-        self.source, self.seed, self.augment = source, seed, augment
-
-    def __len__(self) -> int:
-        return len(self.source)
 
     def __getitem__(self, draw: int) -> dict:
         rng = _draw_rng(self.seed, draw, self.augment is not None)

@@ -41,7 +41,8 @@ class EpochSampler(Sampler[int]):
         self.skip = skip_batches
 
     def draws(self) -> torch.Tensor:
-        """This process's draws of the current epoch, in order, skipped steps removed."""
+        """This process's draws of the current epoch, in order, skipped steps removed:
+        a 1-D int64 tensor of draw numbers (see the module docstring)."""
         if self.shuffle:
             generator = torch.Generator().manual_seed(self.seed * 1_000_003 + self.epoch)
             order = torch.randperm(self.epoch_size, generator=generator)

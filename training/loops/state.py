@@ -9,13 +9,13 @@ A checkpoint (``checkpoint.pt`` in the run folder) is a dict with: ``model``,
 
 from __future__ import annotations
 
-import os
 import random
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from models.atomic_file import write_atomically
 from training.config import RESUME_MAY_CHANGE, TrainConfig
 
 CHECKPOINT_NAME = "checkpoint.pt"
@@ -26,13 +26,9 @@ class ResumeError(ValueError):
 
 
 def save_atomic(obj, path: Path) -> None:
-    """torch.save ``obj`` to ``path`` through a temporary file and os.replace, so a run
-    killed while saving never leaves a truncated file behind."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
+    """torch.save ``obj`` to ``path`` through a temporary file and os.replace
+    (models.atomic_file), so a run killed while saving never leaves a truncated file behind."""
+    write_atomically(path, lambda handle: torch.save(obj, handle))
 
 
 def rng_state() -> dict:

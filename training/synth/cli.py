@@ -82,7 +82,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         prepare_folder(args.out)
         if args.sheet is not None:
-            args.sheet.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                args.sheet.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                raise OSError(f"cannot create the folder of --sheet {args.sheet} ({err.strerror or err})") from None
         samples = _samples(args, config)
         kept: list = []
 
@@ -99,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
             sheet = contact_sheet(kept, columns=6, tile=256 if args.kind == "crops" else 320)
             if not cv2.imwrite(str(args.sheet), sheet):
                 raise OSError(f"could not write {args.sheet}")
-    except (ValueError, FileNotFoundError, PermissionError, NotADirectoryError, OSError) as err:
+    except (ValueError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print(f"wrote {args.count} images and {labels}")

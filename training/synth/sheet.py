@@ -21,7 +21,8 @@ FINGER_COLOURS = {
 
 def draw_sample(sample: Sample, tile: int | None = None) -> np.ndarray:
     """A copy of the sample's image (scaled so its longer side is ``tile`` pixels when
-    given) with each hand's box, handedness, skeleton and keypoints drawn."""
+    given) with each hand's box, handedness, skeleton and keypoints drawn; H x W x 3
+    uint8 BGR like the sample's image."""
     img = sample.image
     scale = 1.0 if tile is None else tile / max(img.shape[:2])
     if scale != 1.0:

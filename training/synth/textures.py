@@ -39,7 +39,10 @@ def _wrapped(name: str, reps_y: int, reps_x: int) -> np.ndarray:
 
 def window(name: str, rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     """A height x width view of the tile ``name`` ("gaussian" or "skin") at a random
-    offset, wrapping around (the tile repeats when the window is larger)."""
+    offset, wrapping around (the tile repeats when the window is larger).
+
+    Returns float32, (height, width, 3) for "gaussian" and (height, width) for "skin".
+    """
     reps = (-(-height // TILE) + 1, -(-width // TILE) + 1)
     big = _wrapped(name, *reps)
     oy, ox = int(rng.integers(TILE)), int(rng.integers(TILE))
