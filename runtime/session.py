@@ -193,13 +193,36 @@ class ModelSession:
                 raise ProviderUnavailableError(f"provider {config.provider!r} unavailable: {reason}")
             warnings.warn(f"provider {config.provider!r} unavailable, running on {self.provider!r}: {reason}",
                           RuntimeWarning, stacklevel=2)
+        self._output_names = [t.name for t in self._session.get_outputs()]
+        self._input_name = self._check_model(path, expected_kind)
+
+    def _check_model(self, path: str, expected_kind: str | None) -> str:
+        """Parse and check the FastHand metadata into self.info; returns the input's name."""
         metadata = self._session.get_modelmeta().custom_metadata_map
         self.info: ModelInfo = parse_model_info(metadata, path, expected_kind)
         check_tensors(self.info, [(t.name, t.shape) for t in self._session.get_inputs()],
                       [(t.name, t.shape) for t in self._session.get_outputs()])
-        self._output_names = [t.name for t in self._session.get_outputs()]
+        return self.info.input_name
 
     def run(self, tensor: np.ndarray) -> dict[str, np.ndarray]:
-        """Run the graph on one input tensor (1x3xHxW float32); returns {output name: array}."""
-        outputs = self._session.run(self._output_names, {self.info.input_name: tensor})
+        """Run the graph on one input tensor (float32, the model's input shape); returns {output name: array}."""
+        outputs = self._session.run(self._output_names, {self._input_name: tensor})
         return dict(zip(self._output_names, outputs))
+
+
+class ForeignModelSession(ModelSession):
+    """A session of an ONNX file without FastHand metadata (e.g. the peer models).
+
+    Same providers and checks as ModelSession; instead of ``info`` it has ``path``,
+    ``input_shape`` and ``output_shapes`` ({name: shape}) read from the graph. The file
+    must have exactly one input.
+    """
+
+    def _check_model(self, path: str, expected_kind: str | None) -> str:
+        inputs = self._session.get_inputs()
+        if len(inputs) != 1:
+            raise ModelFileError(f"{path}: expected a model with one input, it has {len(inputs)}")
+        self.path = path
+        self.input_shape = list(inputs[0].shape)
+        self.output_shapes = {t.name: list(t.shape) for t in self._session.get_outputs()}
+        return inputs[0].name

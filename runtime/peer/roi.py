@@ -1,0 +1,80 @@
+"""Rotated hand regions of the peer backend (MediaPipe's region scheme).
+
+A region is a square (cx, cy, side) in frame pixels rotated by ``rotation`` radians so
+that, cropped upright, the fingers point up. The rotation comes from the wrist -> middle
+finger direction: ``rotation = pi/2 - atan2(-(y1 - y0), x1 - x0)`` (y down), 0 for an
+upright hand and +pi/2 for a hand pointing to the right (the region is rotated clockwise
+on screen). From a palm: the palm box scaled by 2.6 and shifted half a box towards the
+fingers; from the previous frame's landmarks (tracking): the box of the palm landmarks in
+the rotated frame, scaled by 2.0 and shifted 0.1 towards the fingers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.framing import CropRegion, frame_to_crop_matrix
+
+PALM_SCALE, PALM_SHIFT_Y = 2.6, -0.5
+LANDMARK_SCALE, LANDMARK_SHIFT_Y = 2.0, -0.1
+PALM_LANDMARKS = (0, 1, 2, 3, 5, 6, 9, 10, 13, 14, 17, 18)
+"""Landmarks whose box gives the next frame's region (wrist, thumb base, finger bases)."""
+
+
+@dataclass(frozen=True)
+class HandRegion:
+    """A square region: centre (cx, cy) and side in frame pixels, rotation in radians."""
+
+    cx: float
+    cy: float
+    side: float
+    rotation: float
+
+    def crop_matrix(self, crop_size: int) -> np.ndarray:
+        """2x3 float64 frame -> crop matrix for cv2.warpAffine (region edges on the crop's edges)."""
+        region = CropRegion(self.cx, self.cy, self.side, -math.degrees(self.rotation))
+        return frame_to_crop_matrix(region, crop_size)
+
+
+def hand_rotation(wrist, finger) -> float:
+    """Rotation (radians in [-pi, pi)) that makes the wrist -> finger direction point up."""
+    angle = math.pi / 2 - math.atan2(-(float(finger[1]) - float(wrist[1])), float(finger[0]) - float(wrist[0]))
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def transform_region(cx: float, cy: float, width: float, height: float, rotation: float,
+                     scale: float, shift_y: float) -> HandRegion:
+    """Shift a rotated width x height rectangle by shift_y heights along its own up axis
+    (negative = towards the fingers), make it square on its longer side and scale it."""
+    dx = -height * shift_y * math.sin(rotation)
+    dy = height * shift_y * math.cos(rotation)
+    return HandRegion(cx + dx, cy + dy, max(width, height) * scale, rotation)
+
+
+def region_from_palm(box, keypoints, scale: float = PALM_SCALE, shift_y: float = PALM_SHIFT_Y) -> HandRegion:
+    """Hand region of a palm: box (4,) x1y1x2y2 and keypoints (7, 2) in frame pixels."""
+    x1, y1, x2, y2 = (float(v) for v in box)
+    rotation = hand_rotation(keypoints[0], keypoints[2])
+    return transform_region((x1 + x2) / 2, (y1 + y2) / 2, x2 - x1, y2 - y1, rotation, scale, shift_y)
+
+
+def region_from_landmarks(landmarks, scale: float = LANDMARK_SCALE, shift_y: float = LANDMARK_SHIFT_Y) -> HandRegion:
+    """Next frame's hand region from 21 landmarks (21, 2+) in frame pixels.
+
+    Rotation from the wrist towards the middle of the index/ring and middle MCPs; the
+    rectangle is the bounding box of PALM_LANDMARKS in the rotated frame.
+    """
+    points = np.asarray(landmarks, dtype=np.float64)[:, :2]
+    finger = ((points[5] + points[13]) / 2 + points[9]) / 2
+    rotation = hand_rotation(points[0], finger)
+    c, s = math.cos(rotation), math.sin(rotation)
+    to_region = np.array([[c, s], [-s, c]])          # frame axes -> region axes (inverse rotation)
+    local = points[list(PALM_LANDMARKS)] @ to_region.T
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    centre = ((lo + hi) / 2) @ to_region               # back to frame axes
+    width, height = hi - lo
+    return transform_region(float(centre[0]), float(centre[1]), float(width), float(height), rotation,
+                            scale, shift_y)
