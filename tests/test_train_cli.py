@@ -111,3 +111,31 @@ def test_sigterm_to_the_process_group_stops_with_a_checkpoint_and_resume_finishe
     assert result.returncode == 0, result.stderr
     assert torch.load(out / "checkpoint.pt", weights_only=False)["step"] == stopped_at + 2
     assert (out / "landmarks.pt").is_file()
+
+
+def test_init_weights_starts_from_shipped_weights_and_takes_their_arch(tmp_path):
+    first = tmp_path / "first"
+    assert main(["landmarks", "--data", "synth-crops:12", "--val-size", "4", "--epoch-size", "4",
+                 "--batch-size", "4", "--epochs", "1", "--arch", json.dumps(TINY_LANDMARKS),
+                 "--workers", "0", "--no-progress", "--out", str(first)]) == 0
+    second = tmp_path / "second"
+    assert main(["landmarks", "--data", "synth-crops:12", "--val-size", "4", "--epoch-size", "4",
+                 "--batch-size", "4", "--epochs", "1", "--lr", "1e-12", "--workers", "0",
+                 "--no-progress", "--init-weights", str(first / "landmarks.pt"),
+                 "--out", str(second)]) == 0
+    start, _ = load_weights(first / "landmarks.pt")
+    end, meta = load_weights(second / "landmarks.pt")
+    assert end.arch == start.arch and meta["config"]["init_weights"] == str(first / "landmarks.pt")
+    for (name, a), b in zip(start.named_parameters(), end.parameters()):
+        torch.testing.assert_close(a, b, atol=1e-3, rtol=0, msg=name)
+
+
+def test_init_weights_of_another_kind_is_a_clear_error(tmp_path, capsys):
+    det = tmp_path / "det"
+    assert main(["detector", "--data", "synth-frames:8", "--val-size", "4", "--batch-size", "4",
+                 "--epochs", "1", "--arch", json.dumps(TINY_DETECTOR), "--workers", "0",
+                 "--no-progress", "--out", str(det)]) == 0
+    code = main(["landmarks", "--data", "synth-crops:8", "--init-weights", str(det / "detector.pt"),
+                 "--out", str(tmp_path / "lm")])
+    assert code == 2
+    assert "--init-weights" in capsys.readouterr().err

@@ -41,6 +41,10 @@ class TrainConfig:
                                   "where it stopped (same settings required)")
     arch: dict = setting({}, "JSON object of keyword arguments for the model constructor "
                              "(models.landmark_net.LandmarkNet / models.detector.HandDetector)")
+    init_weights: str = setting("", "start from these shipped weights (a models/weights/*.pt "
+                                    "file of the same kind; its arch replaces --arch) instead "
+                                    "of a random initialisation: fine-tuning, or carrying a "
+                                    "run on from the weights of an earlier one")
 
     # --- optimisation (paper defaults) ----------------------------------------------
     epochs: int = setting(50, "number of passes over the training data")

@@ -29,7 +29,7 @@ from torch.nn.parallel import DistributedDataParallel
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from models.checkpoint import save_weights
+from models.checkpoint import CheckpointError, load_weights, save_weights
 from training.config import ConfigError, TrainConfig, parse_config
 from training.datasets import AnnotationError
 from training.loops.csv_log import CsvLog
@@ -155,6 +155,8 @@ class Trainer:
             checkpoint = load_on_rank0(lambda: load_checkpoint(self.out / CHECKPOINT_NAME), env)
             check_same_settings(checkpoint["config"], config)
 
+        if config.init_weights:
+            config.arch = initial_weights(config).arch
         self.train_source, self.val_source = split_sources(config, train_source, val_source)
         self.epoch_size = config.epoch_size or len(self.train_source)
         torch.manual_seed(config.seed)
@@ -178,6 +180,8 @@ class Trainer:
                                          worker_init_fn=init_worker)
         if env.device.type == "cuda":
             torch.backends.cudnn.benchmark = True
+        if config.init_weights and checkpoint is None:
+            self.task.model.load_state_dict(initial_weights(config).state_dict())
         self.model = self.task.model.to(env.device)
         if config.channels_last:
             self.model.to(memory_format=torch.channels_last)
@@ -341,6 +345,15 @@ class Trainer:
             print(json.dumps({"task": c.task, "steps": self.step, "weights": str(weights),
                               self.task.metric_name: self.metrics.get("val_metric")}))
         barrier(self.env)
+
+
+def initial_weights(config: TrainConfig) -> torch.nn.Module:
+    """The float32 network stored in config.init_weights; ConfigError if it is unusable."""
+    try:
+        model, _ = load_weights(config.init_weights, expected_kind=config.task)
+    except CheckpointError as err:
+        raise ConfigError(f"--init-weights: {err}") from None
+    return model.float()
 
 
 def train(config: TrainConfig, train_source=None, val_source=None, command: str = "") -> TrainResult:
