@@ -78,6 +78,23 @@ def _model_path(explicit, models_dir, filename: str) -> Path:
     return Path(explicit) if explicit is not None else Path(models_dir) / filename
 
 
+def timed_detection(detector, frame: np.ndarray, time_ms: dict) -> list:
+    """Run a detector wrapper (preprocess -> infer -> postprocess) on a checked BGR frame.
+
+    Returns what its postprocess returns; adds "detector" (whole stage) and
+    "detector_model" (the network alone), in milliseconds, to time_ms.
+    """
+    start = time.perf_counter()
+    tensor, letterbox = detector.preprocess(frame)
+    model_start = time.perf_counter()
+    outputs = detector.infer(tensor)
+    model_end = time.perf_counter()
+    found = detector.postprocess(*outputs, letterbox)
+    time_ms["detector"] = (time.perf_counter() - start) * 1e3
+    time_ms["detector_model"] = (model_end - model_start) * 1e3
+    return found
+
+
 class HandPipeline:
     """Detects hands and their 21 landmarks in BGR frames.
 
@@ -140,15 +157,7 @@ class HandPipeline:
 
     def detect(self, frame: np.ndarray, time_ms: dict) -> list[Detection]:
         """Detector stage on a checked BGR frame; adds "detector" and "detector_model" (ms) to time_ms."""
-        start = time.perf_counter()
-        tensor, letterbox = self.detector.preprocess(frame)
-        model_start = time.perf_counter()
-        outputs = self.detector.infer(tensor)
-        model_end = time.perf_counter()
-        detections = self.detector.postprocess(*outputs, letterbox)
-        time_ms["detector"] = (time.perf_counter() - start) * 1e3
-        time_ms["detector_model"] = (model_end - model_start) * 1e3
-        return detections
+        return timed_detection(self.detector, frame, time_ms)
 
     def _hands(self, frame: np.ndarray, boxes: np.ndarray, scores, time_ms: dict) -> list[Hand]:
         start = time.perf_counter()

@@ -14,7 +14,6 @@ region computation, "detector" and "detector_model" are 0 on frames without dete
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +24,7 @@ from runtime.peer.fetch import peer_model_paths
 from runtime.peer.landmarks import PeerLandmarkModel, crop_region, landmarks_to_frame
 from runtime.peer.palm import Palm, PalmDetector
 from runtime.peer.roi import HandRegion, region_from_landmarks, region_from_palm
-from runtime.pipeline import FrameResult, Hand
+from runtime.pipeline import FrameResult, Hand, timed_detection
 from runtime.session import ForeignModelSession, SessionConfig
 
 SAME_HAND_IOU = 0.5
@@ -94,15 +93,7 @@ class PeerPipeline:
 
     def detect(self, frame: np.ndarray, time_ms: dict) -> list[Palm]:
         """Palm detector on a checked BGR frame; adds "detector" and "detector_model" (ms) to time_ms."""
-        start = time.perf_counter()
-        tensor, letterbox = self.detector.preprocess(frame)
-        model_start = time.perf_counter()
-        outputs = self.detector.infer(tensor)
-        model_end = time.perf_counter()
-        palms = self.detector.postprocess(*outputs, letterbox)
-        time_ms["detector"] = (time.perf_counter() - start) * 1e3
-        time_ms["detector_model"] = (model_end - model_start) * 1e3
-        return palms
+        return timed_detection(self.detector, frame, time_ms)
 
     def _add_palms(self, palms: list[Palm]) -> None:
         """Start a track for each palm that is not a tracked hand, up to max_hands tracks."""
