@@ -14,6 +14,7 @@ region computation, "detector" and "detector_model" are 0 on frames without dete
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
