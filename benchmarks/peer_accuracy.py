@@ -36,17 +36,8 @@ EXIT_BAD_INPUT = 2
 def match(hands, found, min_iou: float) -> list[np.ndarray | None]:
     """For each labelled hand, the (21, 2) landmarks of the best-overlapping unused found hand, or None."""
     boxes = np.array([h.box for h in found], dtype=np.float64).reshape(-1, 4)
-    taken = np.zeros(len(found), dtype=bool)
-    result = []
-    for hand in hands:
-        ious = np.where(taken, -1.0, metrics.box_iou(hand.box, boxes)) if len(found) else np.zeros(0)
-        best = int(np.argmax(ious)) if len(ious) else -1
-        if best >= 0 and ious[best] >= min_iou:
-            taken[best] = True
-            result.append(found[best].landmarks[:, :2].astype(np.float64))
-        else:
-            result.append(None)
-    return result
+    matches = metrics.greedy_match([h.box for h in hands], boxes, min_iou)
+    return [None if m is None else found[m].landmarks[:, :2].astype(np.float64) for m in matches]
 
 
 def pass_report(records: KeypointRecords) -> dict:

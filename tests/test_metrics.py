@@ -101,3 +101,11 @@ def test_paper_epe_skips_samples_without_a_visible_wrist():
     pred, gt, visible, sizes = _two_samples()
     visible[0, 0] = False  # sample 0 has no root: only sample 1 counts, (0 + 16/80) / 2
     assert metrics.paper_epe(pred, gt, visible, sizes) == pytest.approx(0.1)
+
+
+def test_greedy_match_takes_each_box_once_and_respects_the_iou_threshold():
+    from training.metrics import greedy_match
+    gt = [[0, 0, 10, 10], [0, 0, 10, 10], [50, 50, 60, 60]]
+    boxes = [[1, 1, 10, 10], [40, 40, 45, 45]]
+    assert greedy_match(gt, boxes, 0.5) == [0, None, None]
+    assert greedy_match(gt, [], 0.5) == [None, None, None]

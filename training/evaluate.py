@@ -205,17 +205,8 @@ def matched_boxes(hands, found, score_threshold: float, iou_threshold: float = 0
     """For each hand, the box (4,) of the unused detection scoring >= score_threshold that overlaps
     its ground-truth box most (IoU >= iou_threshold), or None when the detector missed it."""
     boxes = np.array([d.box for d in found if d.score >= score_threshold], dtype=np.float64).reshape(-1, 4)
-    taken = np.zeros(len(boxes), dtype=bool)
-    matches = []
-    for hand in hands:
-        ious = np.where(taken, -1.0, metrics.box_iou(hand.box, boxes)) if len(boxes) else np.zeros(0)
-        best = int(np.argmax(ious)) if len(ious) else -1
-        if best >= 0 and ious[best] >= iou_threshold:
-            taken[best] = True
-            matches.append(boxes[best])
-        else:
-            matches.append(None)
-    return matches
+    matches = metrics.greedy_match([h.box for h in hands], boxes, iou_threshold)
+    return [None if m is None else boxes[m] for m in matches]
 
 
 def evaluate_sample(sample, models: Models, records: Records, config: EvalConfig) -> None:

@@ -191,3 +191,23 @@ def recall_at(detections, ground_truth, score_threshold: float, iou_threshold: f
     kept = [d[d[:, 4] >= score_threshold] for d in kept]
     _, hits, total = match_detections(kept, ground_truth, iou_threshold)
     return float(hits.sum() / total) if total else float("nan")
+
+
+def greedy_match(gt_boxes, boxes, iou_threshold: float = 0.5) -> list:
+    """Match each ground-truth box, in order, to the unused box overlapping it most.
+
+    gt_boxes: (G, 4) and boxes: (N, 4) x1, y1, x2, y2. Returns G entries: the index into
+    boxes of the match (IoU >= iou_threshold), or None where no unused box overlaps enough.
+    """
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    taken = np.zeros(len(boxes), dtype=bool)
+    matches = []
+    for gt in np.asarray(gt_boxes, dtype=np.float64).reshape(-1, 4):
+        ious = np.where(taken, -1.0, box_iou(gt, boxes)) if len(boxes) else np.zeros(0)
+        best = int(np.argmax(ious)) if len(ious) else -1
+        if best >= 0 and ious[best] >= iou_threshold:
+            taken[best] = True
+            matches.append(best)
+        else:
+            matches.append(None)
+    return matches
