@@ -3,6 +3,7 @@
     benchmarks/fps.py --provider cpu
     benchmarks/fps.py --provider tensorrt --fp16 --models exports --json out/fps.json
     benchmarks/fps.py --model mediapipe --source clip.mp4            # the MediaPipe-style peer
+    benchmarks/fps.py --source clip.mp4 --detect-every-frame         # no tracking
     benchmarks/fps.py --compare fasthand,mediapipe --source clip.mp4 --frames 100
 
 Frames (the synthetic demo sequence by default) are rendered or decoded into memory
@@ -10,19 +11,24 @@ first, timing that separately as the "decode" stage; after a warm-up the pipelin
 over them and the median, p90 and p99 of every stage are reported, with the FPS, the
 landmark-network-only FPS (the paper's figure), the process's peak RSS and the
 provider that actually ran. A provider that cannot load is an error, never a CPU number.
+Both models run in tracking mode (the detector runs only while fewer than --max-hands
+hands are followed; detector stages count 0 on the other frames) unless
+--detect-every-frame.
 
 With untrained detector weights the detector finds arbitrary boxes, so on the demo
 source the landmark stage is fed the ground-truth hand boxes by default
-(--boxes-from-labels; the detector still runs and is timed). The mode is printed.
+(--boxes-from-labels; the detector still runs and is timed, on every frame). The mode is
+printed.
 
 --compare fasthand,mediapipe runs both pipelines on the same frames in one process,
-alternating frame by frame (which one goes first alternates too), once with the peer's
-palm detector on every frame and once in its tracking mode (FastHand runs its detector
-on every frame in both), and prints per-stage medians and the FPS ratio. The peer uses
-its own palm detector; FastHand's landmark stage gets the boxes of its own detector
-(--fasthand-boxes detector) or, by default while its detector weights are random, the
-hand boxes the peer found on the same frame in a pass before the timing
-(--fasthand-boxes peer; FastHand's detector still runs and is timed).
+alternating frame by frame (which one goes first alternates too), once with each
+detector on every frame and once with both in tracking mode, and prints per-stage
+medians and the FPS ratio of each mode. The peer uses its own palm detector; FastHand's
+landmark stage gets the boxes of its own detector (--fasthand-boxes detector, the
+default with trained detector weights) or the hand boxes the peer found on the same
+frame in a pass before the timing (--fasthand-boxes peer, the default while its
+detector weights are random; FastHand's detector then runs and is timed on every frame
+in both modes, as it cannot track boxes it is given).
 """
 
 from __future__ import annotations
@@ -58,7 +64,7 @@ STAGES = ("decode", "detector", "detector_model", "stabilizer", "crop", "landmar
 end_to_end = one frame through the pipeline (frames already in memory, decode excluded)."""
 EXIT_BAD_INPUT = 2
 COMPARE_MODES = {"detect-every-frame": False, "tracking": True}
-"""--compare modes: name -> whether the peer tracks (skips its palm detector while it follows hands)."""
+"""Pipeline modes: name -> whether the pipelines track (skip their detector while they follow max_hands hands)."""
 COMPARE_COLUMNS = {"detect-every-frame": "every", "tracking": "track"}
 """Short mode names for the --compare table's column heads."""
 COMPARE_STAGES = ("detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess",
@@ -74,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--peer-models", default=PEER_MODELS_DIR,
                         help=f"folder with the peer's ONNX files (default {PEER_MODELS_DIR})")
     parser.add_argument("--detect-every-frame", action="store_true",
-                        help="mediapipe: run the palm detector on every frame (default: tracking mode)")
+                        help="run the detector on every frame (both models; default: tracking mode)")
     parser.add_argument("--compare", default=None, metavar="A,B",
                         help="fasthand,mediapipe: both on the same frames, alternating, in both modes")
     parser.add_argument("--fasthand-boxes", choices=("peer", "detector"), default=None,
@@ -246,8 +252,7 @@ def benchmark(args) -> dict:
     height, width = frames[0].shape[:2]
     return {
         "model": LABELS[args.model],
-        "peer_mode": None if args.model == "fasthand" else
-        ("detect-every-frame" if args.detect_every_frame else "tracking"),
+        "pipeline_mode": "detect-every-frame" if args.detect_every_frame or use_labels else "tracking",
         "provider_requested": args.provider,
         "provider": pipeline.provider,
         "onnxruntime_providers": {"detector": pipeline.detector_session.ort_providers,
@@ -356,7 +361,8 @@ def format_compare(report: dict) -> str:
         f"source: {report['source']} {report['frame_size'][0]}x{report['frame_size'][1]}, {report['frames']} timed "
         f"frames ({report['distinct_frames']} distinct) after {report['warmup']} warm-up, provider "
         f"{report['modes']['tracking'][names[0]]['provider']}, max hands {report['max_hands']}",
-        "FastHand runs its detector on every frame in both modes; only the peer tracks.",
+        "both models track in the tracking mode" if report["fasthand_boxes"] == "detector" else
+        "FastHand runs its detector on every frame in both modes (it is fed boxes); only the peer tracks",
         f"FastHand's landmark stage gets the boxes of: {report['fasthand_boxes']}"
         + (" (the peer's hand boxes on the same frame, found before the timing; FastHand's detector still runs "
            "and is timed)" if report["fasthand_boxes"] == "peer" else ""),
@@ -393,7 +399,7 @@ def _ms(value) -> str:
 def format_report(report: dict) -> str:
     """The report as a readable table."""
     lines = [
-        f"model: {report['model']}" + (f" ({report['peer_mode']})" if report["peer_mode"] else ""),
+        f"model: {report['model']} ({report['pipeline_mode']})",
         f"provider: {report['provider']} (requested {report['provider_requested']}{', fp16' if report['fp16'] else ''})"
         f"  onnxruntime: {report['onnxruntime_providers']['landmarks']}",
         f"weights: detector {report['weights']['detector']}, landmarks {report['weights']['landmarks']}",

@@ -18,7 +18,8 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     """A HandPipeline or PeerPipeline (same process(frame) -> FrameResult interface).
 
     models_dir None = the model's default folder (exports, peer_models). stabilize applies
-    to fasthand only, tracking (skip the palm detector while hands are followed) to mediapipe only.
+    to fasthand only; tracking (follow hands by their landmarks and skip the detector while
+    max_hands are followed; False = detector on every frame) to both.
     """
     if model not in MODEL_NAMES:
         raise ValueError(f"unknown model {model!r}: use one of {MODEL_NAMES}")
@@ -26,5 +27,5 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     common = dict(provider=provider, max_hands=max_hands, detection_threshold=detection_threshold,
                   allow_fallback=allow_fallback, fp16=fp16)
     if model == "fasthand":
-        return HandPipeline(folder, stabilize=stabilize, **common)
+        return HandPipeline(folder, stabilize=stabilize, tracking=tracking, **common)
     return PeerPipeline(folder, tracking=tracking, **common)

@@ -4,6 +4,11 @@
     python -m runtime.camera --source demo --headless --output out/demo.mp4 --json out/demo.jsonl
     python -m runtime.camera --source clip.mp4 --models exports --provider cuda
     python -m runtime.camera --source clip.mp4 --model mediapipe --headless   # peer backend
+    python -m runtime.camera --source clip.mp4 --no-tracking    # detector on every frame
+
+Both models track by default: each hand's next crop comes from its landmarks, and the
+detector runs only while fewer than --max-hands hands are followed. Images and folders
+of images are unrelated frames: the pipeline forgets its hands before each one.
 
 Bad input (a camera that does not open, a file that is not a video or an image, a bad
 frame, missing model files) prints a clear message and exits with code 2. Ctrl-C (SIGINT)
@@ -67,8 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-hands", type=int, default=2, help="most hands per frame (default 2)")
     parser.add_argument("--threshold", type=float, default=0.5, help="least detector score (default 0.5)")
     parser.add_argument("--no-stabilize", action="store_true", help="do not smooth boxes over frames (fasthand)")
-    parser.add_argument("--no-tracking", action="store_true",
-                        help="run the palm detector on every frame (mediapipe)")
+    parser.add_argument("--tracking", action=argparse.BooleanOptionalAction, default=True,
+                        help="follow hands by their landmarks and run the detector only while fewer than "
+                             "--max-hands hands are followed (default); --no-tracking runs the detector on "
+                             "every frame (both models)")
     parser.add_argument("--output", default=None, help="write the annotated video here (.mp4, .avi)")
     parser.add_argument("--json", default=None, help="write one JSON line of results per frame here")
     parser.add_argument("--headless", action="store_true", help="no window (files only)")
@@ -173,8 +180,9 @@ def run(args: argparse.Namespace) -> int:
 
     pipeline = make_pipeline(args.model, args.models, provider=args.provider, max_hands=args.max_hands,
                              detection_threshold=args.threshold, allow_fallback=args.allow_fallback,
-                             fp16=args.fp16, stabilize=not args.no_stabilize, tracking=not args.no_tracking)
-    _say(f"model: {LABELS[args.model]}, provider: {pipeline.provider} (requested {args.provider})")
+                             fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking)
+    mode = "tracking" if args.tracking else "detector on every frame"
+    _say(f"model: {LABELS[args.model]} ({mode}), provider: {pipeline.provider} (requested {args.provider})")
     banner = "RANDOM WEIGHTS: untrained models, results are meaningless" if pipeline.weights_warnings else None
     spec = args.source if args.source is not None else (args.device if args.device is not None else 0)
     flag, totals = StopFlag(), []

@@ -5,6 +5,13 @@
     for hand in result.hands:
         hand.box, hand.score, hand.track_id, hand.landmarks   # (4,), float, int, (21, 3)
     result.to_json()                          # one JSON Lines record (DESIGN.md)
+
+Two modes. Tracking (the default, for video): a hand's box in the next frame comes from
+its landmarks (runtime/tracking.py), and the detector runs only while fewer than
+max_hands hands are followed (at the start, or after a hand's mean landmark confidence
+fell below tracking_confidence); "detector" and "detector_model" are 0 on frames
+without detection. tracking=False runs the detector on every frame. Either way the
+stabilizer smooths the boxes and keeps track ids.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from runtime.frames import as_bgr_frame
 from runtime.landmarks import LandmarkEstimator
 from runtime.session import ModelSession, SessionConfig
 from runtime.stabilizer import HISTORY, BoxStabilizer
+from runtime.tracking import TRACKING_CONFIDENCE, HandTracker
 
 log = logging.getLogger("fasthand")
 
@@ -28,17 +36,20 @@ DETECTOR_FILE = "fasthand_detector.onnx"
 LANDMARKS_FILE = "fasthand_landmarks.onnx"
 STAGES = ("detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess", "total")
 """Keys of FrameResult.time_ms (milliseconds). detector includes letterbox, model and NMS;
-detector_model is its network part alone; crop includes the input normalisation; crop,
-landmark_model and postprocess add up over the frame's hands; total is the whole call."""
+detector_model is its network part alone (both 0 on tracked frames without detection);
+stabilizer includes, in tracking mode, choosing the new detections; crop includes the
+input normalisation; crop, landmark_model and postprocess (in tracking mode with the next
+boxes) add up over the frame's hands; total is the whole call."""
 
 
 @dataclass
 class Hand:
     """One hand in a frame.
 
-    box: (4,) float32 x1, y1, x2, y2 (stabilised) in frame pixels; score: detector score;
-    track_id: stable id while the hand is followed; landmarks: (21, 3) float32
-    [x, y, confidence] in frame pixels.
+    box: (4,) float32 x1, y1, x2, y2 (stabilised: the box its landmarks were found in) in
+    frame pixels; score: detector score (in tracking mode, of the detection that started
+    the track); track_id: stable id while the hand is followed; landmarks: (21, 3)
+    float32 [x, y, confidence] in frame pixels.
     """
 
     box: np.ndarray
@@ -103,24 +114,33 @@ class HandPipeline:
     "cpu", "cuda" or "tensorrt"; allow_fallback: run on a slower provider (with a warning)
     instead of failing when it cannot load; fp16: TensorRT half precision. max_hands: most
     hands per frame; detection_threshold: least detector score; nms_iou: NMS overlap;
-    stabilize: exponential box smoothing over the last frames (tracking runs either way).
+    stabilize: exponential box smoothing over the last frames (track ids are kept either
+    way). tracking: follow hands by their landmarks and skip the detector while max_hands
+    are followed (see the module docstring); tracking_confidence: least mean landmark
+    confidence of a followed hand (runtime/tracking.py TRACKING_CONFIDENCE, measured for
+    the shipped weights).
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
-    (LandmarkEstimator), detector_session / landmark_session (ModelSession, with .info
-    metadata), provider (the provider that actually runs), weights_warnings.
+    (LandmarkEstimator), tracker (HandTracker, or None without tracking),
+    detector_session / landmark_session (ModelSession, with .info metadata), provider
+    (the provider that actually runs), weights_warnings.
     """
 
     def __init__(self, models_dir="exports", *, detector_path=None, landmarks_path=None, provider="cpu",
                  max_hands=2, detection_threshold=0.5, nms_iou=0.45, allow_fallback=False, fp16=False,
-                 stabilize=True) -> None:
+                 stabilize=True, tracking=True, tracking_confidence=TRACKING_CONFIDENCE) -> None:
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
+        if not 0.0 <= tracking_confidence <= 1.0:
+            raise ValueError(f"tracking_confidence is a landmark confidence in [0, 1], got {tracking_confidence}")
         config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback)
         self.detector_session = ModelSession(_model_path(detector_path, models_dir, DETECTOR_FILE), config, "detector")
         self.landmark_session = ModelSession(_model_path(landmarks_path, models_dir, LANDMARKS_FILE), config, "landmarks")
         self.detector = HandDetector(self.detector_session, detection_threshold, nms_iou, max_hands)
         self.estimator = LandmarkEstimator(self.landmark_session)
         self.stabilizer = BoxStabilizer(history=HISTORY if stabilize else 0)
+        self.tracker = HandTracker(max_hands, tracking_confidence) if tracking else None
+        self._frame_shape: tuple[int, int] | None = None
         self.frame_index = 0
         self._noted: set[str] = set()
         for warning in self.weights_warnings:
@@ -129,6 +149,13 @@ class HandPipeline:
     def reset(self) -> None:
         """Forget the tracked hands (call between unrelated images or videos)."""
         self.stabilizer.reset()
+        if self.tracker is not None:
+            self.tracker.reset()
+
+    @property
+    def tracking(self) -> bool:
+        """True in tracking mode (the detector runs only while fewer than max_hands hands are followed)."""
+        return self.tracker is not None
 
     @property
     def provider(self) -> str:
@@ -159,10 +186,10 @@ class HandPipeline:
         """Detector stage on a checked BGR frame; adds "detector" and "detector_model" (ms) to time_ms."""
         return timed_detection(self.detector, frame, time_ms)
 
-    def _hands(self, frame: np.ndarray, boxes: np.ndarray, scores, time_ms: dict) -> list[Hand]:
+    def _hands(self, frame: np.ndarray, boxes: np.ndarray, scores, time_ms: dict, track_ids=None) -> list[Hand]:
         start = time.perf_counter()
-        tracked = self.stabilizer.update(boxes, scores)
-        time_ms["stabilizer"] = (time.perf_counter() - start) * 1e3
+        tracked = self.stabilizer.update(boxes, scores, track_ids)
+        time_ms["stabilizer"] += (time.perf_counter() - start) * 1e3
         time_ms.update(crop=0.0, landmark_model=0.0, postprocess=0.0)
         hands = []
         for item in tracked:
@@ -189,22 +216,45 @@ class HandPipeline:
         """Find the hands and landmarks in one frame (HxWx3 uint8 BGR; grayscale/BGRA converted)."""
         start = time.perf_counter()
         frame, notes = self._frame(frame)
-        time_ms: dict[str, float] = {}
-        detections = self.detect(frame, time_ms)
-        boxes = np.array([d.box for d in detections], dtype=np.float32).reshape(-1, 4)
-        hands = self._hands(frame, boxes, [d.score for d in detections], time_ms)
+        time_ms: dict[str, float] = {"detector": 0.0, "detector_model": 0.0, "stabilizer": 0.0}
+        if self.tracker is None:
+            detections = self.detect(frame, time_ms)
+            boxes = np.array([d.box for d in detections], dtype=np.float32).reshape(-1, 4)
+            hands = self._hands(frame, boxes, [d.score for d in detections], time_ms)
+        else:
+            hands = self._track(frame, time_ms)
         return self._result(hands, time_ms, notes, start)
+
+    def _track(self, frame: np.ndarray, time_ms: dict) -> list[Hand]:
+        """Tracking mode: followed hands' boxes plus, while fewer than max_hands are followed, new detections."""
+        if frame.shape[:2] != self._frame_shape:
+            self._frame_shape = frame.shape[:2]
+            self.tracker.reset()
+        detections = self.detect(frame, time_ms) if self.tracker.needs_detection else []
+        start = time.perf_counter()
+        boxes, scores, track_ids = self.tracker.candidates(
+            np.array([d.box for d in detections], dtype=np.float32).reshape(-1, 4), [d.score for d in detections])
+        time_ms["stabilizer"] = (time.perf_counter() - start) * 1e3
+        hands = self._hands(frame, boxes, scores, time_ms, track_ids)
+        start = time.perf_counter()
+        height, width = frame.shape[:2]
+        hands = self.tracker.follow(hands, [tid is not None for tid in track_ids], (width, height))
+        time_ms["postprocess"] += (time.perf_counter() - start) * 1e3
+        return hands
 
     def process_with_boxes(self, frame, boxes, scores=None) -> FrameResult:
         """Like process, but with given hand boxes (N, 4) in frame pixels instead of the detector's.
 
         For evaluation and benchmarks (e.g. ground-truth boxes). scores: (N,), default 1.
-        time_ms has no detector keys.
+        time_ms has no detector keys. In tracking mode the followed hands are forgotten
+        (the next process call detects).
         """
         start = time.perf_counter()
         frame, notes = self._frame(frame)
         boxes = np.asarray(boxes, dtype=np.float32).reshape(-1, 4)
         scores = np.ones(len(boxes), dtype=np.float32) if scores is None else np.asarray(scores, dtype=np.float32)
-        time_ms: dict[str, float] = {}
+        if self.tracker is not None:
+            self.tracker.reset()
+        time_ms: dict[str, float] = {"stabilizer": 0.0}
         hands = self._hands(frame, boxes, scores, time_ms)
         return self._result(hands, time_ms, notes, start)

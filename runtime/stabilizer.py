@@ -6,7 +6,8 @@ averages the boxes it has). Boxes are matched to tracks by IoU with the track's 
 detected box; a detection that overlaps no track by at least ``match_iou`` (its hand
 jumped or is new) starts a new track, and a track whose hand is not detected in a
 frame ends. So a track never averages two different hands, and track ids are stable
-while a hand is followed.
+while a hand is followed. A caller that already knows which track a box continues
+(HandPipeline's tracking mode, runtime/tracking.py) passes its track id instead.
 """
 
 from __future__ import annotations
@@ -73,33 +74,44 @@ class BoxStabilizer:
         """Forget every track (ids keep increasing)."""
         self.tracks = []
 
-    def _match(self, boxes: np.ndarray) -> dict[int, int]:
-        """Greedy IoU matching: {detection index: track index}."""
-        if not self.tracks or not len(boxes):
-            return {}
-        last = np.stack([t.boxes[0] for t in self.tracks])
-        iou = box_iou(boxes, last)
-        matches: dict[int, int] = {}
+    def _match(self, boxes: np.ndarray, track_ids: list) -> dict[int, Track]:
+        """{box index: track}: boxes with a track id continue that track; the others are
+        matched greedily by IoU to the remaining tracks."""
+        by_id = {t.track_id: t for t in self.tracks}
+        claimed = [tid for tid in track_ids if tid is not None]
+        if len(set(claimed)) != len(claimed) or not set(claimed) <= set(by_id):
+            raise ValueError(f"track ids {claimed} must be distinct ids of live tracks (live: {sorted(by_id)}); "
+                             "pass None for a box to match by IoU")
+        matches = {i: by_id[tid] for i, tid in enumerate(track_ids) if tid is not None}
+        free = [i for i, tid in enumerate(track_ids) if tid is None]
+        rest = [t for t in self.tracks if t.track_id not in claimed]
+        if not rest or not free:
+            return matches
+        iou = box_iou(boxes[free], np.stack([t.boxes[0] for t in rest]))
         while True:
             det, trk = np.unravel_index(np.argmax(iou), iou.shape)
             if iou[det, trk] < self.match_iou or iou[det, trk] <= 0:
                 return matches
-            matches[int(det)] = int(trk)
+            matches[free[det]] = rest[trk]
             iou[det, :] = -1
             iou[:, trk] = -1
 
-    def update(self, boxes: np.ndarray, scores) -> list[StableBox]:
-        """Add one frame's detections.
+    def update(self, boxes: np.ndarray, scores, track_ids=None) -> list[StableBox]:
+        """Add one frame's boxes.
 
-        boxes: (N, 4) frame pixels, scores: (N,). Returns N StableBoxes in input order.
-        Tracks without a detection in this frame end.
+        boxes: (N, 4) frame pixels, scores: (N,); track_ids: optional (N,) id of the live
+        track each box continues, or None for boxes to match by IoU (all, by default).
+        Returns N StableBoxes in input order. Tracks without a box in this frame end.
         """
         boxes = np.asarray(boxes, dtype=np.float32).reshape(-1, 4)
-        matches = self._match(boxes)
+        track_ids = [None] * len(boxes) if track_ids is None else list(track_ids)
+        if len(track_ids) != len(boxes):
+            raise ValueError(f"update got {len(boxes)} boxes but {len(track_ids)} track ids")
+        matches = self._match(boxes, track_ids)
         tracks, results = [], []
         for i, box in enumerate(boxes):
             if i in matches:
-                track = self.tracks[matches[i]]
+                track = matches[i]
             else:
                 track = Track(self._next_id, deque(maxlen=self.history + 1))
                 self._next_id += 1

@@ -65,3 +65,16 @@ def test_labels_need_the_demo_source(exported_models, tmp_path):
     cv2.imwrite(str(tmp_path / "f.png"), np.zeros((20, 20, 3), np.uint8))
     result = fps("--models", exported_models, "--source", tmp_path / "f.png", "--boxes-from-labels", "--frames", "2")
     assert result.returncode == 2 and "needs the demo source" in result.stderr
+
+
+def test_tracking_is_the_default_and_detect_every_frame_turns_it_off(exported_models, tmp_path):
+    writer = cv2.VideoWriter(str(tmp_path / "clip.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 10, (128, 96))
+    for i in range(3):
+        writer.write(np.full((96, 128, 3), 50 * i, np.uint8))
+    writer.release()
+    for extra, mode in (((), "tracking"), (("--detect-every-frame",), "detect-every-frame")):
+        result = fps("--models", exported_models, "--source", tmp_path / "clip.mp4", "--frames", "3", "--warmup", "0",
+                     "--json", tmp_path / "r.json", *extra)
+        assert result.returncode == 0, result.stderr
+        report = json.loads((tmp_path / "r.json").read_text())
+        assert report["pipeline_mode"] == mode and f"model: FastHand ({mode})" in result.stdout
