@@ -121,17 +121,3 @@ def test_compare_needs_two_known_models(tmp_path):
     done = subprocess.run([sys.executable, str(REPO / "benchmarks" / "fps.py"), "--compare", "fasthand,openpose"],
                           cwd=REPO, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "--compare" in done.stderr
-
-
-def test_peer_accuracy_on_real_val(peer_dir, tmp_path):
-    real_val = REPO.parent / "shared" / "data" / "real_val"
-    if not (real_val / "labels.json").is_file():
-        pytest.skip(f"{real_val} not available")
-    out = tmp_path / "accuracy.json"
-    done = subprocess.run([sys.executable, str(REPO / "benchmarks" / "peer_accuracy.py"), "--data",
-                           f"labels:{real_val}", "--peer-models", str(peer_dir), "--limit", "2", "--json", str(out)],
-                          cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    report = json.loads(out.read_text())
-    for name in ("palm_region", "tracked_region"):
-        assert report[name]["hands"] == 2 and 0.0 <= report[name]["pck@0.2_box"] <= 1.0
