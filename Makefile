@@ -7,8 +7,14 @@ EXPORT_DIR ?= exports
 OUT_DIR    ?= out
 PROVIDER   ?= cpu
 EVAL_DATA  ?= labels:../shared/data/real_val
+REAL_UNLABELLED ?= ../shared/data/real_unlabelled
+DISTILLED  ?= data/distilled
+# Sources of $(REAL_UNLABELLED) kept out of distillation training, for validation.
+DISTILL_VAL_SOURCES ?= dwivedi1997__Hand-Gesture-YOLOv8 sign-language-processing__pose
+DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))
 
-.PHONY: setup test export peer-models demo bench eval train-landmarks train-detector synth-sheets clean
+.PHONY: setup test export peer-models demo bench eval accuracy distill train-landmarks train-detector \
+	finetune-landmarks finetune-detector synth-sheets clean
 
 setup: $(STAMP)
 
@@ -37,6 +43,18 @@ bench: export
 
 eval: export
 	$(PY) -m training.evaluate --models $(EXPORT_DIR) --data $(EVAL_DATA) --out $(OUT_DIR)/eval --provider $(PROVIDER)
+
+# Both pipelines on real_val and synthetic frames, and their agreement on real_unlabelled.
+accuracy: export peer-models
+	$(PY) benchmarks/accuracy.py --models fasthand,mediapipe --data $(EVAL_DATA) --data synth-frames:100:4242 \
+		--unlabelled $(REAL_UNLABELLED) --limit-per-source 60 --json $(OUT_DIR)/accuracy.json
+
+# Teacher-labelled real data: the MediaPipe-style peer labels $(REAL_UNLABELLED), confident labels only.
+distill: peer-models
+	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_TRAIN_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
+		--out $(DISTILLED)/train --overwrite
+	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_VAL_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
+		--out $(DISTILLED)/val --overwrite
 
 # Shipped weights are trained with these two commands (each on one core, both at once on
 # a 2-core CPU; under torchrun they scale to GPUs). Copy RUN/<kind>.pt to models/weights/.

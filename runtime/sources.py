@@ -44,7 +44,7 @@ class FrameSource:
         self.close()
 
 
-def _read_image(path: Path) -> np.ndarray:
+def read_image(path: Path) -> np.ndarray:
     """Decode an image file to HxWx3 uint8 BGR; SourceError if it cannot be decoded."""
     data = np.fromfile(str(path), dtype=np.uint8)
     image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
@@ -128,7 +128,7 @@ class ImageSource(FrameSource):
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.name = str(self.path)
-        self._image = _read_image(self.path)
+        self._image = read_image(self.path)
 
     def __iter__(self) -> Iterator[np.ndarray]:
         yield self._image
@@ -151,7 +151,7 @@ class FolderSource(FrameSource):
 
     def __iter__(self) -> Iterator[np.ndarray]:
         for file in self.files:
-            yield _read_image(file)
+            yield read_image(file)
 
 
 class DemoSource(FrameSource):

@@ -1,0 +1,269 @@
+"""``python -m training.distill``: label real images and videos with a teacher, keep the
+confident labels, write a dataset in the data engine's format (training/labels_json.py).
+
+    python -m training.distill --teacher mediapipe --source ../shared/data/real_unlabelled/SubhiH__HandsDataset \\
+        --source clip.mp4 --out data/distilled/train
+
+Stills are labelled on their own; videos are tracked over every frame and every
+--frame-step-th frame is labelled, if its hands move smoothly against the frames beside it.
+An image is kept only when every hand the teacher found is confident (confidence.py).
+The output folder gets images/, labels.json (read it with ``--data labels:DIR``),
+info.json (teacher, model hashes, thresholds, counts and rejection reasons per source)
+and provenance/ (SOURCES.md and licences found beside the sources).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import hashlib
+import shutil
+import sys
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+from runtime.errors import FastHandError, SourceError
+from runtime.peer.fetch import PEER_MODELS_DIR
+from runtime.sources import VideoSource, read_image
+from training.datasets.base import keypoint_box
+from training.distill.confidence import ConfidenceConfig, inside_image, judge
+from training.media import IMAGE, MediaFile, find_media
+from training.distill.teacher import TEACHERS, TeacherHand, open_teacher
+from training.labels_json import LABELS_FILE, write_labels
+from training.sample import HandAnnotation, Sample
+from training.synth.writer import prepare_folder
+
+EXIT_BAD_INPUT = 2
+JPEG_QUALITY = 95
+PROVENANCE_FILES = ("SOURCES.md", "licenses")
+
+
+@dataclass
+class DistillConfig:
+    """What to label and how.
+
+    sources: files or folders of images/videos; out: dataset folder; peer_models: the
+    teacher's model folder; frame_step: label every N-th video frame; limit_per_group:
+    most files per source group (0 = all); max_side: frames larger than this on their
+    longer side are scaled down when written (0 = never); overwrite: replace an existing
+    dataset in out.
+    """
+
+    sources: list[str]
+    out: Path
+    teacher: str = "mediapipe"
+    peer_models: str = PEER_MODELS_DIR
+    provider: str = "cpu"
+    max_hands: int = 2
+    frame_step: int = 10
+    limit_per_group: int = 0
+    max_side: int = 960
+    overwrite: bool = False
+    confidence: ConfidenceConfig = field(default_factory=ConfidenceConfig)
+
+
+@dataclass
+class Tally:
+    """Counts per group: labelled candidates seen and kept, rejection reasons, unreadable files."""
+
+    seen: collections.Counter = field(default_factory=collections.Counter)
+    kept: collections.Counter = field(default_factory=collections.Counter)
+    hands: collections.Counter = field(default_factory=collections.Counter)
+    rejected: dict[str, collections.Counter] = field(default_factory=dict)
+    unreadable: list[str] = field(default_factory=list)
+
+    def count(self, group: str, reason: str | None, hands: int) -> None:
+        self.seen[group] += 1
+        if reason is None:
+            self.kept[group] += 1
+            self.hands[group] += hands
+        else:
+            self.rejected.setdefault(group, collections.Counter())[reason] += 1
+
+    def report(self) -> dict:
+        groups = sorted(self.seen)
+        return {
+            "images_seen": sum(self.seen.values()), "images_kept": sum(self.kept.values()),
+            "hands_kept": sum(self.hands.values()), "unreadable": self.unreadable,
+            "groups": {g: {"seen": self.seen[g], "kept": self.kept[g], "hands": self.hands[g],
+                           "rejected": dict(self.rejected.get(g, {}))} for g in groups},
+        }
+
+
+def scale_to(frame: np.ndarray, max_side: int) -> tuple[np.ndarray, float]:
+    """Frame (H, W, 3) scaled down so its longer side is at most max_side (0 = unchanged); returns (frame, factor)."""
+    longer = max(frame.shape[:2])
+    if max_side <= 0 or longer <= max_side:
+        return frame, 1.0
+    factor = max_side / longer
+    size = (round(frame.shape[1] * factor), round(frame.shape[0] * factor))
+    return cv2.resize(frame, size, interpolation=cv2.INTER_AREA), factor
+
+
+def annotation(hand: TeacherHand, width: int, height: int, factor: float) -> HandAnnotation:
+    """A teacher hand as a training label in an image scaled by factor: keypoints inside the
+    image are visible, the box is the training convention around them (datasets/base.py)."""
+    keypoints = (hand.keypoints.astype(np.float64) + 0.5) * factor - 0.5
+    visible = inside_image(keypoints, width, height)
+    return HandAnnotation(keypoints, visible, keypoint_box(keypoints, visible, (width, height)))
+
+
+class DatasetWriter:
+    """Collects kept images into root/images and writes labels.json at the end."""
+
+    def __init__(self, root: Path, teacher: str, max_side: int) -> None:
+        self.root, self.teacher, self.max_side = prepare_folder(root), teacher, max_side
+        self.records: list[tuple[Sample, str]] = []
+
+    def add(self, media: MediaFile, frame: np.ndarray, hands: list[TeacherHand], frame_index: int | None) -> None:
+        """Save one kept image (a still is copied byte for byte when not scaled) with its hands."""
+        scaled, factor = scale_to(frame, self.max_side)
+        height, width = scaled.shape[:2]
+        stem = f"images/{len(self.records):06d}"
+        if frame_index is None and factor == 1.0:
+            relative = stem + media.path.suffix.lower()
+            shutil.copyfile(media.path, self.root / relative)
+        else:
+            relative = stem + ".jpg"
+            if not cv2.imwrite(str(self.root / relative), scaled, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY]):
+                raise OSError(f"could not write {self.root / relative}; is the disk full?")
+        where = media.name if frame_index is None else f"{media.name}#frame{frame_index}"
+        shape_only = np.broadcast_to(np.zeros((1, 1, 3), np.uint8), scaled.shape)
+        labels = [annotation(hand, width, height, factor) for hand in hands]
+        self.records.append((Sample(shape_only, labels, f"teacher:{self.teacher}:{where}"), relative))
+
+    def finish(self, info: dict) -> Path:
+        """Write labels.json and info.json; returns the labels file path."""
+        return write_labels(self.root, self.records, info)
+
+
+def label_still(teacher, media: MediaFile, writer: DatasetWriter, tally: Tally, config: DistillConfig) -> None:
+    """Label one image file; an unreadable file is counted and named, not fatal."""
+    try:
+        frame = read_image(media.path)
+    except SourceError as err:
+        tally.unreadable.append(str(err))
+        return
+    hands = teacher.label_image(frame)
+    reason = judge(hands, frame.shape[1], frame.shape[0], config.confidence)
+    tally.count(media.group, reason, len(hands))
+    if reason is None:
+        writer.add(media, frame, hands, None)
+
+
+def label_video(teacher, media: MediaFile, writer: DatasetWriter, tally: Tally, config: DistillConfig) -> None:
+    """Track one video and label every frame_step-th frame judged against its neighbours."""
+    try:
+        video = VideoSource(media.path)
+    except SourceError as err:
+        tally.unreadable.append(str(err))
+        return
+    window: collections.deque = collections.deque(maxlen=3)
+    with video:
+        for index, (frame, hands) in enumerate(teacher.track_video(video)):
+            window.append((index, frame, hands))
+            if len(window) < 3 or window[1][0] % config.frame_step:
+                continue
+            (_, _, before), (middle, image, current), (_, _, after) = window
+            reason = judge(current, image.shape[1], image.shape[0], config.confidence, (before, after))
+            tally.count(media.group, reason, len(current))
+            if reason is None:
+                writer.add(media, image, current, middle)
+
+
+def file_sha256(path: Path) -> str:
+    """Hex SHA-256 of a file."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def copy_provenance(sources: list[str], out: Path) -> list[str]:
+    """Copy SOURCES.md and licenses/ found in a source folder or up to three folders above
+    it into out/provenance; returns the copied paths."""
+    copied = []
+    for source in sources:
+        for folder in list(Path(source).resolve().parents)[:3]:
+            for name in PROVENANCE_FILES:
+                found, target = folder / name, out / "provenance" / name
+                if found.exists() and not target.exists():
+                    target.parent.mkdir(parents=True, exist_ok=True)
+                    (shutil.copytree if found.is_dir() else shutil.copyfile)(found, target)
+                    copied.append(str(found))
+    return copied
+
+
+def distill(config: DistillConfig) -> dict:
+    """Label every source with the teacher and write the dataset; returns info.json's content.
+
+    Raises FileNotFoundError / ValueError for bad sources, FileExistsError for an existing
+    dataset without overwrite, runtime.errors.ModelFileError when the teacher's models are missing."""
+    if config.frame_step < 1:
+        raise ValueError(f"--frame-step must be at least 1, got {config.frame_step}")
+    if (config.out / LABELS_FILE).exists() and not config.overwrite:
+        raise FileExistsError(f"{config.out} already holds a dataset; pass --overwrite to replace it "
+                              "or choose another --out")
+    files = [media for source in config.sources for media in find_media(source, config.limit_per_group)]
+    teacher = open_teacher(config.teacher, config.peer_models, config.provider, config.max_hands)
+    if config.overwrite and (config.out / "images").is_dir():
+        shutil.rmtree(config.out / "images")
+    writer, tally = DatasetWriter(config.out, config.teacher, config.max_side), Tally()
+    for media in tqdm(files, desc="distilling", unit="file", file=sys.stderr, dynamic_ncols=True):
+        (label_still if media.kind == IMAGE else label_video)(teacher, media, writer, tally, config)
+    info = {
+        "generator": "training.distill", "teacher": teacher.name,
+        "teacher_models": {name: file_sha256(path) for name, path in teacher.paths.items()},
+        "config": {**asdict(config), "out": str(config.out)},
+        "provenance": copy_provenance(config.sources, config.out),
+        **tally.report(),
+    }
+    writer.finish(info)
+    return info
+
+
+def parse_args(argv: list[str] | None) -> DistillConfig:
+    defaults = ConfidenceConfig()
+    parser = argparse.ArgumentParser(prog="python -m training.distill", description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--teacher", choices=TEACHERS, default="mediapipe", help="teacher model")
+    parser.add_argument("--source", action="append", required=True, metavar="PATH",
+                        help="image/video file or folder (repeatable)")
+    parser.add_argument("--out", type=Path, required=True, help="dataset folder to write")
+    parser.add_argument("--peer-models", default=PEER_MODELS_DIR, help="the teacher's ONNX files (make peer-models)")
+    parser.add_argument("--provider", default="cpu", help="onnxruntime provider: cpu, cuda or tensorrt")
+    parser.add_argument("--max-hands", type=int, default=2, help="most hands per image")
+    parser.add_argument("--frame-step", type=int, default=10, help="label every N-th video frame")
+    parser.add_argument("--limit-per-group", type=int, default=0,
+                        help="most files per source group (first folder below a source; 0 = all)")
+    parser.add_argument("--max-side", type=int, default=960, help="scale written images down to this longer side (0 = never)")
+    parser.add_argument("--overwrite", action="store_true", help="replace a dataset already in --out")
+    for name, value in asdict(defaults).items():
+        parser.add_argument(f"--{name.replace('_', '-')}", type=float, default=value,
+                            help=f"confidence threshold {name} (training/distill/confidence.py)")
+    args = parser.parse_args(argv)
+    confidence = ConfidenceConfig(**{name: getattr(args, name) for name in asdict(defaults)})
+    return DistillConfig(args.source, args.out, args.teacher, args.peer_models, args.provider, args.max_hands,
+                         args.frame_step, args.limit_per_group, args.max_side, args.overwrite, confidence)
+
+
+def main(argv: list[str] | None = None) -> int:
+    config = parse_args(argv)
+    try:
+        info = distill(config)
+    except (FastHandError, FileNotFoundError, FileExistsError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for message in info["unreadable"]:
+        print(f"warning: skipped {message}", file=sys.stderr)
+    for group, counts in info["groups"].items():
+        reasons = ", ".join(f"{n} {reason}" for reason, n in sorted(counts["rejected"].items(), key=lambda x: -x[1]))
+        print(f"{group}: kept {counts['kept']}/{counts['seen']} ({counts['hands']} hands)"
+              + (f"; rejected: {reasons}" if reasons else ""))
+    print(f"wrote {info['images_kept']} images with {info['hands_kept']} hands to {config.out / LABELS_FILE}")
+    return 0
