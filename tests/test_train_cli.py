@@ -106,11 +106,12 @@ def test_sigterm_to_the_process_group_stops_with_a_checkpoint_and_resume_finishe
     assert process.returncode == 128 + signal.SIGTERM, stderr
     assert "stopped by signal" in stderr and "--resume" in stderr
     stopped_at = torch.load(out / "checkpoint.pt", weights_only=False)["step"]
-    assert 2 <= stopped_at < 200 and not (out / "landmarks.pt").exists()
+    assert 2 <= stopped_at < 200
+    assert load_weights(out / "landmarks.pt", expected_kind="landmarks")[1]["steps"] == stopped_at
     result = run_cli([*args, "--resume", "--max-steps", str(stopped_at + 2), "--workers", "0"])
     assert result.returncode == 0, result.stderr
     assert torch.load(out / "checkpoint.pt", weights_only=False)["step"] == stopped_at + 2
-    assert (out / "landmarks.pt").is_file()
+    assert load_weights(out / "landmarks.pt", expected_kind="landmarks")[1]["steps"] == stopped_at + 2
 
 
 def test_init_weights_starts_from_shipped_weights_and_takes_their_arch(tmp_path):

@@ -131,6 +131,15 @@ def make_loader(dataset, sampler, batch_size: int, workers: int, collate, env: D
                       generator=torch.Generator().manual_seed(seed))
 
 
+def stop_workers(loader: DataLoader | None) -> None:
+    """Stop a DataLoader's persistent workers now. They ignore SIGTERM (init_worker), so
+    an interpreter exit that still had to terminate them would wait for ever."""
+    iterator = getattr(loader, "_iterator", None)
+    if iterator is not None:
+        iterator._shutdown_workers()
+        loader._iterator = None
+
+
 class Trainer:
     """One training run: set up from a config, then ``fit()``.
 
@@ -286,7 +295,8 @@ class Trainer:
 
     def fit(self) -> TrainResult:
         """Train until config.epochs or config.max_steps (or SIGINT/SIGTERM), validating
-        and checkpointing after every epoch; at the end write curves and weights."""
+        and checkpointing after every epoch; at the end (a stop signal included) write
+        curves and weights."""
         env = self.env
         if env.is_main:
             print(self.describe(), file=sys.stderr)
@@ -294,14 +304,14 @@ class Trainer:
             self.run_epochs(stop)
         if self.saved_at != self.step:
             self.save()
-        if stop.signum is not None:
-            if env.is_main:
-                print(f"[train] stopped by signal {stop.signum} at step {self.step}; continue with "
-                      "the same command plus --resume", file=sys.stderr)
-            return TrainResult(self.metrics, self.step, stop.signum)
-        if self.validated_at != self.step:
+        if stop.signum is None and self.validated_at != self.step:
             self.validate()
         self.finish()
+        if stop.signum is not None:
+            if env.is_main:
+                print(f"[train] stopped by signal {stop.signum} at step {self.step} (weights written); "
+                      "continue with the same command plus --resume", file=sys.stderr)
+            return TrainResult(self.metrics, self.step, stop.signum)
         return TrainResult(self.metrics, self.step)
 
     def run_epochs(self, stop: StopFlag) -> None:
@@ -364,9 +374,14 @@ def train(config: TrainConfig, train_source=None, val_source=None, command: str 
     for unusable input.
     """
     env = setup_distributed(config.device)
+    trainer = None
     try:
-        return Trainer(config, env, train_source, val_source, command).fit()
+        trainer = Trainer(config, env, train_source, val_source, command)
+        return trainer.fit()
     finally:
+        if trainer is not None:
+            stop_workers(trainer.loader)
+            stop_workers(trainer.val_loader)
         cleanup(env)
 
 
