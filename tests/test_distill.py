@@ -119,7 +119,12 @@ def test_distill_writes_a_dataset_the_loader_reads(tmp_path, monkeypatch):
     argv = ["--source", str(tmp_path / "media"), "--out", str(out), "--frame-step", "5", "--max-side", "80"]
     assert cli.main(argv) == 0
     info = json.loads((out / "info.json").read_text())
-    photos, clips = info["groups"]["photos"], info["groups"]["clips"]
+    assert list(info["sources"]) == ["media"]
+    limited = cli.main(["--source", str(tmp_path / "media" / "photos"), "--source", str(tmp_path / "media" / "clips"),
+                        "--out", str(tmp_path / "by_source"), "--frame-step", "5"])
+    assert limited == 0
+    groups = json.loads((tmp_path / "by_source" / "info.json").read_text())["sources"]
+    photos, clips = groups["photos"], groups["clips"]
     assert photos == {"seen": 4, "kept": 3, "hands": 3, "rejected": {NO_HAND: 1}}
     # frames 5, 10, 15 and 20 are candidates; 20 jumps away from its neighbours
     assert clips["seen"] == 4 and clips["kept"] == 3 and clips["rejected"] == {JITTER: 1}

@@ -120,10 +120,11 @@ def test_init_weights_starts_from_shipped_weights_and_takes_their_arch(tmp_path)
                  "--batch-size", "4", "--epochs", "1", "--arch", json.dumps(TINY_LANDMARKS),
                  "--workers", "0", "--no-progress", "--out", str(first)]) == 0
     second = tmp_path / "second"
-    assert main(["landmarks", "--data", "synth-crops:12", "--val-size", "4", "--epoch-size", "4",
-                 "--batch-size", "4", "--epochs", "1", "--lr", "1e-12", "--workers", "0",
-                 "--no-progress", "--init-weights", str(first / "landmarks.pt"),
-                 "--out", str(second)]) == 0
+    args = ["landmarks", "--data", "synth-crops:12", "--val-size", "4", "--epoch-size", "4",
+            "--batch-size", "4", "--epochs", "1", "--lr", "1e-12", "--workers", "0",
+            "--no-progress", "--init-weights", str(first / "landmarks.pt"), "--out", str(second)]
+    assert main(args) == 0
+    assert main([*args, "--resume", "--epochs", "2"]) == 0  # the arch comes from the init weights again
     start, _ = load_weights(first / "landmarks.pt")
     end, meta = load_weights(second / "landmarks.pt")
     assert end.arch == start.arch and meta["config"]["init_weights"] == str(first / "landmarks.pt")

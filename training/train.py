@@ -159,13 +159,12 @@ class Trainer:
             raise ConfigError(f"--batch-size {config.batch_size} must be a multiple of the "
                               f"{env.world_size} processes")
         per_process = config.batch_size // env.world_size
+        if config.init_weights:
+            config.arch = initial_weights(config).arch
         checkpoint = None
         if config.resume:
             checkpoint = load_on_rank0(lambda: load_checkpoint(self.out / CHECKPOINT_NAME), env)
             check_same_settings(checkpoint["config"], config)
-
-        if config.init_weights:
-            config.arch = initial_weights(config).arch
         self.train_source, self.val_source = split_sources(config, train_source, val_source)
         self.epoch_size = config.epoch_size or len(self.train_source)
         torch.manual_seed(config.seed)

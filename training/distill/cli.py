@@ -66,9 +66,14 @@ class DistillConfig:
     confidence: ConfidenceConfig = field(default_factory=ConfidenceConfig)
 
 
+def source_name(media: MediaFile) -> str:
+    """The --source a file was found under (its folder or file name), which info.json counts by."""
+    return Path(media.name).parts[0]
+
+
 @dataclass
 class Tally:
-    """Counts per group: labelled candidates seen and kept, rejection reasons, unreadable files."""
+    """Counts per source: labelled candidates seen and kept, rejection reasons, unreadable files."""
 
     seen: collections.Counter = field(default_factory=collections.Counter)
     kept: collections.Counter = field(default_factory=collections.Counter)
@@ -89,7 +94,7 @@ class Tally:
         return {
             "images_seen": sum(self.seen.values()), "images_kept": sum(self.kept.values()),
             "hands_kept": sum(self.hands.values()), "unreadable": self.unreadable,
-            "groups": {g: {"seen": self.seen[g], "kept": self.kept[g], "hands": self.hands[g],
+            "sources": {g: {"seen": self.seen[g], "kept": self.kept[g], "hands": self.hands[g],
                            "rejected": dict(self.rejected.get(g, {}))} for g in groups},
         }
 
@@ -150,7 +155,7 @@ def label_still(teacher, media: MediaFile, writer: DatasetWriter, tally: Tally, 
         return
     hands = teacher.label_image(frame)
     reason = judge(hands, frame.shape[1], frame.shape[0], config.confidence)
-    tally.count(media.group, reason, len(hands))
+    tally.count(source_name(media), reason, len(hands))
     if reason is None:
         writer.add(media, frame, hands, None)
 
@@ -170,7 +175,7 @@ def label_video(teacher, media: MediaFile, writer: DatasetWriter, tally: Tally, 
                 continue
             (_, _, before), (middle, image, current), (_, _, after) = window
             reason = judge(current, image.shape[1], image.shape[0], config.confidence, (before, after))
-            tally.count(media.group, reason, len(current))
+            tally.count(source_name(media), reason, len(current))
             if reason is None:
                 writer.add(media, image, current, middle)
 
@@ -261,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     for message in info["unreadable"]:
         print(f"warning: skipped {message}", file=sys.stderr)
-    for group, counts in info["groups"].items():
+    for group, counts in info["sources"].items():
         reasons = ", ".join(f"{n} {reason}" for reason, n in sorted(counts["rejected"].items(), key=lambda x: -x[1]))
         print(f"{group}: kept {counts['kept']}/{counts['seen']} ({counts['hands']} hands)"
               + (f"; rejected: {reasons}" if reasons else ""))
