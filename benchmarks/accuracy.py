@@ -26,8 +26,9 @@ stills where both find a hand, the peer's hands are matched to FastHand's by box
 pairs, PCK@0.2 (of the peer hand's box) and the mean pixel distance of FastHand's landmarks
 from the peer's. Unreadable files are counted and named in a warning.
 
---fasthand-threshold sets FastHand's least detector score (default: HandPipeline's 0.5; the
-peer keeps its own default, PEER_THRESHOLD). Exit code 2 on bad input (unknown model, bad
+--fasthand-threshold sets FastHand's least detector score (default: the calibrated value in
+the detector file, 0.5 when it has none; the report says which was used); the peer keeps its
+own default, PEER_THRESHOLD. Exit code 2 on bad input (unknown model, bad
 dataset spec, missing exports or peer models, unwritable --json).
 """
 
@@ -339,7 +340,7 @@ def check_args(args: argparse.Namespace) -> list[str]:
                        "and/or --unlabelled DIR")
     if not 0.0 < args.match_iou <= 1.0:
         raise BadInput(f"--match-iou must be in (0, 1], got {args.match_iou}")
-    if not 0.0 <= args.fasthand_threshold <= 1.0:
+    if args.fasthand_threshold is not None and not 0.0 <= args.fasthand_threshold <= 1.0:
         raise BadInput(f"--fasthand-threshold must be in [0, 1], got {args.fasthand_threshold}")
     for flag, value, least in (("--limit", args.limit, 0), ("--limit-per-source", args.limit_per_source, 0),
                                ("--video-step", args.video_step, 1), ("--max-hands", args.max_hands, 1)):
@@ -357,7 +358,7 @@ def evaluate(args: argparse.Namespace) -> dict:
     pipelines = {name: open_pipeline(name, args) for name in models}
     report = {"models": {name: model_entry(name, p, model_folder(name, args)) for name, p in pipelines.items()},
               "match_iou": args.match_iou, "max_hands": args.max_hands,
-              "detection_threshold": {m: args.fasthand_threshold if m == "fasthand" else PEER_THRESHOLD
+              "detection_threshold": {m: pipelines[m].detection_threshold if m == "fasthand" else PEER_THRESHOLD
                                       for m in models},
               "headline_pass": {m: HEADLINE[m] for m in models}}
     if args.data:
@@ -379,8 +380,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--exports", default="exports", help="folder with FastHand's ONNX files (default exports)")
     parser.add_argument("--peer-models", default=PEER_MODELS_DIR, help="folder with the peer's ONNX files")
     parser.add_argument("--provider", default="cpu", choices=PROVIDER_NAMES, help="onnxruntime provider")
-    parser.add_argument("--fasthand-threshold", type=float, default=0.5,
-                        help="least FastHand detector score (default 0.5, HandPipeline's default)")
+    parser.add_argument("--fasthand-threshold", type=float, default=None,
+                        help="least FastHand detector score (default: the calibrated value in the detector "
+                             "file (0.5 when it has none))")
     parser.add_argument("--max-hands", type=int, default=2, help="most hands per image (default 2)")
     parser.add_argument("--match-iou", type=float, default=0.3, help="least box IoU of a match (default 0.3)")
     parser.add_argument("--limit", type=int, default=0, help="first N samples of each dataset (0 = all)")
@@ -398,6 +400,7 @@ def main(argv: list[str] | None = None) -> int:
     except BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    print("detection threshold: " + ", ".join(f"{LABELS[m]} {t:g}" for m, t in report["detection_threshold"].items()))
     if "labelled" in report:
         print("\n".join(labelled_table(report["labelled"])))
     if "unlabelled" in report:

@@ -91,6 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--warmup", type=int, default=30, help="untimed frames first (default 30)")
     parser.add_argument("--max-hands", type=int, default=1, help="most hands per frame (default 1)")
     parser.add_argument("--fp16", action="store_true", help="TensorRT half precision")
+    parser.add_argument("--detection-threshold", type=float, default=None,
+                        help="FastHand's least detector score (default: the calibrated value in the detector "
+                             "file (0.5 when it has none)); the peer keeps its own")
     labels = parser.add_mutually_exclusive_group()
     labels.add_argument("--boxes-from-labels", dest="labels", action="store_true", default=None,
                         help="feed the demo's ground-truth boxes to the landmark stage "
@@ -193,8 +196,16 @@ def rates(records: list[dict], hands: list[int], decode: list[float], wall_s: fl
 def open_pipeline(args, model: str, tracking: bool):
     """The pipeline of ``model`` with the benchmark's provider, folders and hand count."""
     folder = args.models if model == "fasthand" else args.peer_models
+    threshold = args.detection_threshold if model == "fasthand" else None
     return make_pipeline(model, folder, provider=args.provider, max_hands=args.max_hands, fp16=args.fp16,
-                         tracking=tracking)
+                         tracking=tracking, detection_threshold=threshold)
+
+
+def thresholds_of(pipeline) -> dict[str, float | None]:
+    """{"detection_threshold", "tracking_confidence"} a HandPipeline uses (None for the peer)."""
+    if isinstance(pipeline, PeerPipeline):
+        return {"detection_threshold": None, "tracking_confidence": None}
+    return {"detection_threshold": pipeline.detection_threshold, "tracking_confidence": pipeline.tracking_confidence}
 
 
 def weights_of(pipeline) -> dict[str, str]:
@@ -260,6 +271,7 @@ def benchmark(args) -> dict:
         "fp16": args.fp16,
         "models": model_files(pipeline),
         "weights": weights_of(pipeline),
+        **thresholds_of(pipeline),
         "source": args.source,
         "decode_measures": "synthetic rendering" if args.source == "demo" else "decoding the source",
         "mode": "boxes-from-labels" if use_labels else "detector-boxes",
@@ -314,7 +326,8 @@ def time_alternating(pipelines: dict, warm_frames: list, frames: list, fasthand_
             hands[name].append(found)
     return {name: {"timed": (records[name], hands[name], sum(r["total"] for r in records[name]) / 1e3),
                    "hands_per_frame": float(np.mean(hands[name])), "provider": pipelines[name].provider,
-                   "models": model_files(pipelines[name]), "weights": weights_of(pipelines[name])}
+                   "models": model_files(pipelines[name]), "weights": weights_of(pipelines[name]),
+                   **thresholds_of(pipelines[name])}
             for name in names}
 
 
@@ -368,6 +381,8 @@ def format_compare(report: dict) -> str:
            "and is timed)" if report["fasthand_boxes"] == "peer" else ""),
         "weights: " + ", ".join(f"{report['labels'][n]} {report['modes']['tracking'][n]['weights']['detector']}/"
                                 f"{report['modes']['tracking'][n]['weights']['landmarks']}" for n in names),
+        "FastHand detection threshold {detection_threshold:g}, tracking confidence {tracking_confidence:g}".format(
+            **report["modes"]["tracking"]["fasthand"]),
         "",
         f"{'median ms':<18}" + "".join(f"{COMPARE_COLUMNS[mode] + '/' + name:>18}" for mode, name in columns),
     ]
@@ -399,7 +414,10 @@ def _ms(value) -> str:
 def format_report(report: dict) -> str:
     """The report as a readable table."""
     lines = [
-        f"model: {report['model']} ({report['pipeline_mode']})",
+        f"model: {report['model']} ({report['pipeline_mode']}"
+        + ("" if report["detection_threshold"] is None else
+           f", detection threshold {report['detection_threshold']:g}, "
+           f"tracking confidence {report['tracking_confidence']:g}") + ")",
         f"provider: {report['provider']} (requested {report['provider_requested']}{', fp16' if report['fp16'] else ''})"
         f"  onnxruntime: {report['onnxruntime_providers']['landmarks']}",
         f"weights: detector {report['weights']['detector']}, landmarks {report['weights']['landmarks']}",
@@ -433,6 +451,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.frames < 1 or args.warmup < 0 or args.max_hands < 1:
         parser.error("--frames and --max-hands must be at least 1, --warmup at least 0")
+    if args.detection_threshold is not None and not 0.0 <= args.detection_threshold <= 1.0:
+        parser.error(f"--detection-threshold must be in [0, 1], got {args.detection_threshold}")
     try:
         report = compare(args) if args.compare else benchmark(args)
     except FastHandError as exc:

@@ -10,6 +10,8 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 
 from models import config
+from runtime.pipeline import DETECTION_THRESHOLD
+from runtime.tracking import TRACKING_CONFIDENCE
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
@@ -69,6 +71,16 @@ def training_heatmap_sigma(meta: dict | None) -> float:
     return config.HEATMAP_SIGMA
 
 
+def operating_point(meta: dict | None, key: str, default: float) -> float:
+    """``meta["operating_point"][key]`` as training/calibrate.py writes it when it is a number
+    in [0, 1], else ``default``."""
+    point = (meta or {}).get("operating_point")
+    value = point.get(key) if isinstance(point, dict) else None
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and 0.0 <= value <= 1.0:
+        return float(value)
+    return default
+
+
 def landmark_metadata(checkpoint: Path | None, meta: dict | None) -> dict[str, str]:
     """metadata_props of fasthand_landmarks.onnx; checkpoint None means random weights."""
     size = config.HEATMAP_SIZE
@@ -83,6 +95,7 @@ def landmark_metadata(checkpoint: Path | None, meta: dict | None) -> dict[str, s
         "heatmap_size": json.dumps([size, size]),
         "crop_scale": str(config.CROP_SCALE),
         "heatmap_sigma": str(training_heatmap_sigma(meta)),
+        "tracking_confidence": str(operating_point(meta, "tracking_confidence", TRACKING_CONFIDENCE)),
     })
     return props
 
@@ -99,4 +112,5 @@ def detector_metadata(num_boxes: int, checkpoint: Path | None, meta: dict | None
     props = _common("detector", layout, checkpoint, meta)
     props["letterbox"] = json.dumps({"align": config.LETTERBOX_ALIGN,
                                      "pad_value": config.LETTERBOX_PAD_VALUE})
+    props["score_threshold"] = str(operating_point(meta, "score_threshold", DETECTION_THRESHOLD))
     return props

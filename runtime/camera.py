@@ -33,6 +33,7 @@ from runtime.drawing import draw_result
 from runtime.errors import FastHandError
 from runtime.frames import as_bgr_frame
 from runtime.outputs import JsonLinesOutput, VideoOutput
+from runtime.pipeline import HandPipeline
 from runtime.backends import LABELS, MODEL_NAMES, make_pipeline
 from runtime.session import PROVIDER_NAMES
 from runtime.sources import DEMO_FRAMES, open_source
@@ -70,7 +71,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--allow-fallback", action="store_true", help="run on CPU if the GPU provider cannot load")
     parser.add_argument("--fp16", action="store_true", help="TensorRT half precision (--provider tensorrt)")
     parser.add_argument("--max-hands", type=int, default=2, help="most hands per frame (default 2)")
-    parser.add_argument("--threshold", type=float, default=0.5, help="least detector score (default 0.5)")
+    parser.add_argument("--detection-threshold", "--threshold", dest="threshold", type=float, default=None,
+                        help="least detector score (default: the calibrated value in the detector file "
+                             "(0.5 when it has none); the peer's default for --model mediapipe)")
+    parser.add_argument("--tracking-confidence", type=float, default=None,
+                        help="least mean landmark confidence of a followed hand (fasthand; default: the "
+                             "calibrated value in the landmarks file, else runtime/tracking.py's)")
     parser.add_argument("--no-stabilize", action="store_true", help="do not smooth boxes over frames (fasthand)")
     parser.add_argument("--tracking", action=argparse.BooleanOptionalAction, default=True,
                         help="follow hands by their landmarks and run the detector only while fewer than "
@@ -81,6 +87,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--headless", action="store_true", help="no window (files only)")
     parser.add_argument("--max-frames", type=int, default=None, help="stop after N frames")
     return parser
+
+
+def thresholds_text(pipeline) -> str:
+    """", detection threshold X, tracking confidence Y" for a HandPipeline ("" for the peer)."""
+    if not isinstance(pipeline, HandPipeline):
+        return ""
+    return (f", detection threshold {pipeline.detection_threshold:g}, "
+            f"tracking confidence {pipeline.tracking_confidence:g}")
 
 
 @dataclass
@@ -180,9 +194,11 @@ def run(args: argparse.Namespace) -> int:
 
     pipeline = make_pipeline(args.model, args.models, provider=args.provider, max_hands=args.max_hands,
                              detection_threshold=args.threshold, allow_fallback=args.allow_fallback,
-                             fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking)
+                             fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
+                             tracking_confidence=args.tracking_confidence)
     mode = "tracking" if args.tracking else "detector on every frame"
-    _say(f"model: {LABELS[args.model]} ({mode}), provider: {pipeline.provider} (requested {args.provider})")
+    _say(f"model: {LABELS[args.model]} ({mode}{thresholds_text(pipeline)}), provider: {pipeline.provider} "
+         f"(requested {args.provider})")
     banner = "RANDOM WEIGHTS: untrained models, results are meaningless" if pipeline.weights_warnings else None
     spec = args.source if args.source is not None else (args.device if args.device is not None else 0)
     flag, totals = StopFlag(), []
@@ -216,6 +232,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--max-hands must be at least 1, got {args.max_hands}")
     if args.max_frames is not None and args.max_frames < 1:
         parser.error(f"--max-frames must be at least 1, got {args.max_frames}")
+    for flag, value in (("--detection-threshold", args.threshold), ("--tracking-confidence", args.tracking_confidence)):
+        if value is not None and not 0.0 <= value <= 1.0:
+            parser.error(f"{flag} must be in [0, 1], got {value}")
     try:
         return run(args)
     except FastHandError as exc:

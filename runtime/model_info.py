@@ -33,6 +33,8 @@ class ModelInfo:
 
     input_size and heatmap_size are (width, height). mean and std are per channel in
     ``color_order`` on 0..255 pixels. Kind-specific fields are None for the other kind.
+    score_threshold (detector) and tracking_confidence (landmarks) are the calibrated
+    operating points in [0, 1], None when the file has none (older exports).
     """
 
     path: str
@@ -53,6 +55,8 @@ class ModelInfo:
     heatmap_sigma: float | None = None
     letterbox_align: str | None = None
     letterbox_pad_value: float | None = None
+    score_threshold: float | None = None
+    tracking_confidence: float | None = None
 
     @property
     def weights_are_random(self) -> bool:
@@ -86,6 +90,21 @@ def _positive_float(path: str, metadata: dict[str, str], key: str) -> float:
         raise _fail(path, f"metadata key {key!r} must be a number, got {metadata[key]!r}") from None
     if not value > 0:
         raise _fail(path, f"metadata key {key!r} must be positive, got {value}")
+    return value
+
+
+def _optional_unit_float(path: str, metadata: dict[str, str], key: str) -> float | None:
+    """The number in [0, 1] under ``key``, or None when the key is absent."""
+    if key not in metadata:
+        return None
+    try:
+        value = float(metadata[key])
+    except ValueError:
+        raise _fail(path, f"metadata key {key!r} must be a number in [0, 1], got {metadata[key]!r}; "
+                          "re-export the model with `make export`") from None
+    if not 0.0 <= value <= 1.0:
+        raise _fail(path, f"metadata key {key!r} must be in [0, 1], got {value}; "
+                          "re-export the model with `make export`")
     return value
 
 
@@ -164,6 +183,7 @@ def _landmark_fields(path: str, metadata: dict[str, str], input_size: tuple[int,
         keypoint_names=tuple(names), heatmap_size=heatmap_size,
         crop_scale=_positive_float(path, metadata, "crop_scale"),
         heatmap_sigma=_positive_float(path, metadata, "heatmap_sigma"),
+        tracking_confidence=_optional_unit_float(path, metadata, "tracking_confidence"),
     )
 
 
@@ -173,7 +193,8 @@ def _letterbox_fields(path: str, metadata: dict[str, str]) -> dict:
     pad = letterbox.get("pad_value")
     if align not in LETTERBOX_ALIGNS or not isinstance(pad, (int, float)) or isinstance(pad, bool):
         raise _fail(path, f"'letterbox' must be {{\"align\": \"centre\", \"pad_value\": <number>}}, got {metadata['letterbox']!r}")
-    return dict(letterbox_align=align, letterbox_pad_value=float(pad))
+    return dict(letterbox_align=align, letterbox_pad_value=float(pad),
+                score_threshold=_optional_unit_float(path, metadata, "score_threshold"))
 
 
 def check_tensors(info: ModelInfo, inputs: list[tuple[str, list]], outputs: list[tuple[str, list]]) -> None:

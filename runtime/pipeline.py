@@ -32,6 +32,8 @@ from runtime.tracking import TRACKING_CONFIDENCE, HandTracker
 
 log = logging.getLogger("fasthand")
 
+DETECTION_THRESHOLD = 0.5
+"""Least detector score when neither the caller nor the detector file (score_threshold) gives one."""
 DETECTOR_FILE = "fasthand_detector.onnx"
 LANDMARKS_FILE = "fasthand_landmarks.onnx"
 STAGES = ("detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess", "total")
@@ -89,6 +91,11 @@ def _model_path(explicit, models_dir, filename: str) -> Path:
     return Path(explicit) if explicit is not None else Path(models_dir) / filename
 
 
+def _first_given(*values: float | None) -> float:
+    """The first value that is not None, as a float."""
+    return float(next(v for v in values if v is not None))
+
+
 def timed_detection(detector, frame: np.ndarray, time_ms: dict) -> list:
     """Run a detector wrapper (preprocess -> infer -> postprocess) on a checked BGR frame.
 
@@ -113,33 +120,39 @@ class HandPipeline:
     `make export`); detector_path / landmarks_path override one file each. provider:
     "cpu", "cuda" or "tensorrt"; allow_fallback: run on a slower provider (with a warning)
     instead of failing when it cannot load; fp16: TensorRT half precision. max_hands: most
-    hands per frame; detection_threshold: least detector score; nms_iou: NMS overlap;
+    hands per frame; detection_threshold: least detector score (None: the calibrated
+    score_threshold of the detector file, else DETECTION_THRESHOLD); nms_iou: NMS overlap;
     stabilize: exponential box smoothing over the last frames (track ids are kept either
     way). tracking: follow hands by their landmarks and skip the detector while max_hands
     are followed (see the module docstring); tracking_confidence: least mean landmark
-    confidence of a followed hand (runtime/tracking.py TRACKING_CONFIDENCE, measured for
-    the shipped weights).
+    confidence of a followed hand (None: the calibrated tracking_confidence of the
+    landmarks file, else runtime/tracking.py TRACKING_CONFIDENCE).
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker, or None without tracking),
     detector_session / landmark_session (ModelSession, with .info metadata), provider
-    (the provider that actually runs), weights_warnings.
+    (the provider that actually runs), weights_warnings, detection_threshold and
+    tracking_confidence (the values in use).
     """
 
     def __init__(self, models_dir="exports", *, detector_path=None, landmarks_path=None, provider="cpu",
-                 max_hands=2, detection_threshold=0.5, nms_iou=0.45, allow_fallback=False, fp16=False,
-                 stabilize=True, tracking=True, tracking_confidence=TRACKING_CONFIDENCE) -> None:
+                 max_hands=2, detection_threshold=None, nms_iou=0.45, allow_fallback=False, fp16=False,
+                 stabilize=True, tracking=True, tracking_confidence=None) -> None:
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
-        if not 0.0 <= tracking_confidence <= 1.0:
+        if tracking_confidence is not None and not 0.0 <= tracking_confidence <= 1.0:
             raise ValueError(f"tracking_confidence is a landmark confidence in [0, 1], got {tracking_confidence}")
         config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback)
         self.detector_session = ModelSession(_model_path(detector_path, models_dir, DETECTOR_FILE), config, "detector")
         self.landmark_session = ModelSession(_model_path(landmarks_path, models_dir, LANDMARKS_FILE), config, "landmarks")
-        self.detector = HandDetector(self.detector_session, detection_threshold, nms_iou, max_hands)
+        self.detection_threshold = _first_given(detection_threshold, self.detector_session.info.score_threshold,
+                                                DETECTION_THRESHOLD)
+        self.tracking_confidence = _first_given(tracking_confidence, self.landmark_session.info.tracking_confidence,
+                                                TRACKING_CONFIDENCE)
+        self.detector = HandDetector(self.detector_session, self.detection_threshold, nms_iou, max_hands)
         self.estimator = LandmarkEstimator(self.landmark_session)
         self.stabilizer = BoxStabilizer(history=HISTORY if stabilize else 0)
-        self.tracker = HandTracker(max_hands, tracking_confidence) if tracking else None
+        self.tracker = HandTracker(max_hands, self.tracking_confidence) if tracking else None
         self._frame_shape: tuple[int, int] | None = None
         self.frame_index = 0
         self._noted: set[str] = set()

@@ -7,12 +7,12 @@ A followed hand is lost when the mean confidence of its landmarks falls below th
 tracking confidence; the pipeline runs the detector only while fewer than max_hands
 hands are followed, and ignores detections of hands it already follows.
 
-TRACKING_CONFIDENCE was measured with the shipped weights (models/weights/*-synth-v0.pt):
-mean landmark confidence 0.44-0.63 on the demo's hands (keypoint boxes + 10%), 0.39-0.57
-on the 12 hands of shared/data/real_val, 0.37-0.51 on the open palm of the MediaPipe
-sample video, against 0.12-0.27 on blank and noise frames, 0.20-0.37 for demo boxes
-moved one box side off the hand, and p95 0.37-0.39 for random boxes off the hands.
-Re-measure it when the weights change.
+The threshold travels with the weights: ``python -m training.calibrate`` picks it on
+labelled data (mean landmark confidence on true boxes against boxes slid one side off the
+hand) and the export writes it into the landmarks file's ``tracking_confidence`` metadata.
+TRACKING_CONFIDENCE is the fallback for files without it, measured by hand for the first
+shipped weights (0.39-0.57 on real_val hands, 0.12-0.27 on blank frames, p95 0.37-0.39 for
+boxes off the hands).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ KEYPOINT_CONFIDENCE = 0.4
 MIN_KEYPOINTS = 6
 """Fewest confident landmarks that make a box; with fewer, all 21 are used."""
 TRACKING_CONFIDENCE = 0.38
-"""Default least mean landmark confidence of a followed hand (see the module docstring)."""
+"""Least mean landmark confidence of a followed hand when the model file carries none (see the module docstring)."""
 SAME_HAND_IOU = 0.5
 """A detection overlapping a followed hand's box by more than this (or centred in it) is that hand;
 two followed hands whose next boxes overlap by more than this are one (the older stays)."""

@@ -179,3 +179,14 @@ def test_folder_images_are_not_tracked_across(exported_models, tmp_path):
     assert code == 0
     ids = [r["hands"][0]["track_id"] for r in json_lines(tmp_path / "o.jsonl")]
     assert len(set(ids)) == 3, "each photo of a folder starts without tracks"
+
+
+def test_thresholds_default_to_the_model_files_and_can_be_given(exported_models, tmp_path, capsys):
+    args = ["--source", "demo", "--models", str(exported_models), "--headless", "--max-frames", "1",
+            "--json", str(tmp_path / "o.jsonl")]
+    assert camera.main(args) == 0
+    assert "detection threshold 0.5, tracking confidence 0.38" in capsys.readouterr().err
+    assert camera.main(args + ["--detection-threshold", "0.7", "--tracking-confidence", "0.2"]) == 0
+    assert "detection threshold 0.7, tracking confidence 0.2" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        camera.main(args + ["--tracking-confidence", "1.5"])

@@ -17,8 +17,8 @@ FILES = {"detector": "fasthand_detector.onnx", "landmarks": "fasthand_landmarks.
 COMMON_KEYS = {"fasthand.kind", "fasthand.version", "input_name", "input_size", "layout",
                "color_order", "normalization", "output_layout", "training", "weights_warning"}
 EXPECTED_KEYS = {
-    "landmarks": COMMON_KEYS | {"keypoint_names", "heatmap_size", "crop_scale", "heatmap_sigma"},
-    "detector": COMMON_KEYS | {"letterbox"},
+    "landmarks": COMMON_KEYS | {"keypoint_names", "heatmap_size", "crop_scale", "heatmap_sigma", "tracking_confidence"},
+    "detector": COMMON_KEYS | {"letterbox", "score_threshold"},
 }
 
 

@@ -77,4 +77,5 @@ def test_tracking_is_the_default_and_detect_every_frame_turns_it_off(exported_mo
                      "--json", tmp_path / "r.json", *extra)
         assert result.returncode == 0, result.stderr
         report = json.loads((tmp_path / "r.json").read_text())
-        assert report["pipeline_mode"] == mode and f"model: FastHand ({mode})" in result.stdout
+        assert report["pipeline_mode"] == mode and f"model: FastHand ({mode}, detection threshold 0.5, " in result.stdout
+        assert (report["detection_threshold"], report["tracking_confidence"]) == (0.5, 0.38)

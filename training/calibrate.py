@@ -1,0 +1,409 @@
+"""Calibrate the operating points of exported FastHand models: ``python -m training.calibrate``.
+
+    python -m training.calibrate --models exports --data labels:data/distilled/val --json out/calibration.json
+    python -m training.calibrate --models exports --data SPEC \\
+        --write-weights models/weights/detector-X.pt models/weights/landmarks-Y.pt
+
+Both models run through the runtime (onnxruntime), as in training/evaluate.py. Two thresholds:
+
+* score_threshold (detector): every frame's detections scoring >= DETECTION_FLOOR are
+  matched to the labelled boxes at IoU 0.5 (training/metrics.py); the threshold kept is
+  the one of highest F1 (precision, recall and F1 are reported there and at 0.5).
+* tracking_confidence (landmarks): the mean landmark confidence (heatmap peaks) on each
+  labelled hand's box (positives) and on negatives: the same box moved by SHIFT box sides
+  left, right, up and down (a track that slid off the hand), kept when at least
+  MIN_INSIDE of it lies in the image and it overlaps every labelled box by IoU <
+  NEGATIVE_MAX_IOU. The threshold kept maximises Youden's J = TPR - FPR.
+
+A chosen threshold lies halfway between the score it keeps last and the next lower one.
+--write-weights adds meta["operating_point"] to the weights files the models were exported
+from (models.checkpoint, atomic); `make export` then writes it into the ONNX metadata
+(docs/onnx_contract.md), and the runtime uses it as its default.
+Exit codes: 0 done, 1 a threshold could not be calibrated (nothing written), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from runtime.pipeline import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE
+from runtime.session import PROVIDER_NAMES
+from runtime.tracking import TRACKING_CONFIDENCE
+from training import metrics
+from training.datasets import KINDS
+from training.evaluate import (DETECTION_FLOOR, BadInput, EvalConfig, Models, json_safe, open_data,
+                               open_models, resolve_models)
+
+DETECTION_IOU = 0.5
+"""Least IoU of a detection with a labelled box to be a true positive."""
+SHIFT = 1.0
+"""Negative boxes are the hand's box moved by this many box sides (its width or height)."""
+MIN_INSIDE = 0.75
+"""Least fraction of a negative box's area inside the image."""
+NEGATIVE_MAX_IOU = 0.1
+"""A negative box must overlap every labelled hand's box by less than this IoU."""
+PERCENTILES = (5, 50, 95)
+MAX_DETECTIONS = 10
+"""Detections kept per frame (as training/evaluate.py)."""
+WEIGHT_KINDS = ("detector", "landmarks")
+
+
+class NotCalibrated(Exception):
+    """The data cannot calibrate a threshold (exit code 1, nothing written)."""
+
+
+@dataclass
+class Gathered:
+    """What the models gave on the data.
+
+    detections: per frame (D, 5) [x1, y1, x2, y2, score]; truths: per frame (G, 4) boxes;
+    positives / negatives: mean landmark confidence on each hand's box / each negative box.
+    """
+
+    detections: list = field(default_factory=list)
+    truths: list = field(default_factory=list)
+    positives: list = field(default_factory=list)
+    negatives: list = field(default_factory=list)
+
+
+def _cut_threshold(values_desc: np.ndarray, index: int) -> float:
+    """Threshold keeping values_desc[:index + 1] (sorted descending, distinct cut): halfway to the next value."""
+    if index + 1 < len(values_desc):
+        return float((values_desc[index] + values_desc[index + 1]) / 2)
+    return float(values_desc[index])
+
+
+def detection_figures(scores, hits, total: int, threshold: float) -> dict:
+    """Precision, recall and F1 of the detections scoring >= threshold.
+
+    scores (D,) and hits (D,) bool as metrics.match_detections returns them (matching is
+    done highest score first, so dropping low scores leaves the other matches unchanged);
+    total: number of labelled boxes.
+    """
+    kept = np.asarray(scores, dtype=np.float64) >= threshold
+    tp = int(np.asarray(hits, dtype=bool)[kept].sum())
+    precision = tp / int(kept.sum()) if kept.any() else float("nan")
+    recall = tp / total if total else float("nan")
+    f1 = 2 * tp / (int(kept.sum()) + total) if kept.any() or total else float("nan")
+    return {"threshold": float(threshold), "precision": precision, "recall": recall, "f1": f1,
+            "true_positives": tp, "detections": int(kept.sum())}
+
+
+def best_f1_threshold(scores, hits, total: int) -> dict:
+    """The score threshold of highest F1 (the highest such threshold on ties) and its figures.
+
+    Raises NotCalibrated when no detection is a true positive.
+    """
+    scores = np.asarray(scores, dtype=np.float64)
+    hits = np.asarray(hits, dtype=bool)
+    if not hits.any():
+        raise NotCalibrated(f"no true positive among {len(scores)} detections of {total} labelled boxes "
+                            f"(IoU >= {DETECTION_IOU}): the detector finds none of the hands, so no score "
+                            "threshold can be calibrated")
+    order = np.argsort(-scores, kind="stable")
+    ranked, tp = scores[order], np.cumsum(hits[order])
+    cuts = np.nonzero(np.append(ranked[:-1] > ranked[1:], True))[0]
+    f1 = 2 * tp[cuts] / (cuts + 1 + total)
+    best = int(cuts[int(np.argmax(f1))])
+    return detection_figures(scores, hits, total, _cut_threshold(ranked, best))
+
+
+def rates_at(positives, negatives, threshold: float) -> dict:
+    """TPR (positives >= threshold), FPR (negatives >= threshold) and Youden's J."""
+    tpr = float(np.mean(np.asarray(positives) >= threshold))
+    fpr = float(np.mean(np.asarray(negatives) >= threshold))
+    return {"threshold": float(threshold), "tpr": tpr, "fpr": fpr, "youden_j": tpr - fpr}
+
+
+def youden_threshold(positives, negatives) -> dict:
+    """The threshold of highest Youden's J = TPR - FPR (the highest such threshold on ties).
+
+    positives (P,), negatives (N,): scores; a value >= threshold counts as positive.
+    Raises NotCalibrated when either set is empty.
+    """
+    pos, neg = np.sort(np.asarray(positives, dtype=np.float64)), np.sort(np.asarray(negatives, dtype=np.float64))
+    if not len(pos) or not len(neg):
+        raise NotCalibrated(f"{len(pos)} positive and {len(neg)} negative boxes: both are needed to calibrate "
+                            "the tracking confidence (label hands whose shifted boxes stay in the image)")
+    values = np.unique(np.concatenate([pos, neg]))[::-1]
+    tpr = (len(pos) - np.searchsorted(pos, values, side="left")) / len(pos)
+    fpr = (len(neg) - np.searchsorted(neg, values, side="left")) / len(neg)
+    best = int(np.argmax(tpr - fpr))
+    return rates_at(pos, neg, _cut_threshold(values, best))
+
+
+def percentiles(values) -> dict:
+    """{"p5", "p50", "p95", "count"} of values."""
+    values = np.asarray(values, dtype=np.float64)
+    return {**{f"p{p}": float(np.percentile(values, p)) if len(values) else None for p in PERCENTILES},
+            "count": int(len(values))}
+
+
+def inside_fraction(box, image_size: tuple[int, int]) -> float:
+    """Fraction of box (4,) x1, y1, x2, y2 (pixel centres) inside an image of (width, height)."""
+    x1, y1, x2, y2 = (float(v) for v in box)
+    width, height = image_size
+    inner_w = max(0.0, min(x2, width - 0.5) - max(x1, -0.5))
+    inner_h = max(0.0, min(y2, height - 0.5) - max(y1, -0.5))
+    area = (x2 - x1) * (y2 - y1)
+    return inner_w * inner_h / area if area > 0 else 0.0
+
+
+def negative_boxes(box, image_size: tuple[int, int], labelled) -> list[np.ndarray]:
+    """The box (4,) moved by SHIFT of its width left/right and of its height up/down; only those
+    at least MIN_INSIDE inside the image and overlapping every labelled box (M, 4) by IoU < NEGATIVE_MAX_IOU."""
+    box = np.asarray(box, dtype=np.float64)
+    dx, dy = SHIFT * (box[2] - box[0]), SHIFT * (box[3] - box[1])
+    labelled = np.asarray(labelled, dtype=np.float64).reshape(-1, 4)
+    kept = []
+    for mx, my in ((-dx, 0.0), (dx, 0.0), (0.0, -dy), (0.0, dy)):
+        moved = box + np.array([mx, my, mx, my])
+        if inside_fraction(moved, image_size) < MIN_INSIDE:
+            continue
+        if len(labelled) and metrics.box_iou(moved, labelled).max() >= NEGATIVE_MAX_IOU:
+            continue
+        kept.append(moved)
+    return kept
+
+
+def mean_confidence(models: Models, image: np.ndarray, box) -> float:
+    """Mean of the 21 landmark confidences (LandmarkEstimator's third column) in box."""
+    return float(models.estimator.estimate(image, box)[:, 2].mean())
+
+
+def gather_sample(sample, models: Models, gathered: Gathered) -> None:
+    """Run both models on one sample and add what they gave."""
+    image = sample.image
+    size = image.shape[1], image.shape[0]
+    truths = np.array([h.box for h in sample.hands], dtype=np.float64).reshape(-1, 4)
+    found = models.detector.detect(image)[:MAX_DETECTIONS]
+    gathered.detections.append(np.array([[*d.box, d.score] for d in found], dtype=np.float64).reshape(-1, 5))
+    gathered.truths.append(truths)
+    for hand in sample.hands:
+        if not hand.visible.any():
+            continue
+        gathered.positives.append(mean_confidence(models, image, hand.box))
+        gathered.negatives.extend(mean_confidence(models, image, box) for box in negative_boxes(hand.box, size, truths))
+
+
+def gather(models: Models, datasets: list) -> Gathered:
+    """Gathered over open_data's [(spec, dataset, count)]; BadInput for an unreadable sample."""
+    gathered = Gathered()
+    with tqdm(total=sum(n for _, _, n in datasets), desc="calibrate", unit="sample") as bar:
+        for spec, dataset, count in datasets:
+            for i in range(count):
+                try:
+                    sample = dataset[i]
+                except (ValueError, OSError) as exc:
+                    raise BadInput(f"--data {spec}: sample {i}: {exc}") from None
+                gather_sample(sample, models, gathered)
+                bar.update()
+    return gathered
+
+
+def score_section(gathered: Gathered, current: float | None) -> dict:
+    """The detector's calibration (chosen threshold, figures there, at 0.5 and at the file's value)."""
+    scores, hits, total = metrics.match_detections(gathered.detections, gathered.truths, DETECTION_IOU)
+    section = {"frames": len(gathered.truths), "gt_boxes": total, "detections": int(len(scores)),
+               "iou": DETECTION_IOU, "score_floor": DETECTION_FLOOR,
+               "at_default": detection_figures(scores, hits, total, DETECTION_THRESHOLD),
+               "ap@0.5": metrics.average_precision(gathered.detections, gathered.truths, DETECTION_IOU)}
+    if current is not None:
+        section["at_model_file_value"] = detection_figures(scores, hits, total, current)
+    try:
+        section["chosen"] = best_f1_threshold(scores, hits, total)
+    except NotCalibrated as exc:
+        section["error"] = str(exc)
+    return section
+
+
+def tracking_section(gathered: Gathered, current: float | None) -> dict:
+    """The landmark model's calibration (chosen threshold, rates there and at the defaults, distributions)."""
+    pos, neg = gathered.positives, gathered.negatives
+    section = {"positives": percentiles(pos), "negatives": percentiles(neg), "shift_box_sides": SHIFT}
+    if pos and neg:
+        section["at_default"] = rates_at(pos, neg, TRACKING_CONFIDENCE)
+        if current is not None:
+            section["at_model_file_value"] = rates_at(pos, neg, current)
+    try:
+        section["chosen"] = youden_threshold(pos, neg)
+    except NotCalibrated as exc:
+        section["error"] = str(exc)
+    return section
+
+
+def operating_points(report: dict) -> dict[str, dict]:
+    """kind -> meta["operating_point"] to write, from a complete report (NotCalibrated if a section failed)."""
+    failed = [f"{key}: {report[key]['error']}" for key in ("score_threshold", "tracking_confidence")
+              if "error" in report[key]]
+    if failed:
+        raise NotCalibrated("; ".join(failed))
+    data = [entry["spec"] for entry in report["data"]]
+    det, lm = report["score_threshold"], report["tracking_confidence"]
+    return {
+        "detector": {"score_threshold": det["chosen"]["threshold"],
+                     "calibrated_on": {"data": data, "frames": det["frames"], "gt_boxes": det["gt_boxes"],
+                                       "detections": det["detections"], "iou": DETECTION_IOU,
+                                       "precision": det["chosen"]["precision"], "recall": det["chosen"]["recall"],
+                                       "f1": det["chosen"]["f1"]}},
+        "landmarks": {"tracking_confidence": lm["chosen"]["threshold"],
+                      "calibrated_on": {"data": data, "positives": lm["positives"]["count"],
+                                        "negatives": lm["negatives"]["count"], "shift_box_sides": SHIFT,
+                                        "tpr": lm["chosen"]["tpr"], "fpr": lm["chosen"]["fpr"]}},
+    }
+
+
+def plan_writes(paths: list[Path], models: Models | None = None) -> dict[str, Path]:
+    """kind -> weights file from --write-weights; BadInput for unusable files or two of one kind.
+
+    With models, warns when a file is not the checkpoint the ONNX file names in its metadata.
+    """
+    from models.checkpoint import CheckpointError, read_checkpoint
+
+    planned: dict[str, Path] = {}
+    for path in paths:
+        try:
+            kind = read_checkpoint(path, mmap=True)["kind"]
+        except CheckpointError as exc:
+            raise BadInput(f"--write-weights: {exc}") from None
+        if kind not in WEIGHT_KINDS:
+            raise BadInput(f"--write-weights {path}: holds {kind!r} weights; give detector and/or landmarks files")
+        if kind in planned:
+            raise BadInput(f"--write-weights: {planned[kind]} and {path} both hold {kind} weights; give at most "
+                           f"one detector and one landmarks file (those the --models files were exported from)")
+        planned[kind] = Path(path)
+    if models is not None:
+        for session in models.sessions:
+            path = planned.get(session.info.kind)
+            named = session.info.training.get("checkpoint")
+            if path is not None and named != path.name:
+                print(f"WARNING: {session.info.path} was exported from {named or 'random weights'}, "
+                      f"not {path.name}: the threshold is written into weights it was not measured on",
+                      file=sys.stderr)
+    return planned
+
+
+def write_operating_points(planned: dict[str, Path], points: dict[str, dict]) -> list[Path]:
+    """Set meta["operating_point"] = points[kind] in each planned weights file; the rest of meta
+    and the weights stay as they are (float16 -> float32 -> float16 is exact). Every file is
+    loaded before any is written; each write is atomic. Returns the written paths."""
+    from models.checkpoint import CheckpointError, load_weights, save_weights
+
+    loaded = {}
+    for kind, path in planned.items():
+        try:
+            loaded[kind] = load_weights(path, expected_kind=kind)
+        except CheckpointError as exc:
+            raise BadInput(f"--write-weights: {exc}") from None
+    written = []
+    for kind, (model, meta) in loaded.items():
+        meta["operating_point"] = points[kind]
+        written.append(save_weights(planned[kind], model, kind, meta))
+    return written
+
+
+def calibrate(models: Models, datasets: list) -> dict:
+    """Run the models over the data; returns the report (see the module docstring)."""
+    gathered = gather(models, datasets)
+    return json_safe({
+        "models": {s.info.kind: {"path": s.info.path, "checkpoint": s.info.training.get("checkpoint"),
+                                 "weights": s.info.training.get("weights")} for s in models.sessions},
+        "data": [{"spec": spec, "samples": count, "dataset_size": len(ds)} for spec, ds, count in datasets],
+        "samples": len(gathered.truths),
+        "score_threshold": score_section(gathered, models.detector.session.info.score_threshold),
+        "tracking_confidence": tracking_section(gathered, models.estimator.session.info.tracking_confidence),
+    })
+
+
+def _fmt(value, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def summary_lines(report: dict) -> list[str]:
+    """What the CLI prints."""
+    det, lm = report["score_threshold"], report["tracking_confidence"]
+    lines = [f"{report['samples']} frames, {det['gt_boxes']} labelled boxes, {det['detections']} detections "
+             f"(score >= {DETECTION_FLOOR}), AP@0.5 {_fmt(det['ap@0.5'])}"]
+    for label, figures in (("chosen", det.get("chosen")), ("at 0.5", det["at_default"])):
+        if figures:
+            lines.append(f"score_threshold {label:7s} {figures['threshold']:.4f}: precision {_fmt(figures['precision'])}"
+                         f"  recall {_fmt(figures['recall'])}  F1 {_fmt(figures['f1'])}")
+    lines.append("tracking confidence  " + "  ".join(
+        f"{name} p5/p50/p95 {_fmt(d['p5'])}/{_fmt(d['p50'])}/{_fmt(d['p95'])} ({d['count']})"
+        for name, d in (("positives", lm["positives"]), ("negatives", lm["negatives"]))))
+    for label, rates in (("chosen", lm.get("chosen")), (f"at {TRACKING_CONFIDENCE:g}", lm.get("at_default"))):
+        if rates:
+            lines.append(f"tracking_confidence {label:7s} {rates['threshold']:.4f}: TPR {_fmt(rates['tpr'])}"
+                         f"  FPR {_fmt(rates['fpr'])}  J {_fmt(rates['youden_j'])}")
+    lines += [f"{key}: NOT CALIBRATED: {report[key]['error']}" for key in ("score_threshold", "tracking_confidence")
+              if "error" in report[key]]
+    return lines
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m training.calibrate", description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog="dataset specs (training/datasets/registry.py):\n  "
+                                     + "\n  ".join(usage for _, usage in KINDS.values()))
+    parser.add_argument("--models", type=Path, required=True, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
+    parser.add_argument("--data", action="append", default=[], metavar="SPEC", help="labelled dataset spec (repeatable)")
+    parser.add_argument("--write-weights", type=Path, nargs="+", default=[], metavar="PT",
+                        help="weights files the --models files were exported from: store the thresholds in their meta")
+    parser.add_argument("--json", type=Path, default=None, help="also write the report here")
+    parser.add_argument("--limit", type=int, default=0, help="first N samples of each dataset (0 = all)")
+    parser.add_argument("--provider", default="cpu", choices=PROVIDER_NAMES, help="onnxruntime provider")
+    return parser.parse_args(argv)
+
+
+def run(args: argparse.Namespace) -> tuple[dict, dict[str, Path]]:
+    """Check the inputs, calibrate and write --json: (report, kind -> weights file to write).
+
+    Raises BadInput.
+    """
+    if args.limit < 0:
+        raise BadInput("--limit must be >= 0")
+    plan_writes(args.write_weights)  # bad weights files fail before the long run
+    datasets = open_data(args.data, args.limit)
+    names = argparse.Namespace(model=None, landmarks=None, detector=None, models=args.models)
+    landmarks, detector = resolve_models(names, scratch=Path("."))
+    models = open_models(EvalConfig(landmarks=landmarks, detector=detector, provider=args.provider,
+                                    max_detections=MAX_DETECTIONS))
+    planned = plan_writes(args.write_weights, models)
+    report = calibrate(models, datasets)
+    if args.json:
+        try:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(report, indent=2) + "\n")
+        except OSError as exc:
+            raise BadInput(f"cannot write --json {args.json}: {exc.strerror or exc}") from None
+    return report, planned
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        report, planned = run(args)
+        print("\n".join(summary_lines(report)))
+        if args.json:
+            print(f"wrote {args.json}", file=sys.stderr)
+        points = operating_points(report)
+        for path in write_operating_points(planned, points):
+            print(f"wrote the operating point into {path}", file=sys.stderr)
+    except BadInput as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except NotCalibrated as exc:
+        print(f"error: {exc}" + ("; no weights file was written" if args.write_weights else ""), file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
