@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import hashlib
 import shutil
 import sys
 from dataclasses import asdict, dataclass, field
@@ -27,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from runtime.errors import FastHandError, SourceError
-from runtime.peer.fetch import PEER_MODELS_DIR
+from runtime.peer.fetch import PEER_MODELS_DIR, sha256
 from runtime.sources import VideoSource, read_image
 from training.datasets.base import keypoint_box
 from training.distill.confidence import ConfidenceConfig, inside_image, judge
@@ -180,15 +179,6 @@ def label_video(teacher, media: MediaFile, writer: DatasetWriter, tally: Tally, 
                 writer.add(media, image, current, middle)
 
 
-def file_sha256(path: Path) -> str:
-    """Hex SHA-256 of a file."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def copy_provenance(sources: list[str], out: Path) -> list[str]:
     """Copy SOURCES.md and licenses/ found in a source folder or up to three folders above
     it into out/provenance; returns the copied paths."""
@@ -223,7 +213,7 @@ def distill(config: DistillConfig) -> dict:
         (label_still if media.kind == IMAGE else label_video)(teacher, media, writer, tally, config)
     info = {
         "generator": "training.distill", "teacher": teacher.name,
-        "teacher_models": {name: file_sha256(path) for name, path in teacher.paths.items()},
+        "teacher_models": {name: sha256(path) for name, path in teacher.paths.items()},
         "config": {**asdict(config), "out": str(config.out)},
         "provenance": copy_provenance(config.sources, config.out),
         **tally.report(),
