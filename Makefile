@@ -70,19 +70,21 @@ train-detector: $(STAMP)
 
 # Fine-tuning on synthetic plus teacher-labelled real data (make distill first), from the
 # newest shipped weights; validation on the held-out real sources ($(DISTILLED)/val).
+# The shipped distill-v1 weights ran this first at lr 1e-3 / 1.5e-3, then at these rates
+# (models/weights/README.md has every stage); then `python -m training.calibrate`.
 LANDMARKS_INIT ?= $(firstword $(shell ls -t models/weights/landmarks-*.pt 2>/dev/null))
 DETECTOR_INIT  ?= $(firstword $(shell ls -t models/weights/detector-*.pt 2>/dev/null))
 
 finetune-landmarks: $(STAMP)
 	$(PY) -m training.train landmarks --data synth-crops:10000000:3@0.5 --data labels:$(DISTILLED)/train@0.5 \
 		--val-data labels:$(DISTILLED)/val --init-weights $(LANDMARKS_INIT) --out runs/lm_real \
-		--epochs 60 --epoch-size 4096 --batch-size 32 --lr 1e-3 --lr-decay-after 1 --lr-decay 0.97 \
+		--epochs 60 --epoch-size 4096 --batch-size 32 --lr 4e-4 --lr-decay-after 0 --lr-decay 0.97 \
 		--invisible-weight 0.5 --workers 1 --threads 1
 
 finetune-detector: $(STAMP)
 	$(PY) -m training.train detector --data synth-frames:10000000:3@0.5 --data labels:$(DISTILLED)/train@0.5 \
 		--val-data labels:$(DISTILLED)/val --init-weights $(DETECTOR_INIT) --out runs/det_real \
-		--epochs 60 --epoch-size 4000 --batch-size 16 --lr 1.5e-3 --lr-decay-after 1 --lr-decay 0.97 \
+		--epochs 60 --epoch-size 4000 --batch-size 16 --lr 6e-4 --lr-decay-after 0 --lr-decay 0.97 \
 		--workers 1 --threads 1
 
 synth-sheets: $(STAMP)
