@@ -37,9 +37,8 @@ from runtime.pipeline import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE
 from runtime.session import PROVIDER_NAMES
 from runtime.tracking import TRACKING_CONFIDENCE
 from training import metrics
-from training.datasets import KINDS
 from training.evaluate import (DETECTION_FLOOR, BadInput, EvalConfig, Models, json_safe, open_data,
-                               open_models, resolve_models)
+                               open_models, resolve_models, spec_parser)
 
 DETECTION_IOU = 0.5
 """Least IoU of a detection with a labelled box to be a true positive."""
@@ -348,10 +347,7 @@ def summary_lines(report: dict) -> list[str]:
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m training.calibrate", description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter,
-                                     epilog="dataset specs (training/datasets/registry.py):\n  "
-                                     + "\n  ".join(usage for _, usage in KINDS.values()))
+    parser = spec_parser("python -m training.calibrate", __doc__.splitlines()[0])
     parser.add_argument("--models", type=Path, required=True, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
     parser.add_argument("--data", action="append", default=[], metavar="SPEC", help="labelled dataset spec (repeatable)")
     parser.add_argument("--write-weights", type=Path, nargs="+", default=[], metavar="PT",

@@ -386,11 +386,16 @@ def summary(report: dict) -> dict:
     return lines
 
 
+def spec_parser(prog: str, description: str) -> argparse.ArgumentParser:
+    """An ArgumentParser whose help ends with the dataset spec grammar (for --data)."""
+    return argparse.ArgumentParser(prog=prog, description=description,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter,
+                                   epilog="dataset specs (training/datasets/registry.py):\n  "
+                                   + "\n  ".join(usage for _, usage in KINDS.values()))
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m training.evaluate", description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter,
-                                     epilog="dataset specs (training/datasets/registry.py):\n  "
-                                     + "\n  ".join(usage for _, usage in KINDS.values()))
+    parser = spec_parser("python -m training.evaluate", __doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, help="an exported .onnx file (landmarks or detector) or a .pt checkpoint")
     parser.add_argument("--landmarks", type=Path, help="landmark ONNX file")
     parser.add_argument("--detector", type=Path, help="detector ONNX file")
