@@ -53,7 +53,7 @@ from runtime.peer.fetch import PEER_MODELS_DIR
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
 from runtime.session import PROVIDER_NAMES
 from training import metrics
-from training.evaluate import MISSED, BadInput, KeypointRecords, json_safe, open_data
+from training.evaluate import MISSED, BadInput, KeypointRecords, json_safe, open_data, read_samples
 
 PASSES = {"fasthand": ("pipeline", "true_box"), "mediapipe": ("palm_region", "tracked_region")}
 HEADLINE = {"fasthand": "pipeline", "mediapipe": "palm_region"}
@@ -172,11 +172,7 @@ def evaluate_labelled(pipelines: dict, datasets: list, min_iou: float) -> dict:
     with tqdm(total=sum(n for _, _, n in datasets), desc="labelled", unit="image") as bar:
         for spec, dataset, count in datasets:
             records = {m: {p: KeypointRecords() for p in PASSES[m]} for m in pipelines}
-            for i in range(count):
-                try:
-                    sample = dataset[i]
-                except (ValueError, OSError) as exc:
-                    raise BadInput(f"--data {spec}: sample {i}: {exc}") from None
+            for sample in read_samples(spec, dataset, count):
                 hands = [hand for hand in sample.hands if hand.visible.any()]
                 for name, pipeline in pipelines.items():
                     RUNNERS[name](pipeline, sample.image, hands, records[name], min_iou)

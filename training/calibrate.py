@@ -38,7 +38,7 @@ from runtime.session import PROVIDER_NAMES
 from runtime.tracking import TRACKING_CONFIDENCE
 from training import metrics
 from training.evaluate import (DETECTION_FLOOR, BadInput, EvalConfig, Models, json_safe, open_data,
-                               open_models, resolve_models, spec_parser)
+                               open_models, read_samples, resolve_models, spec_parser)
 
 DETECTION_IOU = 0.5
 """Least IoU of a detection with a labelled box to be a true positive."""
@@ -197,11 +197,7 @@ def gather(models: Models, datasets: list) -> Gathered:
     gathered = Gathered()
     with tqdm(total=sum(n for _, _, n in datasets), desc="calibrate", unit="sample") as bar:
         for spec, dataset, count in datasets:
-            for i in range(count):
-                try:
-                    sample = dataset[i]
-                except (ValueError, OSError) as exc:
-                    raise BadInput(f"--data {spec}: sample {i}: {exc}") from None
+            for sample in read_samples(spec, dataset, count):
                 gather_sample(sample, models, gathered)
                 bar.update()
     return gathered

@@ -201,6 +201,17 @@ def open_data(specs: list[str], limit: int) -> list[tuple[str, HandDataset, int]
     return opened
 
 
+def read_samples(spec: str, dataset, count: int):
+    """Samples 0 .. count - 1 of a dataset open_data opened; BadInput naming the spec and the
+    index when one cannot be read."""
+    for i in range(count):
+        try:
+            sample = dataset[i]
+        except (ValueError, OSError) as exc:
+            raise BadInput(f"--data {spec}: sample {i}: {exc}") from None
+        yield sample
+
+
 def matched_boxes(hands, found, score_threshold: float, iou_threshold: float = 0.5) -> list:
     """For each hand, the box (4,) of the unused detection scoring >= score_threshold that overlaps
     its ground-truth box most (IoU >= iou_threshold), or None when the detector missed it."""
@@ -344,11 +355,7 @@ def evaluate(config: EvalConfig) -> dict:
     total = sum(n for _, _, n in datasets)
     with tqdm(total=total, desc="evaluate", unit="sample") as bar:
         for spec, dataset, count in datasets:
-            for i in range(count):
-                try:
-                    sample = dataset[i]
-                except (ValueError, OSError) as exc:
-                    raise BadInput(f"--data {spec}: sample {i}: {exc}") from None
+            for sample in read_samples(spec, dataset, count):
                 evaluate_sample(sample, models, records, config)
                 bar.update()
     report = {
