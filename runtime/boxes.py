@@ -1,4 +1,4 @@
-"""Box arithmetic on (N, 4) x1, y1, x2, y2 arrays: IoU and non-maximum suppression."""
+"""Box arithmetic on (N, 4) x1, y1, x2, y2 arrays: IoU, overlap tests and non-maximum suppression."""
 
 from __future__ import annotations
 
@@ -20,6 +20,19 @@ def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     inter = np.prod(np.clip(hi - lo, 0, None), axis=2)
     union = box_area(a)[:, None] + box_area(b)[None, :] - inter
     return np.divide(inter, union, out=np.zeros_like(inter), where=union > 0)
+
+
+def overlaps_any(box: np.ndarray, boxes, iou_threshold: float) -> bool:
+    """True when box (4,) overlaps one of boxes (M, 4; M may be 0) by IoU > iou_threshold."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    return bool(len(boxes)) and bool(box_iou(box, boxes).max() > iou_threshold)
+
+
+def centre_in_any(box: np.ndarray, boxes) -> bool:
+    """True when the centre of box (4,) lies in one of boxes (M, 4; M may be 0), edges included."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    cx, cy = (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
+    return bool(((boxes[:, 0] <= cx) & (cx <= boxes[:, 2]) & (boxes[:, 1] <= cy) & (cy <= boxes[:, 3])).any())
 
 
 def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float, max_keep: int | None = None) -> np.ndarray:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.boxes import box_iou
+from runtime.boxes import centre_in_any, overlaps_any
 
 BOX_MARGIN = 0.1
 """Landmark boxes are grown by this fraction of their size on each side (as in training)."""
@@ -64,12 +64,7 @@ def landmarks_to_box(landmarks: np.ndarray, frame_size: tuple[int, int] | None =
 
 def is_same_hand(box: np.ndarray, followed: np.ndarray) -> bool:
     """True when box (4,) overlaps one of the followed boxes (M, 4) by IoU > SAME_HAND_IOU or is centred in one."""
-    followed = np.asarray(followed, dtype=np.float32).reshape(-1, 4)
-    if not len(followed):
-        return False
-    cx, cy = (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
-    inside = (followed[:, 0] <= cx) & (cx <= followed[:, 2]) & (followed[:, 1] <= cy) & (cy <= followed[:, 3])
-    return bool(inside.any() or box_iou(box, followed).max() > SAME_HAND_IOU)
+    return centre_in_any(box, followed) or overlaps_any(box, followed, SAME_HAND_IOU)
 
 
 @dataclass
@@ -136,8 +131,7 @@ class HandTracker:
         for hand, was_followed in zip(hands, followed):
             next_box = landmarks_to_box(hand.landmarks, frame_size)
             confident = float(hand.landmarks[:, 2].mean()) >= self.confidence
-            duplicate = (next_box is not None and bool(self.hands)
-                         and box_iou(next_box, np.stack([h.box for h in self.hands])).max() > SAME_HAND_IOU)
+            duplicate = next_box is not None and overlaps_any(next_box, [h.box for h in self.hands], SAME_HAND_IOU)
             if was_followed and (not confident or duplicate):
                 continue
             reported.append(hand)

@@ -1,8 +1,8 @@
-"""IoU and non-maximum suppression."""
+"""IoU, overlap tests and non-maximum suppression."""
 
 import numpy as np
 
-from runtime.boxes import box_iou, nms
+from runtime.boxes import box_iou, centre_in_any, nms, overlaps_any
 from runtime.detector import decode_detections
 from runtime.letterbox import fit_letterbox
 
@@ -49,3 +49,12 @@ def test_decode_detections_thresholds_sorts_and_limits():
     assert all(d.box.shape == (4,) and d.box.dtype == np.float32 for d in found)
     assert found[0].box[0] < found[0].box[2] and found[0].box[1] < found[0].box[3]
     assert len(decode_detections(boxes, scores, lb, 0.5, 0.45, max_detections=1)) == 1
+
+
+def test_overlaps_any_and_centre_in_any():
+    box = np.array([0.0, 0.0, 10.0, 10.0])
+    assert not overlaps_any(box, [], 0.5) and not centre_in_any(box, np.zeros((0, 4)))
+    assert overlaps_any(box, [[1, 1, 11, 11], [50, 50, 60, 60]], 0.5)
+    assert not overlaps_any(box, [[5, 0, 15, 10]], 0.5)  # IoU 1/3
+    assert centre_in_any(box, [[5, 5, 20, 20]])  # the centre (5, 5) on the edge counts
+    assert not centre_in_any(box, [[5.5, 0, 20, 20]])

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.boxes import box_iou
+from runtime.boxes import centre_in_any, overlaps_any
 from runtime.frames import as_bgr_frame
 from runtime.peer.fetch import peer_model_paths
 from runtime.peer.landmarks import PeerLandmarkModel, crop_region, landmarks_to_frame
@@ -30,7 +30,7 @@ from runtime.session import ForeignModelSession, SessionConfig
 
 SAME_HAND_IOU = 0.5
 """Two hands whose landmark boxes overlap by more than this are one hand (the older track stays);
-a detected palm whose centre lies in a tracked hand's region is that hand.."""
+a detected palm whose centre lies in a tracked hand's region is that hand."""
 
 
 @dataclass
@@ -51,10 +51,6 @@ def landmark_box(landmarks: np.ndarray) -> np.ndarray:
     """Box (4,) float32 x1y1x2y2 around landmarks (21, 2+)."""
     xy = landmarks[:, :2]
     return np.concatenate([xy.min(axis=0), xy.max(axis=0)]).astype(np.float32)
-
-
-def _inside(point: np.ndarray, box: np.ndarray) -> bool:
-    return bool(box[0] <= point[0] <= box[2] and box[1] <= point[1] <= box[3])
 
 
 class PeerPipeline:
@@ -101,8 +97,7 @@ class PeerPipeline:
         for palm in palms:
             if len(self._tracks) >= self.max_hands:
                 break
-            centre = (palm.box[:2] + palm.box[2:]) / 2
-            if any(_inside(centre, region_box(t.region)) for t in self._tracks):
+            if centre_in_any(palm.box, [region_box(t.region) for t in self._tracks]):
                 continue
             region = region_from_palm(palm.box, palm.keypoints)
             self._tracks.append(Track(self._next_id, region))
@@ -120,7 +115,7 @@ class PeerPipeline:
             t2 = time.perf_counter()
             landmarks = landmarks_to_frame(values, presence, matrix)
             box = landmark_box(landmarks)
-            duplicate = bool(hands) and box_iou(box, np.stack([h.box for h in hands])).max() > SAME_HAND_IOU
+            duplicate = overlaps_any(box, [h.box for h in hands], SAME_HAND_IOU)
             if presence >= self.presence_threshold and not duplicate:
                 hands.append(Hand(box, presence, track.track_id, landmarks))
                 kept.append(Track(track.track_id, region_from_landmarks(landmarks)))

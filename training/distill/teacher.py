@@ -14,17 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.boxes import box_iou
+from runtime.boxes import overlaps_any
 from runtime.peer.fetch import PEER_MODELS_DIR, peer_model_paths
 from runtime.peer.landmarks import PeerLandmarkModel, crop_region, landmarks_to_frame
 from runtime.peer.palm import PalmDetector
-from runtime.peer.pipeline import PeerPipeline, landmark_box
+from runtime.peer.pipeline import SAME_HAND_IOU, PeerPipeline, landmark_box
 from runtime.peer.roi import HandRegion, region_from_landmarks, region_from_palm
 from runtime.session import ForeignModelSession, SessionConfig
 
 TEACHERS = ("mediapipe",)
-SAME_HAND_IOU = 0.5
-"""Two labelled hands whose landmark boxes overlap more than this are one hand."""
 
 
 @dataclass
@@ -53,10 +51,12 @@ def hand_size(keypoints: np.ndarray) -> float:
 def _remove_duplicates(hands: list[TeacherHand]) -> list[TeacherHand]:
     """Hands with overlapping landmark boxes merged into the one with the higher presence."""
     kept: list[TeacherHand] = []
+    kept_boxes: list[np.ndarray] = []
     for hand in sorted(hands, key=lambda h: -h.presence):
         box = landmark_box(hand.keypoints)
-        if not kept or box_iou(box, np.stack([landmark_box(k.keypoints) for k in kept])).max() <= SAME_HAND_IOU:
+        if not overlaps_any(box, kept_boxes, SAME_HAND_IOU):
             kept.append(hand)
+            kept_boxes.append(box)
     return kept
 
 
