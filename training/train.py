@@ -159,8 +159,9 @@ class Trainer:
             raise ConfigError(f"--batch-size {config.batch_size} must be a multiple of the "
                               f"{env.world_size} processes")
         per_process = config.batch_size // env.world_size
-        if config.init_weights:
-            config.arch = initial_weights(config).arch
+        init_model = initial_weights(config) if config.init_weights else None
+        if init_model is not None:
+            config.arch = init_model.arch
         checkpoint = None
         if config.resume:
             checkpoint = load_on_rank0(lambda: load_checkpoint(self.out / CHECKPOINT_NAME), env)
@@ -188,8 +189,8 @@ class Trainer:
                                          worker_init_fn=init_worker)
         if env.device.type == "cuda":
             torch.backends.cudnn.benchmark = True
-        if config.init_weights and checkpoint is None:
-            self.task.model.load_state_dict(initial_weights(config).state_dict())
+        if init_model is not None and checkpoint is None:
+            self.task.model.load_state_dict(init_model.state_dict())
         self.model = self.task.model.to(env.device)
         if config.channels_last:
             self.model.to(memory_format=torch.channels_last)
