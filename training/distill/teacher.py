@@ -16,11 +16,9 @@ import numpy as np
 
 from runtime.boxes import overlaps_any
 from runtime.peer.fetch import PEER_MODELS_DIR, peer_model_paths
-from runtime.peer.landmarks import PeerLandmarkModel, crop_region, landmarks_to_frame
-from runtime.peer.palm import PalmDetector
+from runtime.peer.landmarks import crop_region, landmarks_to_frame
 from runtime.peer.pipeline import SAME_HAND_IOU, PeerPipeline, landmark_box
 from runtime.peer.roi import HandRegion, region_from_landmarks, region_from_palm
-from runtime.session import ForeignModelSession, SessionConfig
 
 TEACHERS = ("mediapipe",)
 
@@ -65,6 +63,8 @@ class PeerTeacher:
 
     palm_threshold: least palm score for a palm to be looked at (low, so that unsure
     hands are seen and the whole image can be rejected); max_hands: most hands per frame.
+    Stills and videos share the sessions of one PeerPipeline (its palm detector and
+    landmark model for stills, the pipeline itself in tracking mode for videos).
     Raises runtime.errors.ModelFileError naming the fetch command when the files are missing.
     """
 
@@ -73,12 +73,9 @@ class PeerTeacher:
     def __init__(self, models_dir=PEER_MODELS_DIR, provider: str = "cpu", max_hands: int = 2,
                  palm_threshold: float = 0.3) -> None:
         self.paths = peer_model_paths(models_dir)
-        config = SessionConfig(provider=provider)
-        self.palms = PalmDetector(ForeignModelSession(self.paths["palm"], config), palm_threshold,
-                                  max_palms=max_hands)
-        self.landmarks = PeerLandmarkModel(ForeignModelSession(self.paths["landmarks"], config))
         self.tracker = PeerPipeline(models_dir, provider=provider, max_hands=max_hands,
                                     detection_threshold=palm_threshold, tracking=True)
+        self.palms, self.landmarks = self.tracker.detector, self.tracker.landmark_model
 
     def _landmarks(self, frame: np.ndarray, region: HandRegion) -> tuple[np.ndarray, float]:
         tensor, matrix = crop_region(frame, region)
