@@ -3,8 +3,10 @@
 from dataclasses import fields
 
 import pytest
+import torch
 
 from training.config import ConfigError, TrainConfig, build_parser, parse_config
+from training.loops.tasks import LandmarkTask, autocast
 from training.train import lr_factor
 
 
@@ -44,3 +46,28 @@ def test_learning_rate_is_constant_for_three_epochs_then_decays_exponentially():
     assert factor(0) == factor(30) == 1.0
     assert factor(40) == pytest.approx(0.5) and factor(50) == pytest.approx(0.25)
     assert factor(35) == pytest.approx(0.5 ** 0.5)
+
+
+@pytest.mark.parametrize("settings, device, expected", [
+    ({}, "cpu", None),
+    ({"cpu_amp": True}, "cpu", torch.bfloat16),
+    ({"amp": True}, "cuda", torch.bfloat16),
+    ({"amp": False}, "cuda", None),
+])
+def test_bf16_autocast_follows_amp_on_cuda_and_cpu_amp_on_cpu(settings, device, expected):
+    context = autocast(torch.device(device), TrainConfig(**settings))
+    if expected is None:
+        assert not isinstance(context, torch.autocast)
+    else:
+        assert isinstance(context, torch.autocast) and context.fast_dtype == expected
+
+
+def test_cpu_amp_landmark_step_gives_float32_heatmaps_and_a_finite_loss():
+    small = {"stem_channels": 8, "low_channels": 8, "middle_channels": [8, 8, 8],
+             "high_channels": [8, 8], "decoder_channels": [8, 8, 8], "repeats": 1}
+    task = LandmarkTask(TrainConfig(cpu_amp=True, arch=small), torch.device("cpu"))
+    batch = {"image": torch.randint(0, 256, (2, 3, 256, 256), dtype=torch.uint8),
+             "keypoints": torch.rand(2, 21, 2) * 256, "visible": torch.ones(2, 21, dtype=torch.bool)}
+    pred, loss = task._predict_and_loss(task.model, batch)
+    assert pred.dtype == torch.float32 and pred.shape == (2, 21, 64, 64)
+    assert torch.isfinite(loss)

@@ -50,10 +50,10 @@ def to_input(images: torch.Tensor, device: torch.device, channels_last: bool) ->
     return x.contiguous(memory_format=torch.channels_last) if channels_last else x
 
 
-def autocast(device: torch.device, enabled: bool):
-    """bfloat16 autocast on CUDA when enabled; a no-op context elsewhere."""
-    if enabled and device.type == "cuda":
-        return torch.autocast("cuda", dtype=torch.bfloat16)
+def autocast(device: torch.device, config: TrainConfig):
+    """bfloat16 autocast on CUDA when config.amp, on CPU when config.cpu_amp; else a no-op context."""
+    if (config.amp and device.type == "cuda") or (config.cpu_amp and device.type == "cpu"):
+        return torch.autocast(device.type, dtype=torch.bfloat16)
     return nullcontext()
 
 
@@ -100,8 +100,8 @@ class LandmarkTask:
 
     def _predict_and_loss(self, module: nn.Module, batch: dict):
         x = to_input(batch["image"], self.device, self.config.channels_last)
-        with autocast(self.device, self.config.amp):
-            pred = module(x)
+        with autocast(self.device, self.config):
+            pred = module(x).float()
         keypoints = batch["keypoints"].to(self.device)
         visible = batch["visible"].to(self.device)
         target = gaussian_heatmaps(keypoints, pred.shape[-1], self.config.heatmap_sigma)
@@ -162,8 +162,8 @@ class DetectorTask:
     def _outputs_and_loss(self, module: nn.Module, batch: dict):
         c = self.config
         x = to_input(batch["image"], self.device, c.channels_last)
-        with autocast(self.device, c.amp):
-            deltas, logits = module(x)
+        with autocast(self.device, c):
+            deltas, logits = (out.float() for out in module(x))
         anchors = self.model.anchors
         positive, target_deltas = match_batch(batch["boxes"], anchors, encode_boxes, c.iou_positive)
         if c.cls_loss == "focal":
