@@ -43,7 +43,13 @@ def test_tiny_landmark_run_writes_log_curves_checkpoint_and_weights(tmp_path):
     assert meta["steps"] == 4 and meta["data"] == ["synth-crops:24"]
     assert "training.train landmarks" in meta["command"]
     assert meta["metrics"]["metric"] == "PCK@0.2" and "val_metric" in meta["metrics"]
-    assert json.loads(result.stdout.strip().splitlines()[-1])["steps"] == 4
+    summary = json.loads(result.stdout.strip().splitlines()[-1])
+    assert summary["steps"] == 4
+    metrics = {int(r["step"]): float(r["val_metric"]) for r in rows if r["val_metric"]}
+    best_step = max(metrics, key=lambda step: (metrics[step], -step))
+    _, best_meta = load_weights(out / "landmarks-best.pt", expected_kind="landmarks")
+    assert best_meta["steps"] == best_step == summary["best_step"]
+    assert best_meta["metrics"]["val_metric"] == pytest.approx(metrics[best_step], abs=1e-5)
 
 
 def test_tiny_detector_run_reports_ap(tmp_path):

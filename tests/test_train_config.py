@@ -48,6 +48,12 @@ def test_learning_rate_is_constant_for_three_epochs_then_decays_exponentially():
     assert factor(35) == pytest.approx(0.5 ** 0.5)
 
 
+def test_warmup_rises_linearly_to_the_schedule_then_leaves_it_alone():
+    factor = lr_factor(TrainConfig(lr_decay=0.5, lr_decay_after=0, warmup_steps=4), steps_per_epoch=10)
+    assert [factor(s) for s in range(3)] == pytest.approx([0.25 * 0.5 ** 0.0, 0.5 * 0.5 ** 0.1, 0.75 * 0.5 ** 0.2])
+    assert factor(3) == pytest.approx(0.5 ** 0.3) and factor(20) == pytest.approx(0.25)
+
+
 @pytest.mark.parametrize("settings, device, expected", [
     ({}, "cpu", None),
     ({"cpu_amp": True}, "cpu", torch.bfloat16),

@@ -54,6 +54,9 @@ class TrainConfig:
                                          "the exponential decay starts")
     lr_decay: float = setting(0.9, "learning-rate factor per epoch after --lr-decay-after "
                                    "(applied smoothly, every step)")
+    warmup_steps: int = setting(0, "linear learning-rate warm-up over this many first steps; "
+                                   "when fine-tuning from --init-weights a few hundred keep "
+                                   "Adam's first steps from undoing the weights")
     weight_decay: float = setting(0.0, "Adam L2 weight decay")
     grad_clip: float = setting(0.0, "clip the gradient norm to this value (0: no clipping)")
     epoch_size: int = setting(0, "training items per epoch (0: the whole training source); "
@@ -131,7 +134,7 @@ class TrainConfig:
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
-        non_negative = ("lr_decay_after", "weight_decay", "grad_clip", "epoch_size", "val_size",
+        non_negative = ("lr_decay_after", "warmup_steps", "weight_decay", "grad_clip", "epoch_size", "val_size",
                         "max_steps", "invisible_weight", "heatmap_foreground_weight", "aug_scale", "aug_rotation", "aug_shift",
                         "aug_color", "threads", "checkpoint_every", "box_weight", "focal_gamma")
         for name in non_negative:

@@ -71,9 +71,11 @@ def configure_threads(config: TrainConfig, env: DistEnv) -> int:
 
 
 def lr_factor(config: TrainConfig, steps_per_epoch: int):
-    """Learning-rate multiplier per step: 1 for lr_decay_after epochs, then lr_decay per epoch."""
+    """Learning-rate multiplier per step: rising linearly to 1 over warmup_steps, 1 until
+    lr_decay_after epochs, then lr_decay per epoch."""
     def factor(step: int) -> float:
-        return config.lr_decay ** max(0.0, step / steps_per_epoch - config.lr_decay_after)
+        warmup = min(1.0, (step + 1) / config.warmup_steps) if config.warmup_steps else 1.0
+        return warmup * config.lr_decay ** max(0.0, step / steps_per_epoch - config.lr_decay_after)
     return factor
 
 
@@ -146,7 +148,8 @@ class Trainer:
     Attributes other code may read: ``task`` (LandmarkTask / DetectorTask, holding the
     plain ``model``), ``optimizer``, ``scheduler``, ``sampler``, ``step`` (optimiser
     steps done), ``epoch`` and ``batch_in_epoch`` (where the run stands), ``metrics``
-    (the last validation results).
+    (the last validation results), ``best`` (step and metrics of the best validation so far,
+    whose weights are in <out>/<task>-best.pt).
     """
 
     def __init__(self, config: TrainConfig, env: DistEnv, train_source=None, val_source=None,
@@ -198,7 +201,7 @@ class Trainer:
                                           weight_decay=config.weight_decay)
         self.scheduler = torch.optim.lr_scheduler.LambdaLR(
             self.optimizer, lr_factor(config, self.sampler.steps_per_epoch))
-        self.epoch, self.batch_in_epoch, self.step, self.metrics = 0, 0, 0, {}
+        self.epoch, self.batch_in_epoch, self.step, self.metrics, self.best = 0, 0, 0, {}, {}
         if checkpoint is not None:
             self.restore(checkpoint)
         if env.distributed:
@@ -226,6 +229,7 @@ class Trainer:
         restore_rng(checkpoint["rng"])
         self.epoch, self.batch_in_epoch = checkpoint["epoch"], checkpoint["batch_in_epoch"]
         self.step, self.metrics = checkpoint["step"], checkpoint.get("metrics", {})
+        self.best = checkpoint.get("best", {})
 
     def describe(self) -> str:
         """One line saying what this run trains on, with what."""
@@ -245,7 +249,7 @@ class Trainer:
                          "scheduler": self.scheduler.state_dict(), "epoch": self.epoch,
                          "batch_in_epoch": self.batch_in_epoch, "step": self.step,
                          "rng": rng_state(), "config": self.config.to_dict(),
-                         "metrics": self.metrics}, self.out / CHECKPOINT_NAME)
+                         "metrics": self.metrics, "best": self.best}, self.out / CHECKPOINT_NAME)
         barrier(self.env)
 
     def validate(self) -> None:
@@ -260,7 +264,19 @@ class Trainer:
             extras = ", ".join(f"{k} {v:.4g}" for k, v in self.metrics.items())
             tqdm.write(f"[val] step {self.step}: {self.task.metric_name} "
                        f"{self.metrics['val_metric']:.4f} ({extras})", file=sys.stderr)
+            if not self.best or self.metrics["val_metric"] > self.best["val_metric"]:
+                self.best = {"step": self.step, **self.metrics}
+                save_weights(self.out / f"{self.config.task}-best.pt", self.model, self.config.task,
+                             self.weights_meta())
         barrier(self.env)
+
+    def weights_meta(self) -> dict:
+        """The meta of a weights file of the model as it is now (models/checkpoint.py)."""
+        c = self.config
+        return {"data": list(c.data), "val_data": list(c.val_data), "steps": self.step,
+                "epochs": self.step / self.sampler.steps_per_epoch, "command": self.command,
+                "metrics": {"metric": self.task.metric_name, **self.metrics},
+                "config": c.to_dict(), "checkpoint": str(self.out / CHECKPOINT_NAME)}
 
     def train_step(self, batch) -> torch.Tensor:
         """One optimiser step on a batch; returns the detached loss."""
@@ -347,13 +363,11 @@ class Trainer:
         c = self.config
         if self.env.is_main:
             plot_training_curves(self.out / "log.csv", self.out / "curves.png", self.task.metric_name)
-            meta = {"data": list(c.data), "val_data": list(c.val_data), "steps": self.step,
-                    "epochs": self.step / self.sampler.steps_per_epoch, "command": self.command,
-                    "metrics": {"metric": self.task.metric_name, **self.metrics},
-                    "config": c.to_dict(), "checkpoint": str(self.out / CHECKPOINT_NAME)}
-            weights = save_weights(self.out / f"{c.task}.pt", self.model, c.task, meta)
+            weights = save_weights(self.out / f"{c.task}.pt", self.model, c.task, self.weights_meta())
+            best = {"best_weights": str(self.out / f"{c.task}-best.pt"), "best_step": self.best["step"],
+                    f"best_{self.task.metric_name}": self.best["val_metric"]} if self.best else {}
             print(json.dumps({"task": c.task, "steps": self.step, "weights": str(weights),
-                              self.task.metric_name: self.metrics.get("val_metric")}))
+                              self.task.metric_name: self.metrics.get("val_metric"), **best}))
         barrier(self.env)
 
 
