@@ -97,3 +97,19 @@ def test_each_hand_takes_its_best_unused_detection_above_the_score():
     np.testing.assert_array_equal(first, [0, 0, 10, 9])  # IoU 0.9 beats 0.82
     np.testing.assert_array_equal(second, [1, 0, 11, 10])  # same box, best detection taken: the next (IoU 0.82)
     assert third is None  # its only overlapping detection scores below 0.5
+
+
+def test_detector_flag_takes_a_checkpoint_and_a_file_of_the_wrong_kind_is_refused(exported_models, tiny_labels,
+                                                                                   tmp_path, capsys):
+    from models.checkpoint import save_weights
+    from models.registry import build_model
+    from test_train_support import TINY_DETECTOR
+
+    weights = save_weights(tmp_path / "det.pt", build_model("detector", **TINY_DETECTOR), "detector", {})
+    out = tmp_path / "det"
+    assert main(["--detector", str(weights), "--data", tiny_labels, "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["detector"]["frames"] == 3 and "landmarks" not in report
+    assert main(["--landmarks", str(exported_models / "fasthand_detector.onnx"), "--data", tiny_labels,
+                 "--out", str(out)]) == 2
+    assert "holds a detector model, not a landmarks model" in capsys.readouterr().err

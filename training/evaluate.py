@@ -157,6 +157,18 @@ def onnx_kind(path: Path) -> str:
         raise BadInput(str(exc)) from None
 
 
+def onnx_path(flag: str, path: Path, scratch: Path) -> Path:
+    """The ONNX file for ``--flag path``: the file itself, or a .pt/.pth checkpoint exported
+    into ``scratch``; BadInput when it is missing or of another type."""
+    path = Path(path)
+    if not path.is_file():
+        raise BadInput(f"--{flag} {path} does not exist: run `make export`, pass a .pt checkpoint "
+                       "or fix the path")
+    if path.suffix not in (".onnx", ".pt", ".pth"):
+        raise BadInput(f"--{flag} {path}: expected an exported .onnx file or a .pt checkpoint")
+    return path if path.suffix == ".onnx" else export_checkpoint(path, scratch / flag)
+
+
 def resolve_models(args: argparse.Namespace, scratch: Path) -> tuple[Path | None, Path | None]:
     """(landmark ONNX path, detector ONNX path) named by --model / --landmarks / --detector / --models."""
     landmarks, detector = args.landmarks, args.detector
@@ -165,24 +177,18 @@ def resolve_models(args: argparse.Namespace, scratch: Path) -> tuple[Path | None
             raise BadInput(f"--models {args.models} is not a folder: run `make export` or pass the export folder")
         landmarks = landmarks or args.models / LANDMARKS_FILE
         detector = detector or args.models / DETECTOR_FILE
-    if args.model is not None:
-        model = args.model
-        if not model.is_file():
-            raise BadInput(f"--model {model} does not exist: pass an exported .onnx file or a .pt checkpoint")
-        if model.suffix not in (".onnx", ".pt", ".pth"):
-            raise BadInput(f"--model {model}: expected an exported .onnx file or a .pt checkpoint")
-        if model.suffix != ".onnx":
-            model = export_checkpoint(model, scratch)
-        if onnx_kind(model) == "detector":
-            detector = model
-        else:
-            landmarks = model
-    if landmarks is None and detector is None:
-        raise BadInput("no model given: pass --model FILE, --landmarks/--detector FILE or --models DIR")
+    found = {}
     for flag, path in (("landmarks", landmarks), ("detector", detector)):
-        if path is not None and not Path(path).is_file():
-            raise BadInput(f"{flag} model {path} does not exist: run `make export` or fix the path")
-    return landmarks, detector
+        if path is not None:
+            found[flag] = onnx_path(flag, path, scratch)
+            if onnx_kind(found[flag]) != flag:
+                raise BadInput(f"--{flag} {path} holds a {onnx_kind(found[flag])} model, not a {flag} model")
+    if args.model is not None:
+        model = onnx_path("model", args.model, scratch)
+        found[onnx_kind(model)] = model
+    if not found:
+        raise BadInput("no model given: pass --model FILE, --landmarks/--detector FILE or --models DIR")
+    return found.get("landmarks"), found.get("detector")
 
 
 def open_data(specs: list[str], limit: int) -> list[tuple[str, HandDataset, int]]:
@@ -404,8 +410,8 @@ def spec_parser(prog: str, description: str) -> argparse.ArgumentParser:
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = spec_parser("python -m training.evaluate", __doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, help="an exported .onnx file (landmarks or detector) or a .pt checkpoint")
-    parser.add_argument("--landmarks", type=Path, help="landmark ONNX file")
-    parser.add_argument("--detector", type=Path, help="detector ONNX file")
+    parser.add_argument("--landmarks", type=Path, help="landmark model: exported .onnx file or .pt checkpoint")
+    parser.add_argument("--detector", type=Path, help="detector model: exported .onnx file or .pt checkpoint")
     parser.add_argument("--models", type=Path, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
     parser.add_argument("--data", action="append", default=[], metavar="SPEC", help="dataset spec (repeatable)")
     parser.add_argument("--out", type=Path, default=Path("eval"), help="report folder (default: eval)")
