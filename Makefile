@@ -69,22 +69,28 @@ train-detector: $(STAMP)
 		--workers 1 --threads 1
 
 # Fine-tuning on synthetic plus teacher-labelled real data (make distill first), from the
-# newest shipped weights; validation on the held-out real sources ($(DISTILLED)/val).
-# The shipped distill-v1 weights ran this first at lr 1e-3 / 1.5e-3, then at these rates
-# (models/weights/README.md has every stage); then `python -m training.calibrate`.
+# newest shipped weights (the detector at lr 3e-4 after a warm-up: at 6e-4 without one its
+# synthetic AP fell from 0.68 to 0.60 in 774 steps);
+# validation on held-out synthetic data.
+# The landmark net trains in bfloat16 on CPUs with AMX (--cpu-amp, 1.3x here; drop it
+# elsewhere: benchmarks/train_speed.py). models/weights/README.md has every stage of the
+# shipped weights. Then ship the best validation's weights and calibrate them:
+#   python -m training.ship runs/lm_ft/landmarks-best.pt --out models/weights/NAME.pt --trained-on "..."
+#   python -m training.calibrate --models exports --data labels:$(DISTILLED)/val --write-weights DET.pt LM.pt
 LANDMARKS_INIT ?= $(firstword $(shell ls -t models/weights/landmarks-*.pt 2>/dev/null))
 DETECTOR_INIT  ?= $(firstword $(shell ls -t models/weights/detector-*.pt 2>/dev/null))
+FINETUNE_SEED  ?= 5
 
 finetune-landmarks: $(STAMP)
-	$(PY) -m training.train landmarks --data synth-crops:10000000:3@0.5 --data labels:$(DISTILLED)/train@0.5 \
-		--val-data labels:$(DISTILLED)/val --init-weights $(LANDMARKS_INIT) --out runs/lm_real \
+	$(PY) -m training.train landmarks --data synth-crops:10000000:$(FINETUNE_SEED)@0.6 --data labels:$(DISTILLED)/train@0.4 \
+		--val-data synth-crops:256:777 --init-weights $(LANDMARKS_INIT) --out runs/lm_ft \
 		--epochs 60 --epoch-size 4096 --batch-size 32 --lr 4e-4 --lr-decay-after 0 --lr-decay 0.97 \
-		--invisible-weight 0.5 --workers 1 --threads 1
+		--invisible-weight 0.5 --workers 1 --threads 1 --cpu-amp
 
 finetune-detector: $(STAMP)
-	$(PY) -m training.train detector --data synth-frames:10000000:3@0.5 --data labels:$(DISTILLED)/train@0.5 \
-		--val-data labels:$(DISTILLED)/val --init-weights $(DETECTOR_INIT) --out runs/det_real \
-		--epochs 60 --epoch-size 4000 --batch-size 16 --lr 6e-4 --lr-decay-after 0 --lr-decay 0.97 \
+	$(PY) -m training.train detector --data synth-frames:10000000:$(FINETUNE_SEED)@0.6 --data labels:$(DISTILLED)/train@0.4 \
+		--val-data synth-frames:128:777 --init-weights $(DETECTOR_INIT) --out runs/det_ft \
+		--epochs 60 --epoch-size 4000 --batch-size 16 --lr 3e-4 --warmup-steps 300 --lr-decay-after 0 --lr-decay 0.97 \
 		--workers 1 --threads 1
 
 synth-sheets: $(STAMP)
