@@ -1,0 +1,28 @@
+"""benchmarks/train_speed.py: training images per second in float32 and bfloat16, bad input."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def train_speed(*args):
+    return subprocess.run([sys.executable, str(REPO / "benchmarks" / "train_speed.py"), *map(str, args)],
+                          cwd=REPO, capture_output=True, text=True, timeout=300)
+
+
+def test_reports_both_precisions_and_their_ratio(tmp_path):
+    out = tmp_path / "speed.json"
+    result = train_speed("--kinds", "detector", "--steps", "1", "--json", out)
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(out.read_text())["detector"]
+    assert figures["fp32_images_per_s"] > 0 and figures["bf16_images_per_s"] > 0
+    assert figures["bf16_over_fp32"] == round(figures["bf16_images_per_s"] / figures["fp32_images_per_s"], 3)
+    assert "img/s" in result.stdout
+
+
+def test_unknown_network_exits_2():
+    result = train_speed("--kinds", "landmarks,classifier")
+    assert result.returncode == 2 and "unknown ['classifier']" in result.stderr
