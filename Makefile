@@ -74,9 +74,12 @@ train-detector: $(STAMP)
 # validation on held-out synthetic data.
 # The landmark net trains in bfloat16 on CPUs with AMX (--cpu-amp, 1.3x here; drop it
 # elsewhere: benchmarks/train_speed.py). models/weights/README.md has every stage of the
-# shipped weights. Then ship the best validation's weights and calibrate them:
+# shipped weights. Then ship the best validation's weights, export and calibrate them, and
+# export again (the thresholds go into the ONNX metadata):
 #   python -m training.ship runs/lm_ft/landmarks-best.pt --out models/weights/NAME.pt --trained-on "..."
+#   make export  (after moving the older file of each kind out of models/weights)
 #   python -m training.calibrate --models exports --data labels:$(DISTILLED)/val --write-weights DET.pt LM.pt
+#   make export
 LANDMARKS_INIT ?= $(firstword $(shell ls -t models/weights/landmarks-*.pt 2>/dev/null))
 DETECTOR_INIT  ?= $(firstword $(shell ls -t models/weights/detector-*.pt 2>/dev/null))
 FINETUNE_SEED  ?= 5

@@ -25,6 +25,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from models.detector import HandDetector  # noqa: E402
 from models.landmark_net import LandmarkNet  # noqa: E402
+from training.config import TrainConfig  # noqa: E402
+from training.loops.tasks import autocast  # noqa: E402
 
 NETWORKS = {"landmarks": (LandmarkNet, 32), "detector": (HandDetector, 16)}
 
@@ -47,10 +49,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 def step_seconds(model: torch.nn.Module, batch: torch.Tensor, bf16: bool, steps: int) -> list[float]:
     """Wall seconds of each of ``steps`` training steps (after one warm-up step)."""
     optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
+    config, cpu = TrainConfig(cpu_amp=bf16), torch.device("cpu")
     times = []
     for i in range(steps + 1):
         start = time.perf_counter()
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        with autocast(cpu, config):
             out = model(batch)
         outputs = out if isinstance(out, (tuple, list)) else [out]
         loss = sum(o.float().mean() for o in outputs)

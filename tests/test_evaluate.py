@@ -112,4 +112,6 @@ def test_detector_flag_takes_a_checkpoint_and_a_file_of_the_wrong_kind_is_refuse
     assert report["detector"]["frames"] == 3 and "landmarks" not in report
     assert main(["--landmarks", str(exported_models / "fasthand_detector.onnx"), "--data", tiny_labels,
                  "--out", str(out)]) == 2
-    assert "holds a detector model, not a landmarks model" in capsys.readouterr().err
+    assert "detector model, but a landmarks model is needed here" in capsys.readouterr().err
+    assert main(["--model", str(weights), "--detector", str(weights), "--data", tiny_labels, "--out", str(out)]) == 2
+    assert "both name the detector model" in capsys.readouterr().err

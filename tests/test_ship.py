@@ -38,11 +38,13 @@ def test_a_shipped_init_file_contributes_its_recorded_stages(tmp_path):
         ship(tmp_path / "v2.pt", tmp_path / "v3.pt", "CPU", "card.md")
 
 
-def test_missing_init_file_is_recorded_not_fatal_and_cli_refuses_to_overwrite(tmp_path, capsys):
+def test_missing_init_file_is_a_clear_error_and_cli_refuses_to_overwrite(tmp_path, capsys):
     lone = run_weights(tmp_path / "d" / "landmarks.pt", 3, ["x"], init=str(tmp_path / "gone.pt"))
-    meta = ship(lone, tmp_path / "out.pt", "CPU", "card.md")
-    assert "not readable here" in meta["stages"][0] and meta["steps"] == 3
-    assert main([str(lone), "--out", str(tmp_path / "out.pt"), "--trained-on", "CPU"]) == 2
+    with pytest.raises(ShipError, match="--init-weights file, which cannot be read"):
+        ship(lone, tmp_path / "out.pt", "CPU", "card.md")
+    first = run_weights(tmp_path / "e" / "landmarks.pt", 3, ["x"])
+    ship(first, tmp_path / "out.pt", "CPU", "card.md")
+    assert main([str(first), "--out", str(tmp_path / "out.pt"), "--trained-on", "CPU"]) == 2
     assert "--overwrite" in capsys.readouterr().err
     assert main([str(tmp_path / "nothing.pt"), "--out", str(tmp_path / "new.pt"), "--trained-on", "CPU"]) == 2
     assert "does not exist" in capsys.readouterr().err

@@ -14,7 +14,7 @@ import torch
 
 from models.checkpoint import load_weights
 from test_train_support import TINY_DETECTOR, TINY_LANDMARKS
-from training.train import main
+from training.train import is_better, main
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -147,3 +147,26 @@ def test_init_weights_of_another_kind_is_a_clear_error(tmp_path, capsys):
                  "--out", str(tmp_path / "lm")])
     assert code == 2
     assert "--init-weights" in capsys.readouterr().err
+
+
+def test_best_weights_follow_the_best_validation_across_a_resume(tmp_path, monkeypatch):
+    scores = iter([0.5, 0.7, 0.6, 0.65])
+    monkeypatch.setattr("training.loops.tasks.LandmarkTask.validate",
+                        lambda self, loader: {"val_loss": 1.0, "val_metric": next(scores)})
+    out = tmp_path / "run"
+    args = ["landmarks", "--data", "synth-crops:24", "--val-size", "4", "--epoch-size", "8", "--batch-size", "4",
+            "--arch", json.dumps(TINY_LANDMARKS), "--workers", "0", "--no-progress", "--out", str(out)]
+    assert main([*args, "--epochs", "3"]) == 0
+    assert main([*args, "--epochs", "4", "--resume"]) == 0
+    _, best = load_weights(out / "landmarks-best.pt", expected_kind="landmarks")
+    _, last = load_weights(out / "landmarks.pt", expected_kind="landmarks")
+    assert best["steps"] == 4 and best["metrics"]["val_metric"] == 0.7
+    assert last["steps"] == 8 and last["metrics"]["val_metric"] == 0.65
+
+
+@pytest.mark.parametrize("metric, best, expected", [
+    (0.5, None, True), (0.6, 0.5, True), (0.5, 0.5, False), (0.4, 0.5, False),
+    (float("nan"), 0.5, False), (0.1, float("nan"), True), (float("nan"), None, True),
+])
+def test_a_nan_validation_never_displaces_a_number(metric, best, expected):
+    assert is_better(metric, best) is expected

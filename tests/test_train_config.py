@@ -74,6 +74,6 @@ def test_cpu_amp_landmark_step_gives_float32_heatmaps_and_a_finite_loss():
     task = LandmarkTask(TrainConfig(cpu_amp=True, arch=small), torch.device("cpu"))
     batch = {"image": torch.randint(0, 256, (2, 3, 256, 256), dtype=torch.uint8),
              "keypoints": torch.rand(2, 21, 2) * 256, "visible": torch.ones(2, 21, dtype=torch.bool)}
-    pred, loss = task._predict_and_loss(task.model, batch)
+    pred, loss = task._predict_and_loss(task.model, batch, training=True)
     assert pred.dtype == torch.float32 and pred.shape == (2, 21, 64, 64)
     assert torch.isfinite(loss)

@@ -161,7 +161,7 @@ class TrainConfig:
 
 
 RESUME_MAY_CHANGE = ("resume", "epochs", "max_steps", "progress", "workers", "threads",
-                     "device", "log_every", "checkpoint_every")
+                     "device", "cpu_amp", "log_every", "checkpoint_every")
 """Settings a resumed run may change; all others must equal the checkpoint's."""
 
 

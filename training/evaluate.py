@@ -170,22 +170,25 @@ def onnx_path(flag: str, path: Path, scratch: Path) -> Path:
 
 
 def resolve_models(args: argparse.Namespace, scratch: Path) -> tuple[Path | None, Path | None]:
-    """(landmark ONNX path, detector ONNX path) named by --model / --landmarks / --detector / --models."""
-    landmarks, detector = args.landmarks, args.detector
-    if args.models is not None:
-        if not args.models.is_dir():
-            raise BadInput(f"--models {args.models} is not a folder: run `make export` or pass the export folder")
-        landmarks = landmarks or args.models / LANDMARKS_FILE
-        detector = detector or args.models / DETECTOR_FILE
+    """(landmark ONNX path, detector ONNX path) named by --model, --landmarks / --detector and
+    --models (in that order of precedence: --models fills only the kinds still missing)."""
     found = {}
-    for flag, path in (("landmarks", landmarks), ("detector", detector)):
-        if path is not None:
-            found[flag] = onnx_path(flag, path, scratch)
-            if onnx_kind(found[flag]) != flag:
-                raise BadInput(f"--{flag} {path} holds a {onnx_kind(found[flag])} model, not a {flag} model")
     if args.model is not None:
         model = onnx_path("model", args.model, scratch)
         found[onnx_kind(model)] = model
+    for flag in ("landmarks", "detector"):
+        path = getattr(args, flag)
+        if path is None:
+            continue
+        if flag in found:
+            raise BadInput(f"--model {args.model} and --{flag} {path} both name the {flag} model: pass one")
+        found[flag] = onnx_path(flag, path, scratch)
+    if args.models is not None:
+        if not args.models.is_dir():
+            raise BadInput(f"--models {args.models} is not a folder: run `make export` or pass the export folder")
+        for flag, name in (("landmarks", LANDMARKS_FILE), ("detector", DETECTOR_FILE)):
+            if flag not in found:
+                found[flag] = onnx_path("models", args.models / name, scratch)
     if not found:
         raise BadInput("no model given: pass --model FILE, --landmarks/--detector FILE or --models DIR")
     return found.get("landmarks"), found.get("detector")

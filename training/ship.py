@@ -6,9 +6,11 @@ A run's weights (training.train writes <out>/<task>.pt and <task>-best.pt) recor
 stage: its command, steps, data and validation metrics. When the run started from
 --init-weights, the earlier stages are in that file: its meta "stages" when it was
 shipped (by this tool or by hand), else its own command and init weights, followed
-back. The shipped meta holds data (every stage's, in order, no repeats), steps (their
-sum), batch_size, stages (one "command  # N steps, metric" line per stage),
-last_stage_config, last_stage_metrics, trained_on and card. The operating point is not
+back (paths as the runs recorded them: relative to the folder training ran in). The
+shipped meta holds data (every stage's data entries, in order, exact repeats dropped),
+steps (their sum, whatever each stage's batch size), batch_size (the last stage's),
+stages (one "command  # N steps, metric" line per stage), last_stage_config,
+last_stage_metrics, trained_on and card. The operating point is not
 carried over (it belonged to other weights): run ``python -m training.calibrate
 --write-weights`` on the shipped file afterwards.
 """
@@ -51,7 +53,8 @@ def history(meta: dict, depth: int = 0) -> tuple[list[str], int, list[str]]:
         try:
             stages, steps, data = history(read_checkpoint(init)["meta"], depth + 1)
         except CheckpointError as err:
-            stages = [f"(earlier stages: the --init-weights file is not readable here: {err})"]
+            raise ShipError(f"the earlier stages are in the run's --init-weights file, which cannot be read "
+                            f"({err}); run from the folder the training ran in, or restore that file") from None
     data += [spec for spec in meta.get("data", []) if spec not in data]
     return stages + [stage_line(meta)], steps + int(meta.get("steps", 0)), data
 

@@ -6,8 +6,10 @@
 
 The same command runs on this CPU, one GPU, or many GPUs and machines under torchrun
 (DistributedDataParallel; rank 0 alone logs and writes files). The run folder receives
-``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything ``--resume`` needs) and at the
-end ``<task>.pt``, the compact shipped weights (models.checkpoint.save_weights).
+``log.csv``, ``curves.png``, ``checkpoint.pt`` (everything ``--resume`` needs),
+``<task>-best.pt`` (the weights of the best validation so far) and at the end ``<task>.pt``,
+the compact weights of the last step (models.checkpoint.save_weights; ship either with
+``python -m training.ship``).
 Every setting is explained in training/config.py and by ``--help``.
 """
 
@@ -142,6 +144,14 @@ def stop_workers(loader: DataLoader | None) -> None:
         loader._iterator = None
 
 
+def is_better(metric: float, best: float | None) -> bool:
+    """Whether a validation metric (higher is better) beats the best so far (None: no best
+    yet); a NaN metric never beats a number, and any number beats a NaN best."""
+    if best is None or math.isnan(best):
+        return best is None or not math.isnan(metric)
+    return metric > best
+
+
 class Trainer:
     """One training run: set up from a config, then ``fit()``.
 
@@ -214,7 +224,7 @@ class Trainer:
             self.log = CsvLog(self.out / "log.csv", resume_step=self.step if checkpoint else None,
                               mid_epoch=self.batch_in_epoch > 0)
             (self.out / "config.json").write_text(json.dumps(config.to_dict(), indent=2) + "\n")
-        self.saved_at = self.validated_at = None
+        self.validated_at = None
         self.start = time.perf_counter()
 
     def restore(self, checkpoint: dict) -> None:
@@ -243,7 +253,6 @@ class Trainer:
 
     def save(self) -> None:
         """Write checkpoint.pt (rank 0, atomically); every process waits for it."""
-        self.saved_at = self.step
         if self.env.is_main:
             save_atomic({"model": self.model.state_dict(), "optimizer": self.optimizer.state_dict(),
                          "scheduler": self.scheduler.state_dict(), "epoch": self.epoch,
@@ -264,7 +273,7 @@ class Trainer:
             extras = ", ".join(f"{k} {v:.4g}" for k, v in self.metrics.items())
             tqdm.write(f"[val] step {self.step}: {self.task.metric_name} "
                        f"{self.metrics['val_metric']:.4f} ({extras})", file=sys.stderr)
-            if not self.best or self.metrics["val_metric"] > self.best["val_metric"]:
+            if is_better(self.metrics["val_metric"], self.best.get("val_metric")):
                 self.best = {"step": self.step, **self.metrics}
                 save_weights(self.out / f"{self.config.task}-best.pt", self.model, self.config.task,
                              self.weights_meta())
@@ -318,10 +327,9 @@ class Trainer:
             print(self.describe(), file=sys.stderr)
         with StopFlag(enabled=not env.distributed) as stop:
             self.run_epochs(stop)
-        if self.saved_at != self.step:
-            self.save()
         if stop.signum is None and self.validated_at != self.step:
             self.validate()
+        self.save()
         self.finish()
         if stop.signum is not None:
             if env.is_main:

@@ -98,9 +98,10 @@ class LandmarkTask:
     def val_dataset(self, source) -> Dataset:
         return LandmarkExamples(source, self.config.seed, None)
 
-    def _predict_and_loss(self, module: nn.Module, batch: dict):
+    def _predict_and_loss(self, module: nn.Module, batch: dict, training: bool):
+        """(float32 heatmaps (B, 21, 64, 64), loss); bfloat16 autocast only when ``training``."""
         x = to_input(batch["image"], self.device, self.config.channels_last)
-        with autocast(self.device, self.config):
+        with autocast(self.device, self.config) if training else nullcontext():
             pred = module(x).float()
         keypoints = batch["keypoints"].to(self.device)
         visible = batch["visible"].to(self.device)
@@ -110,7 +111,7 @@ class LandmarkTask:
 
     def loss(self, batch: dict) -> torch.Tensor:
         """Scalar training loss of one batch (through train_module)."""
-        return self._predict_and_loss(self.train_module, batch)[1]
+        return self._predict_and_loss(self.train_module, batch, training=True)[1]
 
     @torch.no_grad()
     def validate(self, loader) -> dict:
@@ -118,9 +119,9 @@ class LandmarkTask:
         self.model.eval()
         losses, preds, gts, visible, boxes = [], [], [], [], []
         for batch in progress(loader, self.config):
-            pred, loss = self._predict_and_loss(self.model, batch)
+            pred, loss = self._predict_and_loss(self.model, batch, training=False)
             losses.append(float(loss) * len(pred))
-            heatmaps = pred.float().cpu().numpy()
+            heatmaps = pred.cpu().numpy()
             for i in range(len(heatmaps)):
                 peaks = decode_heatmaps(heatmaps[i])[:, :2]
                 crop_points = heatmap_to_crop(peaks, INPUT_SIZE, HEATMAP_SIZE)
@@ -159,10 +160,11 @@ class DetectorTask:
     def val_dataset(self, source) -> Dataset:
         return DetectorExamples(source, self.config.seed, None)
 
-    def _outputs_and_loss(self, module: nn.Module, batch: dict):
+    def _outputs_and_loss(self, module: nn.Module, batch: dict, training: bool):
+        """(float32 deltas (B, N, 4), logits (B, N), loss); bfloat16 autocast only when ``training``."""
         c = self.config
         x = to_input(batch["image"], self.device, c.channels_last)
-        with autocast(self.device, c):
+        with autocast(self.device, c) if training else nullcontext():
             deltas, logits = (out.float() for out in module(x))
         anchors = self.model.anchors
         positive, target_deltas = match_batch(batch["boxes"], anchors, encode_boxes, c.iou_positive)
@@ -175,7 +177,7 @@ class DetectorTask:
 
     def loss(self, batch: dict) -> torch.Tensor:
         """Scalar training loss of one batch (classification + box_weight * box)."""
-        return self._outputs_and_loss(self.train_module, batch)[2]
+        return self._outputs_and_loss(self.train_module, batch, training=True)[2]
 
     @torch.no_grad()
     def validate(self, loader) -> dict:
@@ -184,11 +186,11 @@ class DetectorTask:
         raw = RawDetector(self.model)
         losses, detections, truths, count = [], [], [], 0
         for batch in progress(loader, self.config):
-            deltas, logits, loss = self._outputs_and_loss(raw, batch)
+            deltas, logits, loss = self._outputs_and_loss(raw, batch, training=False)
             losses.append(float(loss) * len(deltas))
             count += len(deltas)
-            boxes = decode_boxes(deltas.float(), self.model.anchors).cpu().numpy()
-            scores = torch.sigmoid(logits.float()).cpu().numpy()
+            boxes = decode_boxes(deltas, self.model.anchors).cpu().numpy()
+            scores = torch.sigmoid(logits).cpu().numpy()
             for i in range(len(boxes)):
                 width, height = (int(v) for v in batch["frame_size"][i])
                 letterbox = fit_letterbox(width, height, INPUT_SIZE, INPUT_SIZE)
