@@ -9,6 +9,10 @@ PROVIDER   ?= cpu
 EVAL_DATA  ?= labels:../shared/data/real_val
 REAL_UNLABELLED ?= ../shared/data/real_unlabelled
 DISTILLED  ?= data/distilled
+# One core and one loader process per job suits two jobs at once on a 2-core CPU; on a GPU
+# machine raise the loaders, e.g. `make finetune-detector TRAIN_WORKERS=8 TRAIN_THREADS=0`.
+TRAIN_WORKERS ?= 1
+TRAIN_THREADS ?= 1
 # Sources of $(REAL_UNLABELLED) kept out of distillation training, for validation.
 DISTILL_VAL_SOURCES ?= dwivedi1997__Hand-Gesture-YOLOv8 sign-language-processing__pose
 DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))
@@ -57,16 +61,16 @@ distill: peer-models
 		--out $(DISTILLED)/val --overwrite
 
 # Shipped weights are trained with these two commands (each on one core, both at once on
-# a 2-core CPU; under torchrun they scale to GPUs). Copy RUN/<kind>.pt to models/weights/.
+# a 2-core CPU; under torchrun they scale to GPUs). Ship RUN/<kind>-best.pt with training.ship.
 train-landmarks: $(STAMP)
 	$(PY) -m training.train landmarks --data synth-crops:10000000:1 --val-data synth-crops:128:777 \
 		--out runs/lm_synth --epochs 60 --epoch-size 2048 --batch-size 32 --lr 2e-3 --lr-decay 0.97 \
-		--invisible-weight 0.5 --workers 1 --threads 1
+		--invisible-weight 0.5 --workers $(TRAIN_WORKERS) --threads $(TRAIN_THREADS)
 
 train-detector: $(STAMP)
 	$(PY) -m training.train detector --data synth-frames:10000000:1 --val-data synth-frames:64:777 \
 		--out runs/det_synth --epochs 60 --epoch-size 2000 --batch-size 16 --lr 3e-3 --lr-decay 0.95 \
-		--workers 1 --threads 1
+		--workers $(TRAIN_WORKERS) --threads $(TRAIN_THREADS)
 
 # Fine-tuning on synthetic plus teacher-labelled real data (make distill first), from the
 # newest shipped weights (the detector at lr 3e-4 after a warm-up: at 6e-4 without one its
@@ -88,13 +92,13 @@ finetune-landmarks: $(STAMP)
 	$(PY) -m training.train landmarks --data synth-crops:10000000:$(FINETUNE_SEED)@0.6 --data labels:$(DISTILLED)/train@0.4 \
 		--val-data synth-crops:256:777 --init-weights $(LANDMARKS_INIT) --out runs/lm_ft \
 		--epochs 60 --epoch-size 4096 --batch-size 32 --lr 4e-4 --lr-decay-after 0 --lr-decay 0.97 \
-		--invisible-weight 0.5 --workers 1 --threads 1 --cpu-amp
+		--invisible-weight 0.5 --workers $(TRAIN_WORKERS) --threads $(TRAIN_THREADS) --cpu-amp
 
 finetune-detector: $(STAMP)
 	$(PY) -m training.train detector --data synth-frames:10000000:$(FINETUNE_SEED)@0.6 --data labels:$(DISTILLED)/train@0.4 \
 		--val-data synth-frames:128:777 --init-weights $(DETECTOR_INIT) --out runs/det_ft \
 		--epochs 60 --epoch-size 4000 --batch-size 16 --lr 3e-4 --warmup-steps 300 --lr-decay-after 0 --lr-decay 0.97 \
-		--workers 1 --threads 1
+		--workers $(TRAIN_WORKERS) --threads $(TRAIN_THREADS)
 
 synth-sheets: $(STAMP)
 	$(PY) -m training.synth --kind crops --count 36 --seed 0 --out $(OUT_DIR)/synth_crops --sheet $(OUT_DIR)/sheet_crops.png

@@ -60,6 +60,7 @@ def test_warmup_rises_linearly_to_the_schedule_then_leaves_it_alone():
     ({"amp": True}, "cuda", torch.bfloat16),
     ({"amp": False}, "cuda", None),
 ])
+@pytest.mark.filterwarnings("ignore:CUDA is not available")
 def test_bf16_autocast_follows_amp_on_cuda_and_cpu_amp_on_cpu(settings, device, expected):
     context = autocast(torch.device(device), TrainConfig(**settings))
     if expected is None:
