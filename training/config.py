@@ -115,9 +115,10 @@ class TrainConfig:
     channels_last: bool = setting(True, "NHWC memory format for the network (faster convs "
                                         "on CPU and tensor cores)")
     amp: bool = setting(True, "bfloat16 autocast on CUDA (ignored on CPU)")
-    cpu_amp: bool = setting(False, "bfloat16 autocast on CPU too: about 1.3x faster for the "
-                                   "landmark net on CPUs with AMX / AVX512-BF16 "
-                                   "(benchmarks/train_speed.py), slower on others")
+    cpu_amp: bool = setting(False, "bfloat16 autocast on CPU too (validation stays float32): "
+                                   "1.3x faster for the landmark net on this project's AMX "
+                                   "CPU, slightly slower for the detector; measure yours with "
+                                   "benchmarks/train_speed.py")
     checkpoint_every: int = setting(200, "also write checkpoint.pt every this many steps "
                                          "(0: only at epoch ends)")
     log_every: int = setting(10, "steps between rows of log.csv and progress-bar updates")
