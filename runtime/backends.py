@@ -33,3 +33,20 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
         return HandPipeline(folder, stabilize=stabilize, tracking=tracking, tracking_confidence=tracking_confidence,
                             **common)
     return PeerPipeline(folder, tracking=tracking, **common)
+
+
+def operating_point(pipeline) -> dict[str, float | None]:
+    """{"detection_threshold", "tracking_confidence"} a HandPipeline uses; both None for a
+    PeerPipeline (it keeps its own thresholds)."""
+    if isinstance(pipeline, PeerPipeline):
+        return {"detection_threshold": None, "tracking_confidence": None}
+    return {"detection_threshold": pipeline.detection_threshold, "tracking_confidence": pipeline.tracking_confidence}
+
+
+def operating_point_text(point: dict) -> str:
+    """"detection threshold X, tracking confidence Y" of a mapping holding operating_point's two
+    keys; "" when its detection_threshold is None (the peer)."""
+    if point["detection_threshold"] is None:
+        return ""
+    return (f"detection threshold {point['detection_threshold']:g}, "
+            f"tracking confidence {point['tracking_confidence']:g}")

@@ -33,8 +33,7 @@ from runtime.drawing import draw_result
 from runtime.errors import FastHandError
 from runtime.frames import as_bgr_frame
 from runtime.outputs import JsonLinesOutput, VideoOutput
-from runtime.pipeline import HandPipeline
-from runtime.backends import LABELS, MODEL_NAMES, make_pipeline
+from runtime.backends import LABELS, MODEL_NAMES, make_pipeline, operating_point, operating_point_text
 from runtime.session import PROVIDER_NAMES
 from runtime.sources import DEMO_FRAMES, open_source
 
@@ -87,14 +86,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--headless", action="store_true", help="no window (files only)")
     parser.add_argument("--max-frames", type=int, default=None, help="stop after N frames")
     return parser
-
-
-def thresholds_text(pipeline) -> str:
-    """", detection threshold X, tracking confidence Y" for a HandPipeline ("" for the peer)."""
-    if not isinstance(pipeline, HandPipeline):
-        return ""
-    return (f", detection threshold {pipeline.detection_threshold:g}, "
-            f"tracking confidence {pipeline.tracking_confidence:g}")
 
 
 @dataclass
@@ -197,7 +188,8 @@ def run(args: argparse.Namespace) -> int:
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
                              tracking_confidence=args.tracking_confidence)
     mode = "tracking" if args.tracking else "detector on every frame"
-    _say(f"model: {LABELS[args.model]} ({mode}{thresholds_text(pipeline)}), provider: {pipeline.provider} "
+    details = ", ".join(filter(None, (mode, operating_point_text(operating_point(pipeline)))))
+    _say(f"model: {LABELS[args.model]} ({details}), provider: {pipeline.provider} "
          f"(requested {args.provider})")
     banner = "RANDOM WEIGHTS: untrained models, results are meaningless" if pipeline.weights_warnings else None
     spec = args.source if args.source is not None else (args.device if args.device is not None else 0)
