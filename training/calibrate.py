@@ -37,8 +37,9 @@ from runtime.pipeline import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE
 from runtime.session import PROVIDER_NAMES
 from runtime.tracking import TRACKING_CONFIDENCE
 from training import metrics
-from training.evaluate import (DETECTION_FLOOR, BadInput, EvalConfig, Models, json_safe, open_data,
-                               open_models, read_samples, resolve_models, spec_parser)
+from training.evaluate import (DETECTION_FLOOR, BadInput, EvalConfig, Models, detection_rows, json_safe,
+                               labelled_boxes, open_data, open_models, read_samples, resolve_models,
+                               spec_parser)
 
 DETECTION_IOU = 0.5
 """Least IoU of a detection with a labelled box to be a true positive."""
@@ -181,9 +182,8 @@ def gather_sample(sample, models: Models, gathered: Gathered) -> None:
     """Run both models on one sample and add what they gave."""
     image = sample.image
     size = image.shape[1], image.shape[0]
-    truths = np.array([h.box for h in sample.hands], dtype=np.float64).reshape(-1, 4)
-    found = models.detector.detect(image)[:MAX_DETECTIONS]
-    gathered.detections.append(np.array([[*d.box, d.score] for d in found], dtype=np.float64).reshape(-1, 5))
+    truths = labelled_boxes(sample)
+    gathered.detections.append(detection_rows(models.detector.detect(image)[:MAX_DETECTIONS]))
     gathered.truths.append(truths)
     for hand in sample.hands:
         if not hand.visible.any():

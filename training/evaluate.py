@@ -229,6 +229,16 @@ def matched_boxes(hands, found, score_threshold: float, iou_threshold: float = 0
     return [None if m is None else boxes[m] for m in matches]
 
 
+def detection_rows(found) -> np.ndarray:
+    """Detections (runtime.detector.Detection list) as (N, 5) float64 x1, y1, x2, y2, score rows."""
+    return np.array([[*d.box, d.score] for d in found], dtype=np.float64).reshape(-1, 5)
+
+
+def labelled_boxes(sample) -> np.ndarray:
+    """The boxes of every labelled hand of a sample, (M, 4) float64 x1, y1, x2, y2."""
+    return np.array([h.box for h in sample.hands], dtype=np.float64).reshape(-1, 4)
+
+
 def evaluate_sample(sample, models: Models, records: Records, config: EvalConfig) -> None:
     """Run the models on one sample and append what they found to the records."""
     size = sample.image.shape[1], sample.image.shape[0]
@@ -239,9 +249,8 @@ def evaluate_sample(sample, models: Models, records: Records, config: EvalConfig
     if models.detector is None:
         return
     found = models.detector.detect(sample.image)[:config.max_detections]
-    records.detections.detections.append(
-        np.array([[*d.box, d.score] for d in found], dtype=np.float64).reshape(-1, 5))
-    records.detections.truths.append(np.array([h.box for h in sample.hands], dtype=np.float64).reshape(-1, 4))
+    records.detections.detections.append(detection_rows(found))
+    records.detections.truths.append(labelled_boxes(sample))
     if models.estimator is not None:
         for hand, box in zip(hands, matched_boxes(hands, found, config.score_threshold)):
             pred = np.full((21, 2), MISSED) if box is None else models.estimator.estimate(sample.image, box)[:, :2]
