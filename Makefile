@@ -13,9 +13,11 @@ DISTILLED  ?= data/distilled
 # machine raise the loaders, e.g. `make finetune-detector TRAIN_WORKERS=8 TRAIN_THREADS=0`.
 TRAIN_WORKERS ?= 1
 TRAIN_THREADS ?= 1
-# Sources of $(REAL_UNLABELLED) kept out of distillation training, for validation.
-DISTILL_VAL_SOURCES ?= dwivedi1997__Hand-Gesture-YOLOv8 sign-language-processing__pose
-DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))
+# Whole sources of $(REAL_UNLABELLED) kept out of distillation training: VAL chooses snapshots
+# and thresholds, TEST is only reported (never trained on, never used to choose).
+DISTILL_VAL_SOURCES ?= dwivedi1997__Hand-Gesture-YOLOv8
+DISTILL_TEST_SOURCES ?= ragadag621__hand-tracking-project-using-YOLOv5 dexsuite__dex-retargeting sign-language-processing__pose
+DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES) $(DISTILL_TEST_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))
 
 .PHONY: setup test export peer-models demo bench eval accuracy distill train-landmarks train-detector \
 	finetune-landmarks finetune-detector synth-sheets clean
@@ -59,6 +61,8 @@ distill: peer-models
 		--out $(DISTILLED)/train --overwrite
 	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_VAL_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
 		--out $(DISTILLED)/val --overwrite
+	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_TEST_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
+		--out $(DISTILLED)/test --overwrite
 
 # Shipped weights are trained with these two commands (each on one core, both at once on
 # a 2-core CPU; under torchrun they scale to GPUs). Ship RUN/<kind>-best.pt with training.ship.

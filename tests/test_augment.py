@@ -6,8 +6,10 @@ import pytest
 
 from runtime.landmarks import crop_hand
 from runtime.letterbox import Letterboxer, normalized_boxes_to_frame
-from training.augment import (CropAugment, FrameAugment, color_jitter, detector_example,
-                              landmark_example, transform_boxes, warp_antialiased)
+from training.augment import (CropAugment, DetectorExample, FrameAugment, camera_effects,
+                              color_jitter, detector_example, landmark_example, mosaic_example,
+                              split_boxes, transform_boxes, warp_antialiased)
+from training.synth.degrade import low_light
 from training.sample import HandAnnotation, Sample
 
 STRONG_CROP = CropAugment(scale=0.3, rotation=180.0, shift=0.15, flip=0.5, color=0.3, blur=0.0)
@@ -127,3 +129,54 @@ def test_color_jitter_keeps_shape_and_strength_zero_is_identity():
     jittered = color_jitter(image, rng, 0.5)
     assert jittered.shape == image.shape and jittered.dtype == np.uint8
     assert not np.array_equal(jittered, image)
+
+
+def test_cut_boxes_become_ignore_regions_not_background():
+    shift = np.array([[1.0, 0.0, -50.0], [0.0, 1.0, 0.0]])  # frame x - 50 = input x
+    boxes = np.array([[60.0, 10.0, 89.5, 40.0],     # inside
+                      [20.0, 10.0, 79.5, 40.0],     # half cut off on the left
+                      [160.0, 10.0, 220.0, 40.0]])  # right of the input: gone
+    kept, cut = split_boxes(boxes, shift, 100, min_visible=0.7)
+    np.testing.assert_allclose(kept * 100, [[10.5, 10.5, 40.0, 40.5]])
+    np.testing.assert_allclose(cut * 100, [[0.0, 10.5, 30.0, 40.5]])
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_close_up_window_makes_the_hand_fill_most_of_the_input(seed):
+    image = np.zeros((480, 640, 3), np.uint8)
+    hand = hand_around((400.0, 200.0), side=50.0)
+    aug = FrameAugment(plain_prob=0.0, zoom_prob=1.0, zoom_fill=(0.6, 1.0), flip=0.0, color=0.0,
+                       blur=0.0, min_visible=0.4)
+    example = detector_example(Sample(image, [hand]), np.random.default_rng(seed), aug)
+    regions = np.concatenate([example.boxes, example.ignore])
+    assert len(regions) == 1
+    width, height = regions[0, 2:] - regions[0, :2]
+    if len(example.boxes):  # whole enough: the hand's side is 60-100% of the input's
+        assert 0.5 <= max(width, height) <= 1.0
+
+
+def test_mosaic_tiles_images_and_moves_boxes_into_their_quarter():
+    tiles = []
+    for k in range(4):
+        image = np.full((256, 256, 3), 40 * (k + 1), np.uint8)
+        boxes = np.array([[0.25, 0.25, 0.75, 0.75]], np.float32)
+        ignore = np.array([[0.0, 0.0, 0.1, 0.1]], np.float32) if k == 3 else np.zeros((0, 4), np.float32)
+        tiles.append(DetectorExample(image, boxes, ignore))
+    mosaic = mosaic_example(tiles)
+    assert mosaic.image.shape == (256, 256, 3)
+    assert mosaic.image[10, 10, 0] == 40 and mosaic.image[10, 200, 0] == 80
+    assert mosaic.image[200, 10, 0] == 120 and mosaic.image[200, 200, 0] == 160
+    np.testing.assert_allclose(mosaic.boxes, [[0.125, 0.125, 0.375, 0.375], [0.625, 0.125, 0.875, 0.375],
+                                              [0.125, 0.625, 0.375, 0.875], [0.625, 0.625, 0.875, 0.875]])
+    np.testing.assert_allclose(mosaic.ignore, [[0.5, 0.5, 0.55, 0.55]])
+    with pytest.raises(ValueError, match="4 tiles"):
+        mosaic_example(tiles[:3])
+
+
+def test_camera_effects_keep_shape_and_darken_in_low_light():
+    image = np.full((64, 64, 3), 200, np.uint8)
+    out = camera_effects(image, np.random.default_rng(0), 1.0)
+    assert out.shape == image.shape and out.dtype == np.uint8
+    assert camera_effects(image, np.random.default_rng(0), 0.0) is image
+    dim = low_light(image, np.random.default_rng(1))
+    assert dim.shape == image.shape and dim.mean() < 0.6 * image.mean()

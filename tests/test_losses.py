@@ -69,3 +69,16 @@ def test_heatmap_mse_foreground_weight_scales_errors_by_the_target():
     expected = (1.0 * 11.0 + 0.25) / 16
     np.testing.assert_allclose(float(heatmap_mse(pred, target, weights, 10.0)), expected, rtol=1e-6)
     np.testing.assert_allclose(float(heatmap_mse(pred, target, weights)), 1.25 / 16, rtol=1e-6)
+
+
+def test_ignored_anchors_are_never_mined_as_negatives():
+    logits = torch.tensor([[5.0, 4.0, 3.0, 2.0, 1.0, 0.0, -1.0, -2.0]])
+    positive = torch.tensor([[False, False, False, False, False, False, False, True]])
+    ignored = torch.tensor([[True, True, False, False, False, False, False, False]])
+    bce = F.binary_cross_entropy_with_logits(logits, positive.float(), reduction="none")[0]
+    expected = bce[7] + bce[2] + bce[3] + bce[4]
+    np.testing.assert_allclose(float(hard_negative_mining_loss(logits, positive, 3.0, ignored)),
+                               float(expected), rtol=1e-6)
+    focal_all = focal_loss(logits, positive, 2.0, 0.25)
+    focal_kept = focal_loss(logits, positive, 2.0, 0.25, ignored)
+    assert float(focal_kept) < float(focal_all)

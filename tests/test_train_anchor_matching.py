@@ -4,7 +4,7 @@ import numpy as np
 import torch
 
 from models.detector import HandDetector, encode_boxes
-from training.anchors_match import box_iou, cxcywh_to_xyxy, match_anchors, match_batch
+from training.anchors_match import box_iou, covered_anchors, cxcywh_to_xyxy, match_anchors, match_batch
 
 ANCHORS = torch.tensor([[0.25, 0.25, 0.2, 0.2],   # 0: top-left
                         [0.30, 0.25, 0.2, 0.2],   # 1: shifted right of 0 (IoU 0.6 with box A)
@@ -45,8 +45,19 @@ def test_batch_targets_encode_to_zero_for_a_box_equal_to_its_anchor():
     detector = HandDetector(width=0.25, last_channels=32, extra_channels=[32, 16])
     anchors = detector.anchors
     boxes = [cxcywh_to_xyxy(anchors[100:101]), torch.zeros(0, 4)]
-    positive, deltas = match_batch(boxes, anchors, encode_boxes, 0.5)
+    positive, deltas, ignored = match_batch(boxes, anchors, encode_boxes, 0.5)
     assert positive.shape == (2, len(anchors)) and deltas.shape == (2, len(anchors), 4)
     assert bool(positive[0, 100]) and not positive[1].any()
     np.testing.assert_allclose(deltas[0, 100].numpy(), 0.0, atol=1e-5)
     assert float(deltas[0][~positive[0]].abs().sum()) == 0.0
+
+
+def test_anchors_inside_an_ignore_region_are_ignored_unless_positive():
+    boxes = [torch.tensor([[0.15, 0.15, 0.35, 0.35]])]          # on anchor 0
+    ignore = [torch.tensor([[0.5, 0.5, 1.0, 1.0]])]             # covers anchors 2 and 3
+    positive, _, ignored = match_batch(boxes, ANCHORS, encode_boxes, 0.5, ignore)
+    assert positive[0].tolist() == [True, True, False, False]
+    assert ignored[0].tolist() == [False, False, True, True]
+    assert not covered_anchors(torch.tensor([[0.7, 0.7, 0.8, 0.8]]), ANCHORS[2:3]).any()  # 1/16 of it
+    _, _, none = match_batch(boxes, ANCHORS, encode_boxes, 0.5)
+    assert not none.any()

@@ -52,19 +52,43 @@ def match_anchors(gt_boxes: torch.Tensor, anchors: torch.Tensor,
     return positive, gt_boxes.to(anchors.dtype)[best_gt]
 
 
+IGNORE_COVER = 0.5
+"""An anchor at least this much covered by an ignore region (share of its own area) is ignored."""
+
+
+def covered_anchors(regions: torch.Tensor, anchors: torch.Tensor,
+                    min_cover: float = IGNORE_COVER) -> torch.Tensor:
+    """(N,) bool: anchors (N, 4 centre/size) of which some region (R, 4 corner boxes)
+    covers at least ``min_cover`` of the anchor's area (all False when R is 0)."""
+    if regions.shape[0] == 0:
+        return torch.zeros(anchors.shape[0], dtype=torch.bool, device=anchors.device)
+    corners = cxcywh_to_xyxy(anchors)
+    regions = regions.to(anchors.dtype)
+    top_left = torch.maximum(regions[:, None, :2], corners[None, :, :2])
+    bottom_right = torch.minimum(regions[:, None, 2:], corners[None, :, 2:])
+    inter = (bottom_right - top_left).clamp(min=0).prod(dim=-1)
+    area = (anchors[:, 2] * anchors[:, 3]).clamp(min=1e-12)
+    return (inter / area[None, :] >= min_cover).any(dim=0)
+
+
 def match_batch(gt_boxes: list[torch.Tensor], anchors: torch.Tensor,
                 encode: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
-                iou_threshold: float = 0.5) -> tuple[torch.Tensor, torch.Tensor]:
-    """Targets of a batch: positive (B, N) bool and target deltas (B, N, 4) float.
+                iou_threshold: float = 0.5, ignore_regions: list[torch.Tensor] | None = None
+                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Targets of a batch: positive (B, N) bool, target deltas (B, N, 4) float and
+    ignored (B, N) bool.
 
     gt_boxes: B tensors of shape (G_b, 4) corner boxes; encode: boxes (N, 4), anchors
     (N, 4) -> deltas (N, 4), i.e. models.detector.encode_boxes. Deltas of negative
-    anchors are zero.
+    anchors are zero. ignore_regions: B tensors (R_b, 4) of cut hands; a non-positive
+    anchor they cover (covered_anchors) is ignored: neither positive nor negative.
     """
-    positives, deltas = [], []
-    for boxes in gt_boxes:
+    positives, deltas, ignored = [], [], []
+    for b, boxes in enumerate(gt_boxes):
         positive, matched = match_anchors(boxes.to(anchors.device), anchors, iou_threshold)
         target = encode(matched, anchors) if boxes.shape[0] else torch.zeros_like(matched)
         positives.append(positive)
         deltas.append(torch.where(positive[:, None], target, torch.zeros_like(target)))
-    return torch.stack(positives), torch.stack(deltas)
+        regions = ignore_regions[b].to(anchors.device) if ignore_regions is not None else boxes[:0]
+        ignored.append(covered_anchors(regions, anchors) & ~positive)
+    return torch.stack(positives), torch.stack(deltas), torch.stack(ignored)

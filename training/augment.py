@@ -7,8 +7,13 @@ colour-jittered and blurred.
 
 Detector: the frame is letterboxed to 256x256 as the runtime does it (aspect kept,
 centred, padded with 0; runtime/letterbox.py) or, for augmentation, a random square
-window of the frame is mapped onto the input instead (zoom in / out), optionally
-flipped and colour-jittered.
+window of the frame is mapped onto the input instead (zoom in / out), or a window sized
+so that one hand fills 60-100% of it (close-ups), optionally flipped, colour-jittered and
+put through camera effects (training/synth/degrade.py: exposure and colour casts, low
+light, motion blur, noise, JPEG). Four such inputs tiled 2x2 make a mosaic (small hands,
+mixed backgrounds; mosaic_example). Hands cut by the window below ``min_visible`` of
+their area are not background: they come out as ignore regions, whose anchors are
+neither positive nor negative.
 Boxes come out normalised: n = (u + 0.5) / 256 for an input-pixel coordinate u in the
 pixel-centre convention, so 0 and 1 are the outer edges of the 256x256 input.
 
@@ -19,7 +24,7 @@ the last step, which returns RGB.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -29,12 +34,17 @@ from runtime.framing import (CROP_SCALE, CropRegion, apply_affine, frame_to_crop
                              invert_affine, region_from_box)
 from runtime.letterbox import Letterbox, Letterboxer
 from training.sample import HandAnnotation, Sample
+from training.synth.degrade import DegradeConfig, degrade
 
 CROP_SIZE = INPUT_SIZE
 """Side of the landmark network's input crop, pixels (256)."""
 DETECTOR_SIZE = INPUT_SIZE
 """Side of the detector's letterboxed input, pixels (256)."""
 SWAPPED_HANDEDNESS = {"left": "right", "right": "left", "unknown": "unknown"}
+CAMERA_EFFECTS = DegradeConfig(exposure_probability=0.6, motion_blur_probability=0.3,
+                               defocus_probability=0.15, noise_probability=0.5,
+                               jpeg_probability=0.4, low_light_probability=0.25)
+"""Camera effects of the augmentation (applied with probability ``camera`` of an input)."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +57,7 @@ class CropAugment:
     flip: float = 0.5
     color: float = 0.3
     blur: float = 0.2
+    camera: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -60,6 +71,10 @@ class FrameAugment:
     flip: float = 0.5
     color: float = 0.3
     blur: float = 0.2
+    camera: float = 0.0
+    zoom_prob: float = 0.0
+    zoom_fill: tuple[float, float] = (0.6, 1.0)
+    mosaic_prob: float = 0.0
 
 
 @dataclass
@@ -83,11 +98,13 @@ class DetectorExample:
     """A detector input and its labels.
 
     image: (256, 256, 3) uint8 RGB letterboxed frame. boxes: (K, 4) float32 x1, y1, x2,
-    y2 normalised to [0, 1] of the input (K may be 0).
+    y2 normalised to [0, 1] of the input (K may be 0). ignore: (M, 4) float32 regions of
+    hands cut by the window, in the same units (M may be 0).
     """
 
     image: np.ndarray
     boxes: np.ndarray
+    ignore: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))
 
 
 def compose_affine(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
@@ -156,6 +173,13 @@ def random_blur(image: np.ndarray, rng: np.random.Generator, prob: float) -> np.
     return cv2.GaussianBlur(image, (0, 0), sigmaX=float(rng.uniform(0.3, 1.5)))
 
 
+def camera_effects(image: np.ndarray, rng: np.random.Generator, prob: float) -> np.ndarray:
+    """With probability ``prob``, CAMERA_EFFECTS on image (H x W x 3 uint8); same shape and dtype."""
+    if rng.random() >= prob:
+        return image
+    return degrade(image, rng, CAMERA_EFFECTS)
+
+
 def jittered_region(box: np.ndarray, rng: np.random.Generator | None,
                     aug: CropAugment) -> CropRegion:
     """The crop region of a hand box (region_from_box with CROP_SCALE), randomly jittered."""
@@ -183,7 +207,8 @@ def landmark_example(image: np.ndarray, hand: HandAnnotation, rng: np.random.Gen
     crop = cv2.warpAffine(image, matrix, (CROP_SIZE, CROP_SIZE), flags=cv2.INTER_LINEAR,
                           borderMode=cv2.BORDER_CONSTANT, borderValue=0)
     if rng is not None:
-        crop = random_blur(color_jitter(crop, rng, aug.color), rng, aug.blur)
+        crop = camera_effects(random_blur(color_jitter(crop, rng, aug.color), rng, aug.blur),
+                              rng, aug.camera)
     keypoints = apply_affine(matrix, hand.keypoints).astype(np.float32)
     return LandmarkExample(np.ascontiguousarray(crop[..., ::-1]), keypoints,
                            hand.visible.copy(), handedness, matrix)
@@ -228,16 +253,32 @@ def random_window(width: int, height: int, hands: list[HandAnnotation],
     return centre[0], centre[1], side
 
 
-def transform_boxes(boxes: np.ndarray, matrix: np.ndarray, size: int,
-                    min_visible: float) -> np.ndarray:
-    """Boxes (K, 4) frame pixels -> normalised boxes (M, 4) of the size x size input.
+def zoom_window(width: int, height: int, hands: list[HandAnnotation],
+                rng: np.random.Generator, aug: FrameAugment) -> tuple[float, float, float]:
+    """A square window (edge coordinates, see window_matrix) in which one random hand's
+    box, its longer side, fills a fraction in aug.zoom_fill of the side; the hand's
+    centre lies within the middle third, so it may be cut by the window edge."""
+    hand = hands[int(rng.integers(len(hands)))]
+    x1, y1, x2, y2 = (float(v) for v in hand.box)
+    side = max(x2 - x1, y2 - y1, 2.0) / float(rng.uniform(*aug.zoom_fill))
+    cx, cy = (x1 + x2) / 2.0 + 0.5, (y1 + y2) / 2.0 + 0.5
+    dx, dy = rng.uniform(-side / 6.0, side / 6.0, size=2)
+    return cx + float(dx), cy + float(dy), side
+
+
+def split_boxes(boxes: np.ndarray, matrix: np.ndarray, size: int,
+                min_visible: float) -> tuple[np.ndarray, np.ndarray]:
+    """Boxes (K, 4) frame pixels -> (kept (M, 4), cut (C, 4)) normalised boxes of the
+    size x size input, clipped to it.
 
     matrix: axis-aligned 2x3 frame -> input matrix (scale may be negative for a flip).
-    Boxes are clipped to the input; those keeping less than ``min_visible`` of their
-    area or narrower than one input pixel are dropped. Returns float32.
+    Kept boxes keep at least ``min_visible`` of their area; cut boxes keep less but are
+    still at least one input pixel wide and high (they become ignore regions); the rest
+    lie outside the input. Both float32.
     """
+    empty = np.zeros((0, 4), np.float32)
     if len(boxes) == 0:
-        return np.zeros((0, 4), np.float32)
+        return empty, empty
     corners = apply_affine(matrix, boxes.reshape(-1, 2)).reshape(-1, 4) + 0.5
     x1 = np.minimum(corners[:, 0], corners[:, 2])
     x2 = np.maximum(corners[:, 0], corners[:, 2])
@@ -247,8 +288,16 @@ def transform_boxes(boxes: np.ndarray, matrix: np.ndarray, size: int,
     cx1, cy1 = np.clip(x1, 0, size), np.clip(y1, 0, size)
     cx2, cy2 = np.clip(x2, 0, size), np.clip(y2, 0, size)
     kept_area = (cx2 - cx1) * (cy2 - cy1)
-    keep = (kept_area >= min_visible * np.maximum(area, 1e-9)) & (cx2 - cx1 >= 1) & (cy2 - cy1 >= 1)
-    return (np.stack([cx1, cy1, cx2, cy2], axis=1)[keep] / size).astype(np.float32)
+    inside = (cx2 - cx1 >= 1) & (cy2 - cy1 >= 1)
+    keep = (kept_area >= min_visible * np.maximum(area, 1e-9)) & inside
+    clipped = (np.stack([cx1, cy1, cx2, cy2], axis=1) / size).astype(np.float32)
+    return clipped[keep], clipped[inside & ~keep]
+
+
+def transform_boxes(boxes: np.ndarray, matrix: np.ndarray, size: int,
+                    min_visible: float) -> np.ndarray:
+    """The kept boxes of split_boxes: (K, 4) frame pixels -> (M, 4) float32 normalised."""
+    return split_boxes(boxes, matrix, size, min_visible)[0]
 
 
 def detector_example(sample: Sample, rng: np.random.Generator | None,
@@ -257,21 +306,47 @@ def detector_example(sample: Sample, rng: np.random.Generator | None,
 
     With rng None (and with probability aug.plain_prob when augmenting) the frame is
     letterboxed exactly as the runtime does it (runtime.letterbox.Letterboxer);
-    otherwise a random window of it is.
+    otherwise, with probability aug.zoom_prob when it has hands, a close-up window of one
+    hand (zoom_window), else a random window (random_window).
     """
     height, width = sample.image.shape[:2]
     if rng is None or rng.random() < aug.plain_prob:
         canvas, box = Letterboxer(DETECTOR_SIZE, DETECTOR_SIZE, pad_value=0)(sample.image)
         image, matrix = canvas.copy(), letterbox_matrix(box)
     else:
-        matrix = window_matrix(random_window(width, height, sample.hands, rng, aug), DETECTOR_SIZE)
+        if sample.hands and rng.random() < aug.zoom_prob:
+            window = zoom_window(width, height, sample.hands, rng, aug)
+        else:
+            window = random_window(width, height, sample.hands, rng, aug)
+        matrix = window_matrix(window, DETECTOR_SIZE)
         image = warp_antialiased(sample.image, matrix, DETECTOR_SIZE)
     if rng is not None and rng.random() < aug.flip:
         image = image[:, ::-1]
         matrix = compose_affine(horizontal_flip_matrix(DETECTOR_SIZE), matrix)
     if rng is not None:
         image = random_blur(color_jitter(image, rng, aug.color), rng, aug.blur)
+        image = camera_effects(np.ascontiguousarray(image), rng, aug.camera)
     boxes = np.array([hand.box for hand in sample.hands], np.float64).reshape(-1, 4)
     min_visible = aug.min_visible if rng is not None else 0.0
-    return DetectorExample(np.ascontiguousarray(image[..., ::-1]),
-                           transform_boxes(boxes, matrix, DETECTOR_SIZE, min_visible))
+    kept, cut = split_boxes(boxes, matrix, DETECTOR_SIZE, min_visible)
+    return DetectorExample(np.ascontiguousarray(image[..., ::-1]), kept, cut)
+
+
+def mosaic_example(tiles: list[DetectorExample]) -> DetectorExample:
+    """Four detector inputs (each 256x256) shrunk to half size and tiled 2x2, in the
+    order top-left, top-right, bottom-left, bottom-right; their boxes and ignore
+    regions move with them. Returns one DetectorExample of the same size."""
+    if len(tiles) != 4:
+        raise ValueError(f"a mosaic needs 4 tiles, got {len(tiles)}")
+    half = DETECTOR_SIZE // 2
+    image = np.zeros((DETECTOR_SIZE, DETECTOR_SIZE, 3), np.uint8)
+    boxes, ignore = [], []
+    for k, tile in enumerate(tiles):
+        row, col = divmod(k, 2)
+        image[row * half:(row + 1) * half, col * half:(col + 1) * half] = cv2.resize(
+            tile.image, (half, half), interpolation=cv2.INTER_AREA)
+        offset = np.array([col, row, col, row], np.float32) * 0.5
+        boxes.append(tile.boxes * 0.5 + offset)
+        ignore.append(tile.ignore * 0.5 + offset)
+    return DetectorExample(image, np.concatenate(boxes).astype(np.float32),
+                           np.concatenate(ignore).astype(np.float32))

@@ -87,6 +87,9 @@ class TrainConfig:
                                     "both networks (0: none)")
     aug_blur: float = setting(0.2, "probability of a Gaussian blur, sigma up to 1.5 px, both "
                                    "networks")
+    aug_camera: float = setting(0.0, "probability of camera effects, both networks: exposure "
+                                     "and colour casts, low light, motion blur, sensor noise, "
+                                     "JPEG artefacts (training/augment.py CAMERA_EFFECTS)")
 
     # --- detector -------------------------------------------------------------------
     det_crop_min: float = setting(0.3, "detector crops: smallest square window side as a "
@@ -96,7 +99,15 @@ class TrainConfig:
     det_plain_prob: float = setting(0.25, "probability of the plain letterboxed frame instead "
                                           "of a random window")
     det_min_visible: float = setting(0.4, "a box cut by the crop is kept when at least this "
-                                          "fraction of its area remains")
+                                          "fraction of its area remains; below it the cut hand "
+                                          "is an ignore region (neither hand nor background)")
+    det_zoom_prob: float = setting(0.0, "detector crops: probability of a close-up window in "
+                                        "which one hand fills --det-zoom-fill-min..max of the side")
+    det_zoom_fill_min: float = setting(0.6, "close-up windows: smallest share of the window side "
+                                            "the hand's longer side fills")
+    det_zoom_fill_max: float = setting(1.0, "close-up windows: largest share (above 1 cuts the hand)")
+    det_mosaic_prob: float = setting(0.0, "probability of a 2x2 mosaic of four augmented frames "
+                                          "(small hands, mixed backgrounds)")
     iou_positive: float = setting(0.5, "anchors with IoU >= this to a hand box are positives "
                                        "(the best anchor of every box is positive too)")
     cls_loss: str = setting("hnm", "detector classification loss: 'hnm' (cross-entropy with "
@@ -141,12 +152,14 @@ class TrainConfig:
         for name in non_negative:
             if getattr(self, name) < 0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(self, name)}")
-        for name in ("aug_flip", "aug_blur", "det_plain_prob", "det_min_visible", "iou_positive",
-                     "focal_alpha"):
+        for name in ("aug_flip", "aug_blur", "aug_camera", "det_plain_prob", "det_min_visible",
+                     "det_zoom_prob", "det_mosaic_prob", "iou_positive", "focal_alpha"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be in [0, 1], got {getattr(self, name)}")
         if self.det_crop_min > self.det_crop_max:
             raise ConfigError("--det-crop-min must not exceed --det-crop-max")
+        if not 0 < self.det_zoom_fill_min <= self.det_zoom_fill_max:
+            raise ConfigError("--det-zoom-fill-min must be > 0 and not exceed --det-zoom-fill-max")
         if self.cls_loss not in ("hnm", "focal"):
             raise ConfigError(f"--cls-loss must be 'hnm' or 'focal', got {self.cls_loss!r}")
         if self.device not in ("auto", "cpu", "cuda"):

@@ -39,20 +39,23 @@ def box_regression_loss(deltas: torch.Tensor, target_deltas: torch.Tensor,
 
 
 def hard_negative_mining_loss(logits: torch.Tensor, positive: torch.Tensor,
-                              neg_pos_ratio: float = 3.0) -> torch.Tensor:
+                              neg_pos_ratio: float = 3.0,
+                              ignored: torch.Tensor | None = None) -> torch.Tensor:
     """Binary cross-entropy over positives and the hardest negatives (SSD).
 
-    logits: (B, N) float hand logits; positive: (B, N) bool. In every image the
-    negatives with the largest loss are kept, ``neg_pos_ratio`` per positive and at
-    least ``neg_pos_ratio`` (so images without hands still teach "no hand"). Returns the
-    summed loss divided by the number of positives in the batch (at least 1).
+    logits: (B, N) float hand logits; positive: (B, N) bool; ignored: optional (B, N)
+    bool anchors that are never negatives. In every image the negatives with the largest
+    loss are kept, ``neg_pos_ratio`` per positive and at least ``neg_pos_ratio`` (so
+    images without hands still teach "no hand"). Returns the summed loss divided by the
+    number of positives in the batch (at least 1).
     """
     logits = logits.float()
     bce = F.binary_cross_entropy_with_logits(logits, positive.float(), reduction="none")
-    negative_loss = bce.masked_fill(positive, float("-inf"))
+    not_negative = positive if ignored is None else positive | ignored
+    negative_loss = bce.masked_fill(not_negative, float("-inf"))
     num_pos = positive.sum(dim=1, keepdim=True)
     num_neg = (num_pos.clamp(min=1) * neg_pos_ratio).long()
-    num_neg = torch.minimum(num_neg, (~positive).sum(dim=1, keepdim=True))
+    num_neg = torch.minimum(num_neg, (~not_negative).sum(dim=1, keepdim=True))
     rank = negative_loss.argsort(dim=1, descending=True).argsort(dim=1)
     hard_negative = rank < num_neg
     selected = positive | hard_negative
@@ -60,11 +63,11 @@ def hard_negative_mining_loss(logits: torch.Tensor, positive: torch.Tensor,
 
 
 def focal_loss(logits: torch.Tensor, positive: torch.Tensor, gamma: float = 2.0,
-               alpha: float = 0.25) -> torch.Tensor:
-    """Sigmoid focal loss (Lin et al.) over all anchors.
+               alpha: float = 0.25, ignored: torch.Tensor | None = None) -> torch.Tensor:
+    """Sigmoid focal loss (Lin et al.) over all anchors but the ignored ones.
 
-    logits: (B, N) float; positive: (B, N) bool. Returns the summed loss divided by the
-    number of positives (at least 1).
+    logits: (B, N) float; positive: (B, N) bool; ignored: optional (B, N) bool. Returns
+    the summed loss divided by the number of positives (at least 1).
     """
     logits = logits.float()
     target = positive.float()
@@ -73,4 +76,6 @@ def focal_loss(logits: torch.Tensor, positive: torch.Tensor, gamma: float = 2.0,
     p_true = prob * target + (1.0 - prob) * (1.0 - target)
     alpha_t = alpha * target + (1.0 - alpha) * (1.0 - target)
     loss = alpha_t * (1.0 - p_true).pow(gamma) * bce
+    if ignored is not None:
+        loss = loss.masked_fill(ignored, 0.0)
     return loss.sum() / positive.sum().clamp(min=1)

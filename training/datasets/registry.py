@@ -7,9 +7,13 @@ Kinds:
 
     labels:PATH                          a labels.json file or the folder holding one
                                          (data-engine output folders, ../shared/data/real_val)
-    synth-crops:N[:SEED]                 N 256x256 landmark crops rendered on the fly by the
+    synth-crops:N[:SEED[:BG_DIR]]        N 256x256 landmark crops rendered on the fly by the
                                          data engine (training/synth/; seed 0 by default)
-    synth-frames:N[:SEED]                N 640x480 frames with 0-3 hands, likewise
+    synth-frames:N[:SEED[:BG_DIR]]       N 640x480 frames with 0-3 hands, likewise; with
+                                         BG_DIR most backgrounds are crops of its real
+                                         photos (the ``train`` split of backgrounds.py)
+    backgrounds:DIR[:train|test|all]     real photos without hands (detector negatives;
+                                         default train, one in ten held out as test)
     rhd:ROOT[:training|evaluation]       RHD (default training)
     stb:ROOT[:train|test|all|SEQ,SEQ]    STB SK colour images (default all; test = B1)
     freihand:ROOT[:training|evaluation]  FreiHAND (default training)
@@ -38,12 +42,19 @@ def _labels(path: str) -> HandDataset:
 
 
 def _synth(kind: str) -> Callable[..., HandDataset]:
-    def make(count: str, seed: str = "0") -> HandDataset:
+    def make(count: str, seed: str = "0", background_dir: str = "") -> HandDataset:
         from training.datasets.synthetic import SyntheticDataset
 
-        return SyntheticDataset(kind, _integer(count, "N"), _integer(seed, "SEED"))
+        return SyntheticDataset(kind, _integer(count, "N"), _integer(seed, "SEED"),
+                                background_dir=background_dir or None)
 
     return make
+
+
+def _backgrounds(folder: str, split: str = "train") -> HandDataset:
+    from training.datasets.backgrounds import BackgroundDataset
+
+    return BackgroundDataset(folder, split)
 
 
 def _rhd(root: str, split: str = "training") -> HandDataset:
@@ -84,8 +95,9 @@ def _coco(annotations: str, image_root: str) -> HandDataset:
 
 KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "labels": (_labels, "labels:PATH"),
-    "synth-crops": (_synth("crops"), "synth-crops:N[:SEED]"),
-    "synth-frames": (_synth("frames"), "synth-frames:N[:SEED]"),
+    "synth-crops": (_synth("crops"), "synth-crops:N[:SEED[:BG_DIR]]"),
+    "synth-frames": (_synth("frames"), "synth-frames:N[:SEED[:BG_DIR]]"),
+    "backgrounds": (_backgrounds, "backgrounds:DIR[:train|test|all]"),
     "rhd": (_rhd, "rhd:ROOT[:training|evaluation]"),
     "stb": (_stb, "stb:ROOT[:train|test|all|SEQ,SEQ...]"),
     "freihand": (_freihand, "freihand:ROOT[:training|evaluation]"),

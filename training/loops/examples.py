@@ -15,7 +15,7 @@ from torch.utils.data import Dataset
 from models.config import HEATMAP_SIZE
 from runtime.framing import crop_to_heatmap, invert_affine
 from training.augment import (CROP_SIZE, CropAugment, FrameAugment, detector_example,
-                              landmark_example)
+                              landmark_example, mosaic_example)
 from training.sample import Sample
 
 MAX_HANDLESS_SKIP = 32
@@ -97,24 +97,35 @@ class LandmarkExamples(_Examples):
 
 class DetectorExamples(_Examples):
     """Letterboxed frames: item -> dict of image (3, 256, 256) uint8 RGB, boxes (K, 4)
-    float32 normalised x1, y1, x2, y2 of the input, frame_boxes (G, 4) float32 all hand
-    boxes in source pixels and frame_size (2,) int64 source width, height."""
+    float32 normalised x1, y1, x2, y2 of the input, ignore (M, 4) float32 regions of cut
+    hands in the same units, frame_boxes (G, 4) float32 all hand boxes in source pixels
+    and frame_size (2,) int64 source width, height.
+
+    When augmenting, with probability augment.mosaic_prob the input is a mosaic of this
+    draw's sample and three more drawn at random (frame_boxes and frame_size stay the
+    first sample's: validation never augments)."""
 
     def __getitem__(self, draw: int) -> dict:
         rng = _draw_rng(self.seed, draw, self.augment is not None)
+        augment = self.augment or FrameAugment()
         sample = self.source[draw % len(self.source)]
-        example = detector_example(sample, rng, self.augment or FrameAugment())
+        example = detector_example(sample, rng, augment)
+        if rng is not None and rng.random() < augment.mosaic_prob:
+            others = [self.source[int(i)] for i in rng.integers(len(self.source), size=3)]
+            example = mosaic_example([example] + [detector_example(s, rng, augment) for s in others])
         frame_boxes = np.array([hand.box for hand in sample.hands], np.float32).reshape(-1, 4)
         height, width = sample.image.shape[:2]
         return {"image": _image_tensor(example.image), "boxes": torch.from_numpy(example.boxes),
+                "ignore": torch.from_numpy(example.ignore),
                 "frame_boxes": torch.from_numpy(frame_boxes),
                 "frame_size": torch.tensor([width, height])}
 
 
 def collate_detector(items: list[dict]) -> dict:
-    """Stack images to (B, 3, 256, 256) uint8 and frame sizes to (B, 2); boxes and
-    frame_boxes stay lists of B (K_b, 4) tensors."""
+    """Stack images to (B, 3, 256, 256) uint8 and frame sizes to (B, 2); boxes, ignore
+    and frame_boxes stay lists of B (K_b, 4) tensors."""
     return {"image": torch.stack([item["image"] for item in items]),
             "frame_size": torch.stack([item["frame_size"] for item in items]),
             "boxes": [item["boxes"] for item in items],
+            "ignore": [item["ignore"] for item in items],
             "frame_boxes": [item["frame_boxes"] for item in items]}

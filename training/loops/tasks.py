@@ -91,8 +91,9 @@ class LandmarkTask:
 
     def train_dataset(self, source) -> Dataset:
         c = self.config
-        augment = CropAugment(c.aug_scale, c.aug_rotation, c.aug_shift, c.aug_flip, c.aug_color,
-                              c.aug_blur)
+        augment = CropAugment(scale=c.aug_scale, rotation=c.aug_rotation, shift=c.aug_shift,
+                              flip=c.aug_flip, color=c.aug_color, blur=c.aug_blur,
+                              camera=c.aug_camera)
         return LandmarkExamples(source, c.seed, augment)
 
     def val_dataset(self, source) -> Dataset:
@@ -153,8 +154,12 @@ class DetectorTask:
 
     def train_dataset(self, source) -> Dataset:
         c = self.config
-        augment = FrameAugment(c.det_crop_min, c.det_crop_max, c.det_plain_prob, c.det_min_visible,
-                               c.aug_flip, c.aug_color, c.aug_blur)
+        augment = FrameAugment(crop_min=c.det_crop_min, crop_max=c.det_crop_max,
+                               plain_prob=c.det_plain_prob, min_visible=c.det_min_visible,
+                               flip=c.aug_flip, color=c.aug_color, blur=c.aug_blur,
+                               camera=c.aug_camera, zoom_prob=c.det_zoom_prob,
+                               zoom_fill=(c.det_zoom_fill_min, c.det_zoom_fill_max),
+                               mosaic_prob=c.det_mosaic_prob)
         return DetectorExamples(source, c.seed, augment)
 
     def val_dataset(self, source) -> Dataset:
@@ -167,11 +172,12 @@ class DetectorTask:
         with autocast(self.device, c) if training else nullcontext():
             deltas, logits = (out.float() for out in module(x))
         anchors = self.model.anchors
-        positive, target_deltas = match_batch(batch["boxes"], anchors, encode_boxes, c.iou_positive)
+        positive, target_deltas, ignored = match_batch(batch["boxes"], anchors, encode_boxes,
+                                                       c.iou_positive, batch.get("ignore"))
         if c.cls_loss == "focal":
-            cls = focal_loss(logits, positive, c.focal_gamma, c.focal_alpha)
+            cls = focal_loss(logits, positive, c.focal_gamma, c.focal_alpha, ignored)
         else:
-            cls = hard_negative_mining_loss(logits, positive, c.neg_pos_ratio)
+            cls = hard_negative_mining_loss(logits, positive, c.neg_pos_ratio, ignored)
         box = box_regression_loss(deltas, target_deltas, positive)
         return deltas, logits, cls + c.box_weight * box
 

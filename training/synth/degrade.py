@@ -20,6 +20,7 @@ class DegradeConfig:
     defocus_probability: float = 0.2
     noise_probability: float = 0.6
     jpeg_probability: float = 0.5
+    low_light_probability: float = 0.0
     max_noise_sigma: float = 10.0
     max_motion_px: int = 9
     jpeg_quality: tuple[int, int] = (30, 95)
@@ -34,6 +35,17 @@ def motion_kernel(length: int, angle_rad: float) -> np.ndarray:
     return k / k.sum()
 
 
+def low_light(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A dim, noisy version of image (H, W, 3) uint8 BGR: gain 0.15-0.5, a blue or warm
+    cast, and shot noise growing as the light falls. Same shape and dtype."""
+    gain = rng.uniform(0.15, 0.5)
+    cast = np.array([rng.uniform(0.9, 1.2), 1.0, rng.uniform(0.8, 1.1)], np.float32)
+    dim = image.astype(np.float32) * (gain * cast)
+    sigma = np.float32(rng.uniform(2.0, 8.0) / np.sqrt(gain))
+    dim += window("gaussian", rng, image.shape[0], image.shape[1]) * sigma
+    return np.clip(dim, 0, 255).astype(np.uint8)
+
+
 def degrade(image: np.ndarray, rng: np.random.Generator, config: DegradeConfig | None = None) -> np.ndarray:
     """Return a degraded copy of image (H, W, 3) uint8 BGR; the geometry is unchanged."""
     cfg = config or DegradeConfig()
@@ -43,6 +55,8 @@ def degrade(image: np.ndarray, rng: np.random.Generator, config: DegradeConfig |
         gamma = rng.uniform(0.75, 1.35)
         lut = np.clip(((np.arange(256) / 255.0) ** gamma)[:, None] * gain[None, :] * 255.0, 0, 255)
         img = cv2.LUT(img, lut.astype(np.uint8).reshape(256, 1, 3))
+    if cfg.low_light_probability and rng.random() < cfg.low_light_probability:
+        img = low_light(img, rng)
     if rng.random() < cfg.motion_blur_probability:
         length = int(rng.integers(3, cfg.max_motion_px + 1)) | 1
         img = cv2.filter2D(img, -1, motion_kernel(length, rng.uniform(0, np.pi)))
