@@ -20,7 +20,7 @@ DISTILL_TEST_SOURCES ?= ragadag621__hand-tracking-project-using-YOLOv5 dexsuite_
 DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES) $(DISTILL_TEST_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))
 
 .PHONY: setup test export peer-models demo bench eval accuracy distill train-landmarks train-detector \
-	finetune-landmarks finetune-detector synth-sheets clean
+	finetune-landmarks finetune-detector campaign campaign-finish synth-sheets clean
 
 setup: $(STAMP)
 
@@ -103,6 +103,23 @@ finetune-detector: $(STAMP)
 		--val-data synth-frames:128:777 --init-weights $(DETECTOR_INIT) --out runs/det_ft \
 		--epochs 60 --epoch-size 4000 --batch-size 16 --lr 3e-4 --warmup-steps 300 --lr-decay-after 0 --lr-decay 0.97 \
 		--workers $(TRAIN_WORKERS) --threads $(TRAIN_THREADS)
+
+# The training campaign (training/campaign/): both networks from the newest shipped weights for
+# MINUTES, in the background (log: $(CAMPAIGN_DIR)/campaign.log); then the best snapshots are
+# judged on data/distilled/val, shipped only when better, calibrated, exported, measured on
+# the report sets, and a row is appended to the model card. Needs `make distill` first.
+MINUTES ?= 60
+CAMPAIGN_DIR ?= runs/campaign-$(shell date +%Y%m%d-%H%M)
+campaign: $(STAMP)
+	mkdir -p $(CAMPAIGN_DIR)
+	nohup $(PY) -m training.campaign --minutes $(MINUTES) --run-dir $(CAMPAIGN_DIR) \
+		--workers $(TRAIN_WORKERS) --threads $(TRAIN_THREADS) > $(CAMPAIGN_DIR)/campaign.log 2>&1 &
+	@echo "campaign running in the background for $(MINUTES) min of training: tail -f $(CAMPAIGN_DIR)/campaign.log"
+
+# Judge, ship and report a campaign whose training already ran (or was stopped): CAMPAIGN_DIR=runs/...
+campaign-finish: $(STAMP)
+	$(if $(filter command line,$(origin CAMPAIGN_DIR)),,$(error name the campaign: make campaign-finish CAMPAIGN_DIR=runs/campaign-...))
+	$(PY) -m training.campaign --skip-training --run-dir $(CAMPAIGN_DIR)
 
 synth-sheets: $(STAMP)
 	$(PY) -m training.synth --kind crops --count 36 --seed 0 --out $(OUT_DIR)/synth_crops --sheet $(OUT_DIR)/sheet_crops.png

@@ -109,3 +109,13 @@ def test_greedy_match_takes_each_box_once_and_respects_the_iou_threshold():
     boxes = [[1, 1, 10, 10], [40, 40, 45, 45]]
     assert greedy_match(gt, boxes, 0.5) == [0, None, None]
     assert greedy_match(gt, [], 0.5) == [None, None, None]
+
+
+def test_false_positives_count_detections_on_no_hand_above_the_threshold():
+    truths = [np.array([[0.0, 0.0, 10.0, 10.0]]), np.zeros((0, 4))]
+    detections = [np.array([[0.0, 0.0, 10.0, 10.0, 0.9],     # the hand
+                            [0.5, 0.5, 10.0, 10.0, 0.8],     # a duplicate of it
+                            [50.0, 50.0, 60.0, 60.0, 0.2]]),  # below the threshold
+                  np.array([[5.0, 5.0, 9.0, 9.0, 0.6]])]      # on a background
+    np.testing.assert_array_equal(metrics.false_positives(detections, truths, 0.5), [1, 1])
+    np.testing.assert_array_equal(metrics.false_positives(detections, truths, 0.1), [2, 1])

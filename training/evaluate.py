@@ -281,12 +281,16 @@ def landmark_report(records: KeypointRecords, threshold: float) -> dict:
 
 
 def detector_report(records: DetectionRecords, score_threshold: float) -> dict:
-    """AP@0.5 and recall at ``score_threshold`` over the frames."""
+    """AP@0.5, recall and false positives (detections on no hand) at ``score_threshold``
+    over the frames; on frames without hands (backgrounds:) only the false positives count."""
+    wrong = metrics.false_positives(records.detections, records.truths, score_threshold)
     return {
         "frames": len(records.truths),
         "gt_boxes": int(sum(len(t) for t in records.truths)),
         "ap@0.5": metrics.average_precision(records.detections, records.truths, 0.5),
         f"recall@score{score_threshold:g}": metrics.recall_at(records.detections, records.truths, score_threshold),
+        f"false_positives_per_frame@score{score_threshold:g}": float(wrong.mean()) if len(wrong) else None,
+        f"frames_with_false_positive@score{score_threshold:g}": float((wrong > 0).mean()) if len(wrong) else None,
         "score_threshold": score_threshold,
         "ap_score_floor": DETECTION_FLOOR,
     }

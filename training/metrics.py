@@ -211,3 +211,21 @@ def greedy_match(gt_boxes, boxes, iou_threshold: float = 0.5) -> list:
         else:
             matches.append(None)
     return matches
+
+
+def false_positives(detections, ground_truth, score_threshold: float,
+                    iou_threshold: float = 0.5) -> np.ndarray:
+    """Per frame, the detections scoring >= score_threshold that match no ground-truth box.
+
+    detections: per frame (D, 5) x1, y1, x2, y2, score; ground_truth: per frame (G, 4).
+    Boxes are matched greedily (greedy_match), best-scoring detections offered first.
+    Returns (frames,) int64 counts.
+    """
+    counts = []
+    for found, truth in zip(detections, ground_truth):
+        found = np.asarray(found, dtype=np.float64).reshape(-1, 5)
+        found = found[found[:, 4] >= score_threshold]
+        found = found[np.argsort(-found[:, 4], kind="stable")]
+        matched = sum(m is not None for m in greedy_match(truth, found[:, :4], iou_threshold))
+        counts.append(len(found) - matched)
+    return np.asarray(counts, dtype=np.int64)

@@ -1,0 +1,142 @@
+"""The training campaign: its commands, its clock, its model-card log, and one whole tiny campaign."""
+
+import csv
+import json
+import sys
+import time
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from models.checkpoint import newest_weights, read_checkpoint, save_weights
+from models.registry import build_model
+from test_train_support import TINY_DETECTOR, TINY_LANDMARKS
+from training.campaign.card import CAMPAIGN_HEADING, append_row
+from training.campaign.cli import BadInput, main, run_campaign
+from training.campaign.jobs import TrainingJob, run_until, training_figures
+from training.campaign.recipe import CampaignConfig, train_command
+from training.datasets import open_dataset
+from training.labels_json import write_labels
+
+
+def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tmp_path):
+    config = CampaignConfig(run_dir=tmp_path / "run", distilled=tmp_path / "d", backgrounds=tmp_path / "bg",
+                            max_steps=7, resume=True)
+    command = train_command("detector", config, tmp_path / "detector-x.pt")
+    text = " ".join(command)
+    assert command[1:4] == ["-m", "training.train", "detector"]
+    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.45" in text
+    assert f"--data backgrounds:{tmp_path / 'bg'}@0.15" in text
+    assert f"--val-data labels:{tmp_path / 'd' / 'val'}" in text
+    assert f"--init-weights {tmp_path / 'detector-x.pt'}" in text and f"--out {tmp_path / 'run' / 'detector'}" in text
+    assert "--max-steps 7" in text and command[-1] == "--resume"
+    assert "--cpu-amp" in train_command("landmarks", config, tmp_path / "lm.pt")
+
+
+def test_the_clock_stops_a_job_that_runs_too_long(tmp_path):
+    script = "import signal, sys, time\nsignal.signal(signal.SIGTERM, lambda *a: sys.exit(0))\ntime.sleep(60)\n"
+    job = TrainingJob("landmarks", [sys.executable, "-c", script], tmp_path / "job.log")
+    began = time.time()
+    codes = run_until([job], time.time() + 1.5, say=lambda *_: None)
+    assert codes == {"landmarks": 0} and time.time() - began < 30
+    assert (tmp_path / "job.log").read_text().startswith("$ ")
+
+
+def test_training_figures_read_the_run_log(tmp_path):
+    with open(tmp_path / "log.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["step", "epoch", "lr", "train_loss", "val_loss", "val_metric", "images_per_s", "elapsed_s"])
+        writer.writerow([10, 0.1, 1e-4, 1.0, "", "", 10.0, 30.0])
+        writer.writerow([20, 0.2, 1e-4, 1.0, 0.5, 0.71, 14.0, 60.0])
+        writer.writerow([30, 0.3, 1e-4, 1.0, 0.5, 0.69, 12.0, 120.0])
+    figures = training_figures(tmp_path)
+    assert figures["steps"] == 30 and figures["images_per_s"] == 12.0 and figures["minutes"] == 2.0
+    assert figures["best_val_metric"] == 0.71 and figures["best_step"] == 20
+    assert training_figures(tmp_path / "none")["steps"] == 0
+
+
+def summary(shipped):
+    return {"date": "2026-12-15", "shipped": shipped,
+            "training": {"landmarks": {"steps": 100, "minutes": 60.0, "images_per_s": 17.0}},
+            "selection": {"landmarks": {"shipped_score": 0.85, "candidate_score": 0.87}},
+            "report": {"real_val": {"detector_ap@0.5": 0.5, "pipeline": {"hands": 12, "hands_found": 9,
+                                                                          "pck@0.2_box": 0.7}}}}
+
+
+def test_card_rows_append_under_their_heading(tmp_path):
+    card = tmp_path / "README.md"
+    card.write_text("# Card\n\nintro\n")
+    append_row(card, summary(["models/weights/landmarks-campaign-20261215.pt"]))
+    append_row(card, summary([]))
+    text = card.read_text()
+    assert text.count(CAMPAIGN_HEADING) == 1 and text.startswith("# Card\n\nintro\n")
+    rows = [line for line in text.splitlines() if line.startswith("| 2026-12-15")]
+    assert len(rows) == 2
+    assert "landmarks-campaign-20261215.pt" in rows[0] and "nothing (no gain)" in rows[1]
+    assert "9 of 12 / 0.700 / 0.500" in rows[0] and "0.850 -> 0.870" in rows[0]
+    card.write_text(text + "\n## Later section\n\ntext\n")
+    append_row(card, summary([]))
+    later = card.read_text()
+    assert later.index("| 2026-12-15") < later.index("## Later section")
+    assert later.split("## Later section")[0].count("| 2026-12-15") == 3
+
+
+def test_missing_data_is_reported_before_anything_runs(tmp_path, capsys):
+    assert main(["--distilled", str(tmp_path / "nothing"), "--minutes", "1"]) == 2
+    assert "make distill" in capsys.readouterr().err
+    assert main(["--minutes", "0"]) == 2
+
+
+def labelled_folder(folder, spec, count):
+    folder.mkdir(parents=True)
+    dataset = open_dataset(spec)
+    pairs = []
+    for i in range(count):
+        sample = dataset[i]
+        cv2.imwrite(str(folder / f"{i}.jpg"), sample.image)
+        pairs.append((sample, f"{i}.jpg"))
+    write_labels(folder, pairs, {"generator": "test"})
+
+
+@pytest.mark.slow
+def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path):
+    weights = tmp_path / "weights"
+    weights.mkdir()
+    torch.manual_seed(0)
+    points = {"detector": {"score_threshold": 0.3}, "landmarks": {"tracking_confidence": 0.4}}
+    for kind, arch in (("detector", TINY_DETECTOR), ("landmarks", TINY_LANDMARKS)):
+        save_weights(weights / f"{kind}-old.pt", build_model(kind, **arch), kind,
+                     {"data": ["synth"], "steps": 1, "operating_point": points[kind]})
+    distilled = tmp_path / "distilled"
+    for split, seed in (("train", 1), ("val", 2), ("test", 3)):
+        labelled_folder(distilled / split, f"synth-frames:3:{seed}", 3)
+    backgrounds = tmp_path / "backgrounds"
+    backgrounds.mkdir()
+    rng = np.random.default_rng(0)
+    for i in range(12):
+        cv2.imwrite(str(backgrounds / f"bg{i}.jpg"), rng.integers(0, 255, (60, 80, 3), dtype=np.uint8))
+    card = tmp_path / "README.md"
+    card.write_text("# Card\n")
+    config = CampaignConfig(minutes=10, max_steps=2, min_gain=-10.0, run_dir=tmp_path / "run", weights_dir=weights,
+                            card=card, exports=tmp_path / "exports", distilled=distilled, backgrounds=backgrounds,
+                            real_val=tmp_path / "no_real_val", synthetic_report_size=(3, 3), workers=0)
+    result = run_campaign(config, say=lambda *_: None)
+    assert sorted(result["selection"]) == ["detector", "landmarks"]
+    assert all(entry["improved"] for entry in result["selection"].values())  # min_gain -10: always ships
+    for kind in ("detector", "landmarks"):
+        shipped = newest_weights(kind, weights)
+        assert shipped.name.startswith(f"{kind}-campaign-") and not (weights / f"{kind}-old.pt").exists()
+        meta = read_checkpoint(shipped, mmap=True)["meta"]
+        assert len(meta["stages"]) >= 1
+        if not result["calibration"]["calibrated"]:  # an untrained tiny detector finds no hand to calibrate on
+            assert meta["operating_point"] == points[kind]
+    assert (config.exports / "fasthand_detector.onnx").is_file()
+    assert set(result["report"]) == {"test", "synthetic_crops", "synthetic_frames", "backgrounds_test"}
+    assert result["report"]["test"]["pipeline"]["hands"] >= 1
+    assert json.loads((config.run_dir / "campaign.json").read_text())["shipped"] == result["shipped"]
+    assert CAMPAIGN_HEADING in card.read_text() and "detector-campaign-" in card.read_text()
+    with pytest.raises(BadInput, match="no shipped"):
+        run_campaign(CampaignConfig(weights_dir=tmp_path / "empty", distilled=distilled, backgrounds=backgrounds,
+                                    run_dir=tmp_path / "run2"), say=lambda *_: None)

@@ -1,0 +1,192 @@
+"""``python -m training.campaign``: train, judge, ship, calibrate, export, report, log.
+
+    python -m training.campaign --minutes 120                 # both networks, 2 h
+    python -m training.campaign --skip-training --run-dir runs/campaign   # judge a finished run
+    make campaign MINUTES=120                                 # the same in the background, with a log
+
+Exit codes: 0 done (whether or not anything was shipped), 1 a step failed (its log says
+why; nothing after it ran), 2 bad input (missing data or weights, bad options).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict, fields
+from pathlib import Path
+
+from models.checkpoint import CheckpointError, newest_weights, read_checkpoint
+from runtime.pipeline import DETECTION_THRESHOLD
+from training.calibrate import write_operating_points
+from training.campaign.card import append_row
+from training.campaign.jobs import StepFailed, TrainingJob, run_step, run_until, training_figures
+from training.campaign.recipe import NETWORKS, CampaignConfig, missing_inputs, train_command
+from training.campaign.report import measure, selection_score
+
+SUMMARY_FILE = "campaign.json"
+
+
+class BadInput(Exception):
+    """Something the user has to fix before a campaign can run (exit code 2)."""
+
+
+def shipped_weights(config: CampaignConfig) -> dict[str, Path]:
+    """kind -> the newest shipped weights file of every network; BadInput when one is missing."""
+    found = {kind: newest_weights(kind, config.weights_dir) for kind in NETWORKS}
+    missing = [kind for kind, path in found.items() if path is None]
+    if missing:
+        raise BadInput(f"no shipped {' or '.join(missing)} weights in {config.weights_dir}: train them first "
+                       "(make train-landmarks / make train-detector) and ship them with python -m training.ship")
+    return found
+
+
+def candidate_weights(run: Path, kind: str) -> Path | None:
+    """The run's best-validation weights, else its last weights, else None."""
+    for name in (f"{kind}-best.pt", f"{kind}.pt"):
+        if (run / name).is_file():
+            return run / name
+    return None
+
+
+def new_weights_path(config: CampaignConfig, kind: str) -> Path:
+    """models/weights/<kind>-campaign-<date>[-<time>].pt, a name not yet taken."""
+    day = time.strftime("%Y%m%d")
+    path = config.weights_dir / f"{kind}-campaign-{day}.pt"
+    return path if not path.exists() else config.weights_dir / f"{kind}-campaign-{day}-{time.strftime('%H%M%S')}.pt"
+
+
+def export_pair(config: CampaignConfig, weights: dict[str, Path], log: Path) -> None:
+    run_step("export", [config.python, "-m", "export", "--out", str(config.exports),
+                        "--landmarks-weights", str(weights["landmarks"]),
+                        "--detector-weights", str(weights["detector"])], log)
+
+
+def carry_operating_point(old: Path, new: Path) -> None:
+    """Copy meta["operating_point"] of the replaced weights into the new file (when it has
+    one), so the new weights have thresholds even if calibration cannot run."""
+    point = read_checkpoint(old, mmap=True).get("meta", {}).get("operating_point")
+    if point:
+        kind = read_checkpoint(new, mmap=True)["kind"]
+        write_operating_points({kind: new}, {kind: point})
+
+
+def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, say=print) -> dict:
+    """Calibrate the exported pair on the selection set, store the thresholds in both
+    weights files and export again. When the data cannot calibrate them (exit code 1,
+    nothing written) the thresholds the files already hold stay. Returns
+    {"calibrated": bool, "score_threshold": float or None}."""
+    command = [config.python, "-m", "training.calibrate", "--models", str(config.exports),
+               "--data", config.selection_spec(), "--json", str(config.run_dir / "calibration.json"),
+               "--write-weights", str(weights["detector"]), str(weights["landmarks"])]
+    calibrated = True
+    try:
+        run_step("calibrate", command, log)
+    except StepFailed as exc:
+        calibrated = False
+        say(f"[campaign] {exc}: the weights keep the thresholds they had")
+    export_pair(config, weights, log)
+    point = read_checkpoint(weights["detector"], mmap=True)["meta"].get("operating_point", {})
+    return {"calibrated": calibrated, "score_threshold": point.get("score_threshold")}
+
+
+def run_campaign(config: CampaignConfig, say=print) -> dict:
+    """One whole campaign (module docstring of training.campaign); returns its summary,
+    also written to RUN_DIR/campaign.json and appended to the model card."""
+    problems = missing_inputs(config)
+    if problems:
+        raise BadInput("; ".join(problems))
+    start_weights = shipped_weights(config)
+    config.run_dir.mkdir(parents=True, exist_ok=True)
+    log = config.run_dir / "steps.log"
+    started = time.time()
+    if not config.skip_training:
+        jobs = [TrainingJob(kind, train_command(kind, config, start_weights[kind]),
+                            config.run_dir / f"train_{kind}.log") for kind in config.networks]
+        codes = run_until(jobs, started + config.minutes * 60.0, say)
+        for kind, code in codes.items():
+            if code != 0:
+                say(f"[campaign] {kind}: training exited with code {code}; see {config.run_dir / f'train_{kind}.log'}")
+    summary = {"date": time.strftime("%Y-%m-%d"), "config": json.loads(json.dumps(asdict(config), default=str)),
+               "start_weights": {k: str(v) for k, v in start_weights.items()},
+               "training": {}, "selection": {}, "shipped": []}
+    for kind in config.networks:
+        run = config.run_dir / kind
+        candidate = candidate_weights(run, kind)
+        summary["training"][kind] = training_figures(run)
+        if candidate is None:
+            say(f"[campaign] {kind}: no weights in {run}; nothing to judge")
+            continue
+        scores = {name: selection_score(config, kind, path, config.run_dir / "selection" / f"{kind}_{name}", log)
+                  for name, path in (("shipped", start_weights[kind]), ("candidate", candidate))}
+        better = scores["candidate"] > scores["shipped"] + config.min_gain
+        summary["selection"][kind] = {"candidate": str(candidate), "shipped_score": scores["shipped"],
+                                      "candidate_score": scores["candidate"], "improved": better}
+        say(f"[campaign] {kind}: selection {scores['shipped']:.4f} (shipped) -> {scores['candidate']:.4f} "
+            f"({candidate.name}): {'ship' if better else 'keep the shipped weights'}")
+        if better:
+            out = new_weights_path(config, kind)
+            run_step(f"ship {kind}", [config.python, "-m", "training.ship", str(candidate), "--out", str(out),
+                                      "--trained-on", config.trained_on, "--card", str(config.card)], log)
+            carry_operating_point(start_weights[kind], out)
+            start_weights[kind].unlink()
+            summary["shipped"].append(str(out))
+            say(f"[campaign] {kind}: shipped {out}; removed {start_weights[kind]} (it stays in git history)")
+    if summary["shipped"]:
+        current = shipped_weights(config)
+        export_pair(config, current, log)
+        summary["calibration"] = calibrate_pair(config, current, log, say)
+        threshold = summary["calibration"]["score_threshold"]
+        summary["report"] = measure(config, DETECTION_THRESHOLD if threshold is None else threshold,
+                                    config.run_dir / "report", log)
+    summary["minutes_total"] = (time.time() - started) / 60.0
+    (config.run_dir / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    append_row(config.card, summary)
+    say(f"[campaign] done: {config.run_dir / SUMMARY_FILE}; a row was appended to {config.card}")
+    return summary
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m training.campaign", description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    defaults = CampaignConfig()
+    parser.add_argument("--minutes", type=float, default=defaults.minutes, help="training time of each network")
+    parser.add_argument("--networks", default=",".join(defaults.networks),
+                        help="comma-separated networks to train (landmarks, detector)")
+    parser.add_argument("--run-dir", type=Path, default=defaults.run_dir, help="the campaign's folder")
+    parser.add_argument("--resume", action="store_true", help="continue the runs in --run-dir")
+    parser.add_argument("--skip-training", action="store_true",
+                        help="only judge, ship, calibrate and report the runs already in --run-dir")
+    parser.add_argument("--max-steps", type=int, default=0, help="also stop each network after this many steps")
+    parser.add_argument("--min-gain", type=float, default=defaults.min_gain,
+                        help="ship only when the selection metric beats the shipped weights by more than this")
+    parser.add_argument("--threads", type=int, default=defaults.threads, help="torch threads per network")
+    parser.add_argument("--workers", type=int, default=defaults.workers, help="data loader processes per network")
+    for name in ("weights_dir", "card", "exports", "distilled", "backgrounds", "real_val"):
+        parser.add_argument("--" + name.replace("_", "-"), type=Path, default=getattr(defaults, name))
+    parser.add_argument("--trained-on", default=defaults.trained_on, help="the hardware, for the shipped files")
+    return parser
+
+
+def parse_config(argv: list[str] | None) -> CampaignConfig:
+    args = vars(build_parser().parse_args(argv))
+    args["networks"] = tuple(n.strip() for n in args["networks"].split(",") if n.strip())
+    known = {f.name for f in fields(CampaignConfig)}
+    return CampaignConfig(**{k: v for k, v in args.items() if k in known})
+
+
+def main(argv: list[str] | None = None) -> int:
+    config = parse_config(argv)
+    if config.minutes <= 0 and not config.skip_training:
+        print("error: --minutes must be > 0 (or pass --skip-training)", file=sys.stderr)
+        return 2
+    try:
+        run_campaign(config)
+    except (BadInput, CheckpointError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except StepFailed as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    return 0

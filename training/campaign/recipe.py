@@ -1,0 +1,116 @@
+"""What a campaign trains on and is judged by: one dataclass, and the commands it runs.
+
+Data sets (all specs of training/datasets/registry.py):
+- training: synthetic hands composited onto the ``train`` split of real backgrounds,
+  teacher-labelled real footage (``make distill``: DISTILLED/train) and, for the
+  detector, the hand-free background photos as negatives;
+- selection (chooses snapshots, ship decisions and thresholds): DISTILLED/val, whole
+  sources never trained on;
+- report (chooses nothing): real_val (human labels), DISTILLED/test (other whole sources,
+  held-out videos among them), held-out synthetic data, the ``test`` split of the
+  backgrounds (false positives).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+NETWORKS = ("landmarks", "detector")
+SELECTION_METRIC = {"landmarks": ("landmarks", "pck@0.2_box"), "detector": ("detector", "ap@0.5")}
+"""Per network: (section, key) of a training.evaluate report that decides shipping."""
+
+
+@dataclass
+class CampaignConfig:
+    """Every setting of one campaign; defaults suit this project's 2-core CPU.
+
+    minutes: training time of each network (both run at once). networks: which to train.
+    run_dir: the campaign's folder (one sub-folder per network, logs, campaign.json).
+    resume: continue the runs already in run_dir instead of starting from shipped weights.
+    skip_training: only judge, ship and report the runs already in run_dir.
+    max_steps: stop each network after this many steps (0: only the clock stops it).
+    min_gain: the selection metric must beat the shipped weights by more than this.
+    threads / workers: torch threads and loader processes per network.
+    """
+
+    minutes: float = 60.0
+    networks: tuple[str, ...] = NETWORKS
+    run_dir: Path = Path("runs/campaign")
+    resume: bool = False
+    skip_training: bool = False
+    max_steps: int = 0
+    min_gain: float = 0.0
+    threads: int = 1
+    workers: int = 1
+    synth_seed: int = 6
+    weights_dir: Path = Path("models/weights")
+    card: Path = Path("models/weights/README.md")
+    exports: Path = Path("exports")
+    distilled: Path = Path("data/distilled")
+    backgrounds: Path = Path("../shared/data/backgrounds")
+    real_val: Path = Path("../shared/data/real_val")
+    synthetic_report_size: tuple[int, int] = (300, 100)
+    trained_on: str = "2-core CPU, no GPU"
+    python: str = field(default=sys.executable)
+
+    def selection_spec(self) -> str:
+        return f"labels:{self.distilled / 'val'}"
+
+    def report_specs(self) -> dict[str, str]:
+        """Report set name -> dataset spec, for those whose files are present."""
+        crops, frames = self.synthetic_report_size
+        specs = {"real_val": f"labels:{self.real_val}", "test": f"labels:{self.distilled / 'test'}",
+                 "synthetic_crops": f"synth-crops:{crops}:4242", "synthetic_frames": f"synth-frames:{frames}:4242",
+                 "backgrounds_test": f"backgrounds:{self.backgrounds}:test"}
+        present = {"real_val": self.real_val.is_dir(), "test": (self.distilled / "test" / "labels.json").is_file(),
+                   "backgrounds_test": self.backgrounds.is_dir()}
+        return {name: spec for name, spec in specs.items() if present.get(name, True)}
+
+
+LANDMARK_OPTIONS = ["--epochs", "1000", "--epoch-size", "4096", "--batch-size", "32", "--lr", "4e-4",
+                    "--warmup-steps", "100", "--lr-decay-after", "0", "--lr-decay", "0.97",
+                    "--invisible-weight", "0.5", "--aug-camera", "0.3", "--cpu-amp"]
+DETECTOR_OPTIONS = ["--epochs", "1000", "--epoch-size", "4000", "--batch-size", "16", "--lr", "3e-4",
+                    "--warmup-steps", "300", "--lr-decay-after", "0", "--lr-decay", "0.97",
+                    "--aug-camera", "0.3", "--det-zoom-prob", "0.25", "--det-mosaic-prob", "0.15"]
+
+
+def training_data(kind: str, config: CampaignConfig) -> list[str]:
+    """The weighted --data specs of one network's training mix."""
+    real = f"labels:{config.distilled / 'train'}"
+    if kind == "landmarks":
+        return [f"synth-crops:10000000:{config.synth_seed}:{config.backgrounds}@0.5", f"{real}@0.5"]
+    return [f"synth-frames:10000000:{config.synth_seed}:{config.backgrounds}@0.4", f"{real}@0.45",
+            f"backgrounds:{config.backgrounds}@0.15"]
+
+
+def train_command(kind: str, config: CampaignConfig, init_weights: Path) -> list[str]:
+    """The ``python -m training.train`` command of one network (argv list)."""
+    command = [config.python, "-m", "training.train", kind]
+    for spec in training_data(kind, config):
+        command += ["--data", spec]
+    command += ["--val-data", config.selection_spec(), "--val-size", "100000",
+                "--init-weights", str(init_weights), "--out", str(config.run_dir / kind)]
+    command += LANDMARK_OPTIONS if kind == "landmarks" else DETECTOR_OPTIONS
+    command += ["--threads", str(config.threads), "--workers", str(config.workers), "--no-progress"]
+    if config.max_steps:
+        command += ["--max-steps", str(config.max_steps)]
+    if config.resume:
+        command.append("--resume")
+    return command
+
+
+def missing_inputs(config: CampaignConfig) -> list[str]:
+    """What the campaign needs but cannot find, each with what to do (empty when ready)."""
+    problems = []
+    for split in ("train", "val"):
+        if not (config.distilled / split / "labels.json").is_file():
+            problems.append(f"{config.distilled / split}/labels.json is missing: run `make distill` first")
+    if not config.backgrounds.is_dir():
+        problems.append(f"background photos {config.backgrounds} not found: pass --backgrounds DIR")
+    unknown = [n for n in config.networks if n not in NETWORKS]
+    if unknown:
+        problems.append(f"unknown network(s) {', '.join(unknown)}: use {', '.join(NETWORKS)}")
+    return problems

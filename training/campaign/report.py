@@ -1,0 +1,79 @@
+"""Measuring weights for the campaign with the project's own evaluation commands.
+
+Selection (``selection_score``): one network's weights file on the selection set, the
+metric that decides shipping (recipe.SELECTION_METRIC). Report (``measure``): the
+exported pair on every report set: landmark PCK on the labelled boxes, detector AP and
+false positives at the calibrated threshold (training.evaluate), and the full pipeline at
+that threshold, misses counted as wrong (benchmarks/accuracy.py).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from training.campaign.jobs import run_step
+from training.campaign.recipe import SELECTION_METRIC, CampaignConfig
+
+REPORT_FILE = "report.json"
+ACCURACY_SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "accuracy.py"
+
+
+def evaluate(config: CampaignConfig, flags: list[str], spec: str, out: Path, log: Path,
+             score_threshold: float | None = None) -> dict:
+    """``python -m training.evaluate FLAGS --data SPEC --out OUT``; returns its report.json."""
+    command = [config.python, "-m", "training.evaluate", *flags, "--data", spec, "--out", str(out)]
+    if score_threshold is not None:
+        command += ["--score-threshold", f"{score_threshold:g}"]
+    run_step(f"evaluate {spec}", command, log)
+    return json.loads((out / REPORT_FILE).read_text())
+
+
+def selection_score(config: CampaignConfig, kind: str, weights: Path, out: Path, log: Path) -> float:
+    """The selection metric of one network's weights (.pt) on the selection set."""
+    report = evaluate(config, [f"--{kind}", str(weights)], config.selection_spec(), out, log)
+    section, key = SELECTION_METRIC[kind]
+    return float(report[section][key])
+
+
+def pipeline_figures(config: CampaignConfig, specs: dict[str, str], out: Path, log: Path) -> dict:
+    """Full FastHand pipeline (calibrated threshold) on labelled report sets: name ->
+    {"hands", "hands_found", "pck@0.2_box"} (benchmarks/accuracy.py)."""
+    json_path = out / "accuracy.json"
+    command = [config.python, str(ACCURACY_SCRIPT), "--models", "fasthand", "--exports", str(config.exports),
+               "--json", str(json_path)]
+    for spec in specs.values():
+        command += ["--data", spec]
+    run_step("full pipeline", command, log)
+    labelled = json.loads(json_path.read_text())["labelled"]
+    figures = {}
+    for name, spec in specs.items():
+        score = labelled[spec]["fasthand"]["pipeline"]
+        figures[name] = {key: score[key] for key in ("hands", "hands_found", "pck@0.2_box")}
+    return figures
+
+
+def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path) -> dict:
+    """Every report figure of the exported pair in config.exports: set name -> figures."""
+    specs = config.report_specs()
+    landmarks = ["--landmarks", str(config.exports / "fasthand_landmarks.onnx")]
+    detector = ["--detector", str(config.exports / "fasthand_detector.onnx")]
+    both = ["--models", str(config.exports)]
+    figures: dict[str, dict] = {}
+    for name, spec in specs.items():
+        flags = {"synthetic_crops": landmarks, "synthetic_frames": detector, "backgrounds_test": detector}.get(name, both)
+        report = evaluate(config, flags, spec, out / name, log, score_threshold)
+        entry = {}
+        if "landmarks" in report:
+            entry["landmark_pck@0.2_box"] = report["landmarks"]["pck@0.2_box"]
+            entry["landmark_epe_px"] = report["landmarks"]["epe_px"]
+        if "detector" in report:
+            det = report["detector"]
+            entry["detector_ap@0.5"] = det["ap@0.5"]
+            entry["frames_with_false_positive"] = det[f"frames_with_false_positive@score{score_threshold:g}"]
+        figures[name] = entry
+    labelled = {name: spec for name, spec in specs.items() if name in ("real_val", "test")}
+    if labelled:
+        for name, pipeline in pipeline_figures(config, labelled, out, log).items():
+            figures[name]["pipeline"] = pipeline
+    return figures
