@@ -20,7 +20,7 @@ DISTILL_TEST_SOURCES ?= ragadag621__hand-tracking-project-using-YOLOv5 dexsuite_
 DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES) $(DISTILL_TEST_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))
 
 .PHONY: setup test export peer-models demo bench eval accuracy distill train-landmarks train-detector \
-	finetune-landmarks finetune-detector campaign campaign-finish synth-sheets clean
+	finetune-landmarks finetune-detector campaign campaign-finish train-sheets synth-sheets clean
 
 setup: $(STAMP)
 
@@ -120,6 +120,10 @@ campaign: $(STAMP)
 campaign-finish: $(STAMP)
 	$(if $(filter command line,$(origin CAMPAIGN_DIR)),,$(error name the campaign: make campaign-finish CAMPAIGN_DIR=runs/campaign-...))
 	$(PY) -m training.campaign --skip-training --run-dir $(CAMPAIGN_DIR)
+
+# What each network really trains on in the campaign's mix (augmented inputs, labels drawn).
+train-sheets: $(STAMP)
+	$(PY) -m training.campaign --sheets $(OUT_DIR)/sheets
 
 synth-sheets: $(STAMP)
 	$(PY) -m training.synth --kind crops --count 36 --seed 0 --out $(OUT_DIR)/synth_crops --sheet $(OUT_DIR)/sheet_crops.png

@@ -20,6 +20,9 @@ from pathlib import Path
 from models.checkpoint import CheckpointError, newest_weights, read_checkpoint
 from runtime.pipeline import DETECTION_THRESHOLD
 from training.calibrate import write_operating_points
+from training.config import ConfigError, parse_config
+from training.loops.examples import DataError
+from training.sheets import write_sheet
 from training.campaign.card import append_row
 from training.campaign.jobs import StepFailed, TrainingJob, run_step, run_until, training_figures
 from training.campaign.recipe import NETWORKS, CampaignConfig, missing_inputs, train_command
@@ -89,6 +92,16 @@ def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, 
     export_pair(config, weights, log)
     point = read_checkpoint(weights["detector"], mmap=True)["meta"].get("operating_point", {})
     return {"calibrated": calibrated, "score_threshold": point.get("score_threshold")}
+
+
+def write_sheets(config: CampaignConfig, folder: Path, say=print) -> list[Path]:
+    """Contact sheets of both networks' training inputs in the campaign's mix (training.sheets)."""
+    written = []
+    for kind in config.networks:
+        argv = train_command(kind, config, shipped_weights(config)[kind])[3:]
+        written.append(write_sheet(parse_config(argv), folder / f"train_{kind}.png"))
+        say(f"[campaign] wrote {written[-1]}")
+    return written
 
 
 def run_campaign(config: CampaignConfig, say=print) -> dict:
@@ -166,24 +179,31 @@ def build_parser() -> argparse.ArgumentParser:
     for name in ("weights_dir", "card", "exports", "distilled", "backgrounds", "real_val"):
         parser.add_argument("--" + name.replace("_", "-"), type=Path, default=getattr(defaults, name))
     parser.add_argument("--trained-on", default=defaults.trained_on, help="the hardware, for the shipped files")
+    parser.add_argument("--sheets", type=Path, metavar="DIR",
+                        help="only write contact sheets of what each network trains on into DIR, then exit")
     return parser
 
 
-def parse_config(argv: list[str] | None) -> CampaignConfig:
+def campaign_config(argv: list[str] | None) -> CampaignConfig:
     args = vars(build_parser().parse_args(argv))
+    args.pop("sheets")
     args["networks"] = tuple(n.strip() for n in args["networks"].split(",") if n.strip())
     known = {f.name for f in fields(CampaignConfig)}
     return CampaignConfig(**{k: v for k, v in args.items() if k in known})
 
 
 def main(argv: list[str] | None = None) -> int:
-    config = parse_config(argv)
+    config = campaign_config(argv)
+    sheets = build_parser().parse_args(argv).sheets
     if config.minutes <= 0 and not config.skip_training:
         print("error: --minutes must be > 0 (or pass --skip-training)", file=sys.stderr)
         return 2
     try:
-        run_campaign(config)
-    except (BadInput, CheckpointError) as exc:
+        if sheets is not None:
+            write_sheets(config, sheets)
+        else:
+            run_campaign(config)
+    except (BadInput, CheckpointError, ConfigError, DataError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except StepFailed as exc:

@@ -1,0 +1,21 @@
+"""Contact sheets of training inputs: the augmented items of a training command, labels drawn."""
+
+import cv2
+
+from training.sheets import main
+
+
+def test_sheets_of_both_networks_are_written_from_training_options(tmp_path):
+    for task, spec in (("landmarks", "synth-crops:20:1"), ("detector", "synth-frames:8:1")):
+        sheet = tmp_path / f"{task}.png"
+        assert main(["--sheet", str(sheet), "--count", "6", task, "--data", spec, "--det-zoom-prob", "0.5",
+                     "--det-mosaic-prob", "0.5", "--aug-camera", "0.5"]) == 0
+        image = cv2.imread(str(sheet))
+        assert image.shape == (256, 6 * 256, 3)
+
+
+def test_bad_options_are_refused_with_a_reason(tmp_path, capsys):
+    assert main(["--sheet", str(tmp_path / "x.jpg"), "landmarks", "--data", "synth-crops:4"]) == 2
+    assert "must name a .png" in capsys.readouterr().err
+    assert main(["--sheet", str(tmp_path / "x.png"), "landmarks", "--data", "labels:/nonexistent"]) == 2
+    assert main(["--sheet", str(tmp_path / "x.png"), "--count", "0", "landmarks", "--data", "synth-crops:4"]) == 2
