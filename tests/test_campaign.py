@@ -27,7 +27,8 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     command = train_command("detector", config, tmp_path / "detector-x.pt")
     text = " ".join(command)
     assert command[1:4] == ["-m", "training.train", "detector"]
-    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.45" in text
+    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.35" in text
+    assert f"--data paste:{tmp_path / 'd' / 'train'}:{tmp_path / 'bg'}:" in text
     assert f"--data backgrounds:{tmp_path / 'bg'}@0.15" in text
     assert f"--val-data labels:{tmp_path / 'd' / 'val'}" in text
     assert f"--init-weights {tmp_path / 'detector-x.pt'}" in text and f"--out {tmp_path / 'run' / 'detector'}" in text

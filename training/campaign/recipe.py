@@ -3,7 +3,8 @@
 Data sets (all specs of training/datasets/registry.py):
 - training: synthetic hands composited onto the ``train`` split of real backgrounds,
   teacher-labelled real footage (``make distill``: DISTILLED/train) and, for the
-  detector, the hand-free background photos as negatives;
+  detector, those real hands pasted onto the backgrounds at every scale (``paste:``) and
+  the hand-free background photos as negatives;
 - selection (chooses snapshots, ship decisions and thresholds): DISTILLED/val, whole
   sources never trained on;
 - report (chooses nothing): real_val (human labels), DISTILLED/test (other whole sources,
@@ -82,7 +83,8 @@ def training_data(kind: str, config: CampaignConfig) -> list[str]:
     real = f"labels:{config.distilled / 'train'}"
     if kind == "landmarks":
         return [f"synth-crops:10000000:{config.synth_seed}:{config.backgrounds}@0.5", f"{real}@0.5"]
-    return [f"synth-frames:10000000:{config.synth_seed}:{config.backgrounds}@0.4", f"{real}@0.45",
+    return [f"synth-frames:10000000:{config.synth_seed}:{config.backgrounds}@0.3", f"{real}@0.35",
+            f"paste:{config.distilled / 'train'}:{config.backgrounds}:10000000:{config.synth_seed}@0.2",
             f"backgrounds:{config.backgrounds}@0.15"]
 
 

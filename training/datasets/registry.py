@@ -14,6 +14,8 @@ Kinds:
                                          photos (the ``train`` split of backgrounds.py)
     backgrounds:DIR[:train|test|all]     real photos without hands (detector negatives;
                                          default train, one in ten held out as test)
+    paste:LABELS:BG_DIR[:N[:SEED]]       N frames (default 100000) of real labelled hands
+                                         cut out and pasted onto BG_DIR photos at every scale
     rhd:ROOT[:training|evaluation]       RHD (default training)
     stb:ROOT[:train|test|all|SEQ,SEQ]    STB SK colour images (default all; test = B1)
     freihand:ROOT[:training|evaluation]  FreiHAND (default training)
@@ -93,11 +95,18 @@ def _coco(annotations: str, image_root: str) -> HandDataset:
     return CocoHandDataset(annotations, image_root)
 
 
+def _paste(labels: str, background_dir: str, count: str = "100000", seed: str = "0") -> HandDataset:
+    from training.datasets.paste import PasteDataset
+
+    return PasteDataset(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"))
+
+
 KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "labels": (_labels, "labels:PATH"),
     "synth-crops": (_synth("crops"), "synth-crops:N[:SEED[:BG_DIR]]"),
     "synth-frames": (_synth("frames"), "synth-frames:N[:SEED[:BG_DIR]]"),
     "backgrounds": (_backgrounds, "backgrounds:DIR[:train|test|all]"),
+    "paste": (_paste, "paste:LABELS:BG_DIR[:N[:SEED]]"),
     "rhd": (_rhd, "rhd:ROOT[:training|evaluation]"),
     "stb": (_stb, "stb:ROOT[:train|test|all|SEQ,SEQ...]"),
     "freihand": (_freihand, "freihand:ROOT[:training|evaluation]"),

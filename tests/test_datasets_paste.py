@@ -1,0 +1,60 @@
+"""Copy-paste of real labelled hands onto backgrounds: labels move with the pixels."""
+
+import cv2
+import numpy as np
+import pytest
+
+from training.datasets import open_dataset
+from training.datasets.paste import hand_mask, paste_hand
+from training.labels_json import write_labels
+from training.sample import HandAnnotation, Sample
+
+
+def square_hand(x1, y1, side):
+    """A 'hand' whose 21 keypoints sit on a grid inside a square box."""
+    xs, ys = np.meshgrid(np.linspace(x1 + 5, x1 + side - 5, 7), np.linspace(y1 + 5, y1 + side - 5, 3))
+    keypoints = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    return HandAnnotation(keypoints, np.ones(21, bool), [x1, y1, x1 + side, y1 + side], "left")
+
+
+def test_mask_covers_the_hull_and_fades_outside():
+    hand = square_hand(40, 40, 60)
+    mask = hand_mask(hand.keypoints, hand.box, (160, 160))
+    assert mask.dtype == np.float32 and mask.shape == (160, 160)
+    assert mask[70, 70] > 0.99 and mask[5, 5] < 0.01 and mask[150, 70] < 0.01
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_pasted_keypoints_land_on_the_pasted_pixels(flip):
+    image = np.zeros((120, 160, 3), np.uint8)
+    hand = square_hand(50, 30, 60)
+    marked = hand.keypoints[3]
+    cv2.circle(image, tuple(np.round(marked).astype(int)), 2, (255, 255, 255), -1)
+    canvas = np.zeros((200, 300, 3), np.uint8)
+    pasted = paste_hand(canvas, image, hand, 2.0, (10.0, 5.0), flip)
+    assert pasted.handedness == ("right" if flip else "left")
+    bright = np.argwhere(canvas[..., 0] > 128)
+    np.testing.assert_allclose(bright.mean(axis=0)[::-1], pasted.keypoints[3], atol=1.0)
+    np.testing.assert_allclose(pasted.box, [110.0, 65.0, 230.0, 185.0])
+
+
+def test_paste_spec_makes_deterministic_frames_of_real_hands(tmp_path):
+    labels, backgrounds = tmp_path / "labels", tmp_path / "bg"
+    labels.mkdir(), backgrounds.mkdir()
+    rng = np.random.default_rng(0)
+    image = rng.integers(0, 255, (100, 120, 3), dtype=np.uint8)
+    cv2.imwrite(str(labels / "a.png"), image)
+    write_labels(labels, [(Sample(image, [square_hand(20, 20, 50)]), "a.png")], {})
+    for i in range(12):
+        cv2.imwrite(str(backgrounds / f"{i}.jpg"), rng.integers(0, 255, (90, 120, 3), dtype=np.uint8))
+    dataset = open_dataset(f"paste:{labels}:{backgrounds}:5:3")
+    first, again = dataset[2], open_dataset(f"paste:{labels}:{backgrounds}:5:3")[2]
+    assert len(dataset) == 5 and first.image.shape == (480, 640, 3) and 1 <= len(first.hands) <= 3
+    np.testing.assert_array_equal(first.image, again.image)
+    for hand in first.hands:
+        assert 0 <= hand.box[0] < hand.box[2] <= 640 and 0 <= hand.box[1] < hand.box[3] <= 480
+    with pytest.raises(ValueError, match="no labelled hand"):
+        empty = tmp_path / "empty"
+        empty.mkdir()
+        write_labels(empty, [], {})
+        open_dataset(f"paste:{empty}:{backgrounds}")

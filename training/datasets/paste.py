@@ -1,0 +1,116 @@
+"""Copy-paste: real, teacher-labelled hands cut out and pasted onto real backgrounds.
+
+``paste:LABELS_DIR:BG_DIR[:N[:SEED]]`` yields N frames (640x480) of the ``train`` split of
+BG_DIR's photos (training/datasets/backgrounds.py) with 1-3 hands taken from LABELS_DIR
+(labels.json, e.g. ``data/distilled/train``). Each hand is cut along the convex hull of
+its 21 keypoints, dilated by HULL_MARGIN of the hand's size and feathered, then scaled so
+that its box's longer side is log-uniform between MIN_HAND_PX and MAX_HAND_FRACTION of
+the frame's shorter side, maybe mirrored, and put at a random place (hands do not
+overlap). Real hands at every scale on real rooms, fabrics and faces: what the detector
+needs and neither the synthetic engine nor the labelled photos give. Sample i is made
+with a generator seeded by (SEED, i).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from training.datasets.backgrounds import background_files
+from training.datasets.base import HandDataset, read_image
+from training.datasets.labels import LabelsDataset
+from training.sample import HandAnnotation, Sample
+from training.synth.backgrounds import image_crop
+
+FRAME_SIZE = (640, 480)
+HULL_MARGIN = 0.08
+"""The cut-out reaches this fraction of the hand's size beyond the keypoints' hull."""
+FEATHER = 0.025
+"""Sigma of the mask's soft edge, fraction of the hand's size."""
+MIN_HAND_PX = 16.0
+MAX_HAND_FRACTION = 0.9
+MAX_HANDS = 3
+MAX_OVERLAP = 0.05
+"""A pasted hand's box may share at most this much IoU with one already pasted."""
+SWAPPED = {"left": "right", "right": "left", "unknown": "unknown"}
+
+
+def hand_mask(keypoints: np.ndarray, box: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Soft mask (H, W) float32 in [0, 1] of one hand: the keypoints' convex hull dilated
+    by HULL_MARGIN and feathered by FEATHER of the box's longer side. keypoints (21, 2)
+    and box (4,) in pixels of an image of ``shape`` (H, W)."""
+    size = float(max(box[2] - box[0], box[3] - box[1], 2.0))
+    mask = np.zeros(shape, np.uint8)
+    hull = cv2.convexHull(np.round(keypoints).astype(np.int32).reshape(-1, 1, 2))
+    cv2.fillConvexPoly(mask, hull, 255)
+    radius = max(1, int(round(HULL_MARGIN * size)))
+    mask = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1)))
+    soft = cv2.GaussianBlur(mask.astype(np.float32) / 255.0, (0, 0), max(0.5, FEATHER * size))
+    return np.clip(soft, 0.0, 1.0)
+
+
+def paste_hand(canvas: np.ndarray, image: np.ndarray, hand: HandAnnotation, scale: float,
+               offset: tuple[float, float], flip: bool) -> HandAnnotation:
+    """Paste one hand of ``image`` (H, W, 3 uint8 BGR) into ``canvas`` (h, w, 3 uint8 BGR,
+    changed in place), mapping image pixel p to scale * p + offset (mirrored about the
+    hand's box centre first when ``flip``). Returns the hand's annotation in canvas pixels
+    (keypoints, visibility, box, handedness swapped when mirrored)."""
+    mask = hand_mask(hand.keypoints, hand.box, image.shape[:2])
+    sign = -1.0 if flip else 1.0
+    centre = (hand.box[0] + hand.box[2]) / 2.0
+    # pixel-centre convention: mirror x -> 2c - x, then x' = scale * x + offset.
+    matrix = np.array([[sign * scale, 0.0, (2.0 * centre * scale if flip else 0.0) + offset[0]],
+                       [0.0, scale, offset[1]]])
+    h, w = canvas.shape[:2]
+    flags = cv2.INTER_AREA if scale < 1.0 else cv2.INTER_LINEAR
+    warped = cv2.warpAffine(image, matrix, (w, h), flags=flags, borderMode=cv2.BORDER_CONSTANT)
+    alpha = cv2.warpAffine(mask, matrix, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)[..., None]
+    canvas[:] = (canvas.astype(np.float32) * (1.0 - alpha) + warped.astype(np.float32) * alpha).round().astype(np.uint8)
+    keypoints = hand.keypoints.astype(np.float64) @ matrix[:, :2].T + matrix[:, 2]
+    corners = np.array([[hand.box[0], hand.box[1]], [hand.box[2], hand.box[3]]], np.float64) @ matrix[:, :2].T + matrix[:, 2]
+    box = np.array([corners[:, 0].min(), corners[:, 1].min(), corners[:, 0].max(), corners[:, 1].max()])
+    return HandAnnotation(keypoints, hand.visible, box, SWAPPED[hand.handedness] if flip else hand.handedness)
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    inter = max(0.0, min(a[2], b[2]) - max(a[0], b[0])) * max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return inter / union if union > 0 else 0.0
+
+
+class PasteDataset(HandDataset):
+    """``count`` frames of real hands from ``labels`` pasted onto photos of ``backgrounds``."""
+
+    def __init__(self, labels, backgrounds, count: int, seed: int = 0) -> None:
+        self.hands = LabelsDataset(labels)
+        self.pairs = [(i, k) for i, record in enumerate(self.hands.records) for k in range(len(record.hands))]
+        if not self.pairs:
+            raise ValueError(f"{labels} holds no labelled hand to paste")
+        self.background_files = background_files(backgrounds, "train")
+        self.count, self.seed = int(count), int(seed)
+        self.name = f"paste:{labels}:{backgrounds}:{count}:{seed}"
+
+    def __len__(self) -> int:
+        return self.count
+
+    def load(self, index: int) -> Sample:
+        rng = np.random.default_rng([self.seed, index])
+        width, height = FRAME_SIZE
+        canvas = image_crop(rng, height, width, self.background_files)
+        pasted: list[HandAnnotation] = []
+        for _ in range(int(rng.integers(1, MAX_HANDS + 1))):
+            record, k = self.pairs[int(rng.integers(len(self.pairs)))]
+            source = self.hands.records[record]
+            hand = source.hands[k]
+            size = float(max(hand.box[2] - hand.box[0], hand.box[3] - hand.box[1], 2.0))
+            target = float(np.exp(rng.uniform(np.log(MIN_HAND_PX), np.log(MAX_HAND_FRACTION * min(width, height)))))
+            scale = target / size
+            w, h = (hand.box[2:] - hand.box[:2]) * scale
+            x, y = rng.uniform(0, max(width - w, 1.0)), rng.uniform(0, max(height - h, 1.0))
+            offset = (x - hand.box[0] * scale, y - hand.box[1] * scale)
+            planned = np.array([x, y, x + w, y + h])
+            if any(_iou(planned, other.box) > MAX_OVERLAP for other in pasted):
+                continue
+            pasted.append(paste_hand(canvas, read_image(source.image_path), hand, scale, offset,
+                                     bool(rng.random() < 0.5)))
+        return Sample(canvas, pasted, f"{self.name}/{index}")
