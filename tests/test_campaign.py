@@ -122,7 +122,8 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
     card.write_text("# Card\n")
     config = CampaignConfig(minutes=10, max_steps=2, min_gain=-10.0, run_dir=tmp_path / "run", weights_dir=weights,
                             card=card, exports=tmp_path / "exports", distilled=distilled, backgrounds=backgrounds,
-                            real_val=tmp_path / "no_real_val", synthetic_report_size=(3, 3), workers=0)
+                            real_val=tmp_path / "no_real_val", held_out_videos=tmp_path / "no_videos",
+                            synthetic_report_size=(3, 3), workers=0)
     result = run_campaign(config, say=lambda *_: None)
     assert sorted(result["selection"]) == ["detector", "landmarks"]
     assert all(entry["improved"] for entry in result["selection"].values())  # min_gain -10: always ships

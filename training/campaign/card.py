@@ -9,7 +9,8 @@ from pathlib import Path
 CAMPAIGN_HEADING = "## Campaign log"
 COLUMNS = ("date", "trained", "selection (distilled val): before -> after", "shipped",
            "real_val (12): found / pipeline PCK@0.2 box / det AP", "test: det AP / landmark PCK / found",
-           "synthetic: crops PCK / frames AP", "held-out backgrounds with a false hand")
+           "synthetic: crops PCK / frames AP", "held-out backgrounds with a false hand",
+           "held-out video frames with a hand: FastHand / teacher")
 INTRO = ("`python -m training.campaign` (`make campaign`) appends a row per campaign. Selection "
          "chose the snapshots, the ship decision and the thresholds; every other column chose "
          "nothing. Pipeline figures are at the calibrated threshold, misses counted as wrong.")
@@ -34,13 +35,14 @@ def row_cells(summary: dict) -> list[str]:
 
     real_found, real_pck = pipeline("real_val")
     test_found, _ = pipeline("test")
-    real, test = figures.get("real_val", {}), figures.get("test", {})
+    real, test, videos = figures.get("real_val", {}), figures.get("test", {}), figures.get("held_out_videos", {})
     return [summary["date"], trained, selection, shipped,
             f"{real_found} / {real_pck} / {_num(real.get('detector_ap@0.5'))}",
             f"{_num(test.get('detector_ap@0.5'))} / {_num(test.get('landmark_pck@0.2_box'))} / {test_found}",
             f"{_num(figures.get('synthetic_crops', {}).get('landmark_pck@0.2_box'))} / "
             f"{_num(figures.get('synthetic_frames', {}).get('detector_ap@0.5'))}",
-            _num(figures.get("backgrounds_test", {}).get("frames_with_false_positive"))]
+            _num(figures.get("backgrounds_test", {}).get("frames_with_false_positive")),
+            f"{_num(videos.get('fasthand_share_with_hand'))} / {_num(videos.get('teacher_share_with_hand'))}"]
 
 
 def append_row(card: Path, summary: dict) -> None:

@@ -176,8 +176,13 @@ def build_parser() -> argparse.ArgumentParser:
                         help="ship only when the selection metric beats the shipped weights by more than this")
     parser.add_argument("--threads", type=int, default=defaults.threads, help="torch threads per network")
     parser.add_argument("--workers", type=int, default=defaults.workers, help="data loader processes per network")
-    for name in ("weights_dir", "card", "exports", "distilled", "backgrounds", "real_val"):
-        parser.add_argument("--" + name.replace("_", "-"), type=Path, default=getattr(defaults, name))
+    paths = {"weights_dir": "shipped weights (read and replaced)", "card": "the model card (a row is appended)",
+             "exports": "ONNX folder the pair is exported to", "distilled": "make distill's train / val / test",
+             "backgrounds": "hand-free photos", "real_val": "human-labelled real hands (report only)",
+             "held_out_videos": "videos never trained on (report only)",
+             "peer_models": "the teacher's files, for the held-out videos"}
+    for name, text in paths.items():
+        parser.add_argument("--" + name.replace("_", "-"), type=Path, default=getattr(defaults, name), help=text)
     parser.add_argument("--trained-on", default=defaults.trained_on, help="the hardware, for the shipped files")
     parser.add_argument("--sheets", type=Path, metavar="DIR",
                         help="only write contact sheets of what each network trains on into DIR, then exit")

@@ -9,7 +9,8 @@ Data sets (all specs of training/datasets/registry.py):
   sources never trained on;
 - report (chooses nothing): real_val (human labels), DISTILLED/test (other whole sources,
   held-out videos among them), held-out synthetic data, the ``test`` split of the
-  backgrounds (false positives).
+  backgrounds (false positives), and frames of held-out videos on which FastHand and the
+  teacher find a hand (when the teacher's files are in peer_models).
 """
 
 from __future__ import annotations
@@ -52,6 +53,8 @@ class CampaignConfig:
     distilled: Path = Path("data/distilled")
     backgrounds: Path = Path("../shared/data/backgrounds")
     real_val: Path = Path("../shared/data/real_val")
+    held_out_videos: Path = Path("../shared/data/real_unlabelled/dexsuite__dex-retargeting")
+    peer_models: Path = Path("peer_models")
     synthetic_report_size: tuple[int, int] = (300, 100)
     trained_on: str = "2-core CPU, no GPU"
     python: str = field(default=sys.executable)

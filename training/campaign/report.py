@@ -53,6 +53,19 @@ def pipeline_figures(config: CampaignConfig, specs: dict[str, str], out: Path, l
     return figures
 
 
+def video_figures(config: CampaignConfig, out: Path, log: Path) -> dict:
+    """Share of sampled frames of the held-out videos on which FastHand and the teacher
+    each find a hand (benchmarks/accuracy.py --unlabelled, every 5th frame)."""
+    json_path = out / "videos.json"
+    run_step("held-out videos", [config.python, str(ACCURACY_SCRIPT), "--models", "fasthand,mediapipe",
+                                 "--exports", str(config.exports), "--peer-models", str(config.peer_models),
+                                 "--unlabelled", str(config.held_out_videos), "--video-step", "5",
+                                 "--limit-per-source", "0", "--json", str(json_path)], log)
+    pooled = json.loads(json_path.read_text())["unlabelled"]["all"]
+    return {"frames": pooled["stills"], "fasthand_share_with_hand": pooled["fasthand"]["share_with_hand"],
+            "teacher_share_with_hand": pooled["mediapipe"]["share_with_hand"]}
+
+
 def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path) -> dict:
     """Every report figure of the exported pair in config.exports: set name -> figures."""
     specs = config.report_specs()
@@ -76,4 +89,6 @@ def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path
     if labelled:
         for name, pipeline in pipeline_figures(config, labelled, out, log).items():
             figures[name]["pipeline"] = pipeline
+    if config.held_out_videos.is_dir() and config.peer_models.is_dir():
+        figures["held_out_videos"] = video_figures(config, out, log)
     return figures
