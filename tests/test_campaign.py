@@ -30,7 +30,7 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     assert f"--data labels:{tmp_path / 'd' / 'train'}@0.35" in text
     assert f"--data paste:{tmp_path / 'd' / 'train'}:{tmp_path / 'bg'}:" in text
     assert f"--data backgrounds:{tmp_path / 'bg'}@0.15" in text
-    assert f"--val-data labels:{tmp_path / 'd' / 'val'}" in text
+    assert f"--val-data labels:{tmp_path / 'd' / 'val'} --val-data backgrounds:{tmp_path / 'bg'}:val" in text
     assert f"--init-weights {tmp_path / 'detector-x.pt'}" in text and f"--out {tmp_path / 'run' / 'detector'}" in text
     assert "--max-steps 7" in text and command[-1] == "--resume"
     assert "--cpu-amp" in train_command("landmarks", config, tmp_path / "lm.pt")
@@ -116,8 +116,8 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
     backgrounds = tmp_path / "backgrounds"
     backgrounds.mkdir()
     rng = np.random.default_rng(0)
-    for i in range(12):
-        cv2.imwrite(str(backgrounds / f"bg{i}.jpg"), rng.integers(0, 255, (60, 80, 3), dtype=np.uint8))
+    for i in range(80):  # enough for every split (training/datasets/backgrounds.py)
+        cv2.imwrite(str(backgrounds / f"bg{i}.jpg"), rng.integers(0, 255, (30, 40, 3), dtype=np.uint8))
     card = tmp_path / "README.md"
     card.write_text("# Card\n")
     config = CampaignConfig(minutes=10, max_steps=2, min_gain=-10.0, run_dir=tmp_path / "run", weights_dir=weights,

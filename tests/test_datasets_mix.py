@@ -64,3 +64,16 @@ def test_split_weight():
     assert split_weight("rhd:/a/b@0.25") == ("rhd:/a/b", 0.25)
     assert split_weight("rhd:/a/b") == ("rhd:/a/b", 1.0)
     assert split_weight("labels:/x@home/labels.json") == ("labels:/x@home/labels.json", 1.0)
+
+
+def test_validation_concatenation_reads_every_sample_once_in_order():
+    from training.datasets import open_concat
+    from training.datasets.mix import ConcatDataset
+
+    both = open_concat(["synth-crops:3:1", "synth-crops:2:2"])
+    assert isinstance(both, ConcatDataset) and len(both) == 5
+    np.testing.assert_array_equal(both[3].image, open_dataset("synth-crops:2:2")[0].image)
+    np.testing.assert_array_equal(both[2].image, open_dataset("synth-crops:3:1")[2].image)
+    assert open_concat(["synth-crops:3:1"]).name == "synth-crops:3:1"
+    with pytest.raises(ValueError, match="without weights"):
+        open_concat(["synth-crops:3:1@0.5"])

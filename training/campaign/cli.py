@@ -81,8 +81,10 @@ def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, 
     nothing written) the thresholds the files already hold stay. Returns
     {"calibrated": bool, "score_threshold": float or None}."""
     command = [config.python, "-m", "training.calibrate", "--models", str(config.exports),
-               "--data", config.selection_spec(), "--json", str(config.run_dir / "calibration.json"),
+               "--json", str(config.run_dir / "calibration.json"),
                "--write-weights", str(weights["detector"]), str(weights["landmarks"])]
+    for spec in config.selection_specs():
+        command += ["--data", spec]
     calibrated = True
     try:
         run_step("calibrate", command, log)

@@ -6,7 +6,8 @@ Data sets (all specs of training/datasets/registry.py):
   detector, those real hands pasted onto the backgrounds at every scale (``paste:``) and
   the hand-free background photos as negatives;
 - selection (chooses snapshots, ship decisions and thresholds): DISTILLED/val, whole
-  sources never trained on;
+  sources never trained on, and the ``val`` split of the backgrounds, on which every
+  detection is a false hand that counts against the detector's AP;
 - report (chooses nothing): real_val (human labels), DISTILLED/test (other whole sources,
   held-out videos among them), held-out synthetic data, the ``test`` split of the
   backgrounds (false positives), and frames of held-out videos on which FastHand and the
@@ -59,8 +60,8 @@ class CampaignConfig:
     trained_on: str = "2-core CPU, no GPU"
     python: str = field(default=sys.executable)
 
-    def selection_spec(self) -> str:
-        return f"labels:{self.distilled / 'val'}"
+    def selection_specs(self) -> list[str]:
+        return [f"labels:{self.distilled / 'val'}", f"backgrounds:{self.backgrounds}:val"]
 
     def report_specs(self) -> dict[str, str]:
         """Report set name -> dataset spec, for those whose files are present."""
@@ -96,7 +97,9 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path) -> list
     command = [config.python, "-m", "training.train", kind]
     for spec in training_data(kind, config):
         command += ["--data", spec]
-    command += ["--val-data", config.selection_spec(), "--val-size", "100000",
+    for spec in config.selection_specs():
+        command += ["--val-data", spec]
+    command += ["--val-size", "100000",
                 "--init-weights", str(init_weights), "--out", str(config.run_dir / kind)]
     command += LANDMARK_OPTIONS if kind == "landmarks" else DETECTOR_OPTIONS
     command += ["--threads", str(config.threads), "--workers", str(config.workers), "--no-progress"]

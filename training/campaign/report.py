@@ -19,19 +19,22 @@ REPORT_FILE = "report.json"
 ACCURACY_SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "accuracy.py"
 
 
-def evaluate(config: CampaignConfig, flags: list[str], spec: str, out: Path, log: Path,
+def evaluate(config: CampaignConfig, flags: list[str], specs: list[str], out: Path, log: Path,
              score_threshold: float | None = None) -> dict:
-    """``python -m training.evaluate FLAGS --data SPEC --out OUT``; returns its report.json."""
-    command = [config.python, "-m", "training.evaluate", *flags, "--data", spec, "--out", str(out)]
+    """``python -m training.evaluate FLAGS --data SPEC... --out OUT``; returns its report.json
+    (figures pooled over the specs)."""
+    command = [config.python, "-m", "training.evaluate", *flags, "--out", str(out)]
+    for spec in specs:
+        command += ["--data", spec]
     if score_threshold is not None:
         command += ["--score-threshold", f"{score_threshold:g}"]
-    run_step(f"evaluate {spec}", command, log)
+    run_step(f"evaluate {' '.join(specs)}", command, log)
     return json.loads((out / REPORT_FILE).read_text())
 
 
 def selection_score(config: CampaignConfig, kind: str, weights: Path, out: Path, log: Path) -> float:
     """The selection metric of one network's weights (.pt) on the selection set."""
-    report = evaluate(config, [f"--{kind}", str(weights)], config.selection_spec(), out, log)
+    report = evaluate(config, [f"--{kind}", str(weights)], config.selection_specs(), out, log)
     section, key = SELECTION_METRIC[kind]
     return float(report[section][key])
 
@@ -75,7 +78,7 @@ def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path
     figures: dict[str, dict] = {}
     for name, spec in specs.items():
         flags = {"synthetic_crops": landmarks, "synthetic_frames": detector, "backgrounds_test": detector}.get(name, both)
-        report = evaluate(config, flags, spec, out / name, log, score_threshold)
+        report = evaluate(config, flags, [spec], out / name, log, score_threshold)
         entry = {}
         if "landmarks" in report:
             entry["landmark_pck@0.2_box"] = report["landmarks"]["pck@0.2_box"]

@@ -6,6 +6,7 @@ Open any of them from a spec string with ``open_dataset("rhd:/data/RHD_published
 
 from training.datasets.base import AnnotationError, HandDataset
 from training.datasets.mix import MixedDataset
-from training.datasets.registry import KINDS, open_dataset, open_mix, split_weight
+from training.datasets.registry import KINDS, open_concat, open_dataset, open_mix, split_weight
 
-__all__ = ["AnnotationError", "HandDataset", "KINDS", "MixedDataset", "open_dataset", "open_mix", "split_weight"]
+__all__ = ["AnnotationError", "HandDataset", "KINDS", "MixedDataset", "open_concat", "open_dataset", "open_mix",
+           "split_weight"]

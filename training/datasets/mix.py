@@ -1,4 +1,5 @@
-"""Several datasets mixed with weights: each sample comes from a source drawn by weight.
+"""Several datasets as one: mixed with weights (training), or one after another (validation).
+
 
 Sample i of a MixedDataset is drawn with a generator seeded by (seed, i): the source with
 probability weight / sum(weights), then one of its samples uniformly. The same seed and
@@ -47,3 +48,21 @@ class MixedDataset(HandDataset):
     def load(self, index: int) -> Sample:
         source, inner = self.pick(index)
         return self.sources[source][inner]
+
+
+class ConcatDataset(HandDataset):
+    """Every sample of ``sources``, each exactly once: the first source's, then the next's."""
+
+    def __init__(self, sources: Sequence[HandDataset]) -> None:
+        if not sources:
+            raise ValueError("a concatenation needs at least one dataset")
+        self.sources = list(sources)
+        self.starts = np.cumsum([0] + [len(s) for s in self.sources])
+        self.name = "concat(" + ", ".join(s.name for s in self.sources) + ")"
+
+    def __len__(self) -> int:
+        return int(self.starts[-1])
+
+    def load(self, index: int) -> Sample:
+        source = int(np.searchsorted(self.starts, index, side="right")) - 1
+        return self.sources[source][index - int(self.starts[source])]

@@ -12,8 +12,9 @@ Kinds:
     synth-frames:N[:SEED[:BG_DIR]]       N 640x480 frames with 0-3 hands, likewise; with
                                          BG_DIR most backgrounds are crops of its real
                                          photos (the ``train`` split of backgrounds.py)
-    backgrounds:DIR[:train|test|all]     real photos without hands (detector negatives;
-                                         default train, one in ten held out as test)
+    backgrounds:DIR[:train|val|test|all] real photos without hands (detector negatives;
+                                         default train; one in twenty each held out as val
+                                         and as test)
     paste:LABELS:BG_DIR[:N[:SEED]]       N frames (default 100000) of real labelled hands
                                          cut out and pasted onto BG_DIR photos at every scale
     rhd:ROOT[:training|evaluation]       RHD (default training)
@@ -34,7 +35,7 @@ import inspect
 from collections.abc import Callable, Sequence
 
 from training.datasets.base import HandDataset
-from training.datasets.mix import MixedDataset
+from training.datasets.mix import ConcatDataset, MixedDataset
 
 
 def _labels(path: str) -> HandDataset:
@@ -105,7 +106,7 @@ KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "labels": (_labels, "labels:PATH"),
     "synth-crops": (_synth("crops"), "synth-crops:N[:SEED[:BG_DIR]]"),
     "synth-frames": (_synth("frames"), "synth-frames:N[:SEED[:BG_DIR]]"),
-    "backgrounds": (_backgrounds, "backgrounds:DIR[:train|test|all]"),
+    "backgrounds": (_backgrounds, "backgrounds:DIR[:train|val|test|all]"),
     "paste": (_paste, "paste:LABELS:BG_DIR[:N[:SEED]]"),
     "rhd": (_rhd, "rhd:ROOT[:training|evaluation]"),
     "stb": (_stb, "stb:ROOT[:train|test|all|SEQ,SEQ...]"),
@@ -156,6 +157,18 @@ def split_weight(spec: str) -> tuple[str, float]:
             raise ValueError(f"weight of {head!r} must be >= 0, got {weight}")
         return head, weight
     return spec, 1.0
+
+
+def open_concat(specs: Sequence[str]) -> HandDataset:
+    """Every sample of every spec, each once, in order (validation sets): the dataset
+    itself for one spec, else a ConcatDataset. ``@WEIGHT`` suffixes are not allowed."""
+    if not specs:
+        raise ValueError("no dataset given: pass at least one --val-data SPEC")
+    weighted = [spec for spec in specs if split_weight(spec)[0] != spec]
+    if weighted:
+        raise ValueError(f"validation data is read whole, without weights: drop the @WEIGHT of {', '.join(weighted)}")
+    datasets = [open_dataset(spec) for spec in specs]
+    return datasets[0] if len(datasets) == 1 else ConcatDataset(datasets)
 
 
 def open_mix(specs: Sequence[str], length: int | None = None, seed: int = 0) -> HandDataset:

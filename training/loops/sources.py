@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 from training.config import TrainConfig
-from training.datasets import open_mix
+from training.datasets import open_concat, open_mix
 from training.loops.examples import DataError, SourceSlice
 
 
-def open_specs(specs: list[str], seed: int, what: str):
-    """One source from dataset specs (training.datasets.open_mix); DataError when a spec
-    is unknown or malformed, its files are missing, or the data is empty."""
+def open_specs(specs: list[str], seed: int, what: str, whole: bool = False):
+    """One source from dataset specs: mixed by weight (training.datasets.open_mix), or with
+    ``whole`` every sample of each once (open_concat, for validation); DataError when a
+    spec is unknown or malformed, its files are missing, or the data is empty."""
     try:
-        source = open_mix(specs, seed=seed)
+        source = open_concat(specs) if whole else open_mix(specs, seed=seed)
     except (ValueError, FileNotFoundError, OSError) as err:
         raise DataError(f"{what}: {err}") from None
     if len(source) == 0:
@@ -37,7 +38,7 @@ def split_sources(config: TrainConfig, train_source=None, val_source=None):
     if len(train_source) == 0:
         raise DataError("--data: the training dataset is empty")
     if val_source is None and config.val_data:
-        val_source = open_specs(config.val_data, config.seed + 1, "--val-data")
+        val_source = open_specs(config.val_data, config.seed + 1, "--val-data", whole=True)
     if val_source is None:
         n = len(train_source)
         if n <= config.val_size:
