@@ -33,7 +33,8 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     assert f"--val-data labels:{tmp_path / 'd' / 'val'} --val-data backgrounds:{tmp_path / 'bg'}:val" in text
     assert f"--init-weights {tmp_path / 'detector-x.pt'}" in text and f"--out {tmp_path / 'run' / 'detector'}" in text
     assert "--max-steps 7" in text and command[-1] == "--resume"
-    assert "--cpu-amp" in train_command("landmarks", config, tmp_path / "lm.pt")
+    landmarks = " ".join(train_command("landmarks", config, tmp_path / "lm.pt"))
+    assert "--cpu-amp" in landmarks and "backgrounds:" not in landmarks.split("--val-data", 1)[1]
 
 
 def test_the_clock_stops_a_job_that_runs_too_long(tmp_path):

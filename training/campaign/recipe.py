@@ -60,8 +60,11 @@ class CampaignConfig:
     trained_on: str = "2-core CPU, no GPU"
     python: str = field(default=sys.executable)
 
-    def selection_specs(self) -> list[str]:
-        return [f"labels:{self.distilled / 'val'}", f"backgrounds:{self.backgrounds}:val"]
+    def selection_specs(self, kind: str = "detector") -> list[str]:
+        """The selection set of one network: the held-out hands, and for the detector the
+        held-out background photos too (the landmark network is only judged on hands)."""
+        hands = [f"labels:{self.distilled / 'val'}"]
+        return hands + [f"backgrounds:{self.backgrounds}:val"] if kind == "detector" else hands
 
     def report_specs(self) -> dict[str, str]:
         """Report set name -> dataset spec, for those whose files are present."""
@@ -74,7 +77,7 @@ class CampaignConfig:
         return {name: spec for name, spec in specs.items() if present.get(name, True)}
 
 
-LANDMARK_OPTIONS = ["--epochs", "1000", "--epoch-size", "4096", "--batch-size", "32", "--lr", "4e-4",
+LANDMARK_OPTIONS = ["--epochs", "1000", "--epoch-size", "4096", "--batch-size", "32", "--lr", "1.5e-4",
                     "--warmup-steps", "100", "--lr-decay-after", "0", "--lr-decay", "0.97",
                     "--invisible-weight", "0.5", "--aug-camera", "0.3", "--cpu-amp"]
 DETECTOR_OPTIONS = ["--epochs", "1000", "--epoch-size", "4000", "--batch-size", "16", "--lr", "3e-4",
@@ -97,7 +100,7 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path) -> list
     command = [config.python, "-m", "training.train", kind]
     for spec in training_data(kind, config):
         command += ["--data", spec]
-    for spec in config.selection_specs():
+    for spec in config.selection_specs(kind):
         command += ["--val-data", spec]
     command += ["--val-size", "100000",
                 "--init-weights", str(init_weights), "--out", str(config.run_dir / kind)]

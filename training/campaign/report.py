@@ -34,7 +34,7 @@ def evaluate(config: CampaignConfig, flags: list[str], specs: list[str], out: Pa
 
 def selection_score(config: CampaignConfig, kind: str, weights: Path, out: Path, log: Path) -> float:
     """The selection metric of one network's weights (.pt) on the selection set."""
-    report = evaluate(config, [f"--{kind}", str(weights)], config.selection_specs(), out, log)
+    report = evaluate(config, [f"--{kind}", str(weights)], config.selection_specs(kind), out, log)
     section, key = SELECTION_METRIC[kind]
     return float(report[section][key])
 
