@@ -253,8 +253,8 @@ def random_window(width: int, height: int, hands: list[HandAnnotation],
     return centre[0], centre[1], side
 
 
-def zoom_window(width: int, height: int, hands: list[HandAnnotation],
-                rng: np.random.Generator, aug: FrameAugment) -> tuple[float, float, float]:
+def zoom_window(hands: list[HandAnnotation], rng: np.random.Generator,
+                aug: FrameAugment) -> tuple[float, float, float]:
     """A square window (edge coordinates, see window_matrix) in which one random hand's
     box, its longer side, fills a fraction in aug.zoom_fill of the side; the hand's
     centre lies within the middle third, so it may be cut by the window edge."""
@@ -315,7 +315,7 @@ def detector_example(sample: Sample, rng: np.random.Generator | None,
         image, matrix = canvas.copy(), letterbox_matrix(box)
     else:
         if sample.hands and rng.random() < aug.zoom_prob:
-            window = zoom_window(width, height, sample.hands, rng, aug)
+            window = zoom_window(sample.hands, rng, aug)
         else:
             window = random_window(width, height, sample.hands, rng, aug)
         matrix = window_matrix(window, DETECTOR_SIZE)
