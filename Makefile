@@ -107,19 +107,24 @@ finetune-detector: $(STAMP)
 # The training campaign (training/campaign/): both networks from the newest shipped weights for
 # MINUTES, in the background (log: $(CAMPAIGN_DIR)/campaign.log); then the best snapshots are
 # judged on data/distilled/val, shipped only when better, calibrated, exported, measured on
-# the report sets, and a row is appended to the model card. Needs `make distill` first.
+# the report sets, and a row is appended to the model card. Runs `make distill` first when
+# data/distilled is missing.
 MINUTES ?= 60
 CAMPAIGN_DIR ?= runs/campaign-$(shell date +%Y%m%d-%H%M)
-campaign: $(STAMP)
+DISTILLED_SETS := $(DISTILLED)/train/labels.json $(DISTILLED)/val/labels.json $(DISTILLED)/test/labels.json
+$(DISTILLED_SETS) &:
+	$(MAKE) distill
+
+campaign: $(STAMP) $(DISTILLED_SETS)
 	mkdir -p $(CAMPAIGN_DIR)
-	nohup $(PY) -m training.campaign --minutes $(MINUTES) --run-dir $(CAMPAIGN_DIR) \
+	nohup $(PY) -m training.campaign --minutes $(MINUTES) --run-dir $(CAMPAIGN_DIR) --distilled $(DISTILLED) \
 		--workers $(TRAIN_WORKERS) --threads $(TRAIN_THREADS) > $(CAMPAIGN_DIR)/campaign.log 2>&1 &
 	@echo "campaign running in the background for $(MINUTES) min of training: tail -f $(CAMPAIGN_DIR)/campaign.log"
 
 # Judge, ship and report a campaign whose training already ran (or was stopped): CAMPAIGN_DIR=runs/...
 campaign-finish: $(STAMP)
 	$(if $(filter command line,$(origin CAMPAIGN_DIR)),,$(error name the campaign: make campaign-finish CAMPAIGN_DIR=runs/campaign-...))
-	$(PY) -m training.campaign --skip-training --run-dir $(CAMPAIGN_DIR)
+	$(PY) -m training.campaign --skip-training --run-dir $(CAMPAIGN_DIR) --distilled $(DISTILLED)
 
 # What each network really trains on in the campaign's mix (augmented inputs, labels drawn).
 train-sheets: $(STAMP)
