@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 CAMPAIGN_HEADING = "## Campaign log"
-COLUMNS = ("date", "trained", "selection (distilled val): before -> after", "shipped",
+COLUMNS = ("date", "trained", "selection (distilled val; detector: + val backgrounds): before -> after", "shipped",
            "real_val (12): found / pipeline PCK@0.2 box / det AP", "test: det AP / landmark PCK / found",
            "synthetic: crops PCK / frames AP", "held-out backgrounds with a false hand",
            "held-out video frames with a hand: FastHand / teacher")
