@@ -66,12 +66,11 @@ def export_pair(config: CampaignConfig, weights: dict[str, Path], log: Path) -> 
                         "--detector-weights", str(weights["detector"])], log)
 
 
-def carry_operating_point(old: Path, new: Path) -> None:
-    """Copy meta["operating_point"] of the replaced weights into the new file (when it has
-    one), so the new weights have thresholds even if calibration cannot run."""
+def carry_operating_point(kind: str, old: Path, new: Path) -> None:
+    """Copy meta["operating_point"] of the replaced ``kind`` weights into the new file (when
+    it has one), so the new weights have thresholds even if calibration cannot run."""
     point = read_checkpoint(old, mmap=True).get("meta", {}).get("operating_point")
     if point:
-        kind = read_checkpoint(new, mmap=True)["kind"]
         write_operating_points({kind: new}, {kind: point})
 
 
@@ -98,9 +97,9 @@ def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, 
 
 def write_sheets(config: CampaignConfig, folder: Path, say=print) -> list[Path]:
     """Contact sheets of both networks' training inputs in the campaign's mix (training.sheets)."""
-    written = []
+    written, weights = [], shipped_weights(config)
     for kind in config.networks:
-        argv = train_command(kind, config, shipped_weights(config)[kind])[3:]
+        argv = train_command(kind, config, weights[kind])[3:]
         written.append(write_sheet(parse_config(argv), folder / f"train_{kind}.png"))
         say(f"[campaign] wrote {written[-1]}")
     return written
@@ -144,7 +143,7 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
             out = new_weights_path(config, kind)
             run_step(f"ship {kind}", [config.python, "-m", "training.ship", str(candidate), "--out", str(out),
                                       "--trained-on", config.trained_on, "--card", str(config.card)], log)
-            carry_operating_point(start_weights[kind], out)
+            carry_operating_point(kind, start_weights[kind], out)
             start_weights[kind].unlink()
             summary["shipped"].append(str(out))
             say(f"[campaign] {kind}: shipped {out}; removed {start_weights[kind]} (it stays in git history)")
@@ -191,17 +190,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def campaign_config(argv: list[str] | None) -> CampaignConfig:
-    args = vars(build_parser().parse_args(argv))
-    args.pop("sheets")
-    args["networks"] = tuple(n.strip() for n in args["networks"].split(",") if n.strip())
+def campaign_config(args: argparse.Namespace) -> CampaignConfig:
+    """The CampaignConfig of parsed command-line arguments (--sheets is not a setting)."""
+    values = vars(args).copy()
+    values["networks"] = tuple(n.strip() for n in values["networks"].split(",") if n.strip())
     known = {f.name for f in fields(CampaignConfig)}
-    return CampaignConfig(**{k: v for k, v in args.items() if k in known})
+    return CampaignConfig(**{k: v for k, v in values.items() if k in known})
 
 
 def main(argv: list[str] | None = None) -> int:
-    config = campaign_config(argv)
-    sheets = build_parser().parse_args(argv).sheets
+    args = build_parser().parse_args(argv)
+    config, sheets = campaign_config(args), args.sheets
     if config.minutes <= 0 and not config.skip_training:
         print("error: --minutes must be > 0 (or pass --skip-training)", file=sys.stderr)
         return 2

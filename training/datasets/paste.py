@@ -16,6 +16,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from runtime.boxes import box_iou
 from training.datasets.backgrounds import background_files
 from training.datasets.base import HandDataset, read_image
 from training.datasets.labels import LabelsDataset
@@ -72,12 +73,6 @@ def paste_hand(canvas: np.ndarray, image: np.ndarray, hand: HandAnnotation, scal
     return HandAnnotation(keypoints, hand.visible, box, SWAPPED[hand.handedness] if flip else hand.handedness)
 
 
-def _iou(a: np.ndarray, b: np.ndarray) -> float:
-    inter = max(0.0, min(a[2], b[2]) - max(a[0], b[0])) * max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return inter / union if union > 0 else 0.0
-
-
 class PasteDataset(HandDataset):
     """``count`` frames of real hands from ``labels`` pasted onto photos of ``backgrounds``."""
 
@@ -109,7 +104,7 @@ class PasteDataset(HandDataset):
             x, y = rng.uniform(0, max(width - w, 1.0)), rng.uniform(0, max(height - h, 1.0))
             offset = (x - hand.box[0] * scale, y - hand.box[1] * scale)
             planned = np.array([x, y, x + w, y + h])
-            if any(_iou(planned, other.box) > MAX_OVERLAP for other in pasted):
+            if pasted and box_iou(planned, np.stack([other.box for other in pasted])).max() > MAX_OVERLAP:
                 continue
             pasted.append(paste_hand(canvas, read_image(source.image_path), hand, scale, offset,
                                      bool(rng.random() < 0.5)))
