@@ -44,6 +44,18 @@ input normalisation; crop, landmark_model and postprocess (in tracking mode with
 boxes) add up over the frame's hands; total is the whole call."""
 
 
+@dataclass(frozen=True)
+class Handedness:
+    """Which hand it is: label "Left" or "Right" (the person's own hand, in an image that is
+    not mirrored: docs/handedness.md) and score, the probability of that label in [0.5, 1]."""
+
+    label: str
+    score: float
+
+    def to_json(self) -> dict:
+        return {"label": self.label, "score": round(float(self.score), 4)}
+
+
 @dataclass
 class Hand:
     """One hand in a frame.
@@ -51,22 +63,27 @@ class Hand:
     box: (4,) float32 x1, y1, x2, y2 (stabilised: the box its landmarks were found in) in
     frame pixels; score: detector score (in tracking mode, of the detection that started
     the track); track_id: stable id while the hand is followed; landmarks: (21, 3)
-    float32 [x, y, confidence] in frame pixels.
+    float32 [x, y, confidence] in frame pixels; handedness: a Handedness, or None where the
+    pipeline's models do not tell.
     """
 
     box: np.ndarray
     score: float
     track_id: int
     landmarks: np.ndarray
+    handedness: Handedness | None = None
 
     def to_json(self) -> dict:
-        """The hand as a JSON-ready dict (DESIGN.md format)."""
-        return {
+        """The hand as a JSON-ready dict (DESIGN.md format; "handedness" only where known)."""
+        record = {
             "box": [round(float(v), 2) for v in self.box],
             "score": round(float(self.score), 4),
             "track_id": int(self.track_id),
             "landmarks": [[round(float(x), 2), round(float(y), 2), round(float(c), 4)] for x, y, c in self.landmarks],
         }
+        if self.handedness is not None:
+            record["handedness"] = self.handedness.to_json()
+        return record
 
 
 @dataclass

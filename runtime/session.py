@@ -174,7 +174,7 @@ class ModelSession:
 
     Attributes: info (ModelInfo), provider (short name of the provider that actually
     runs the graph: "cpu", "cuda" or "tensorrt"), requested_provider, ort_providers
-    (onnxruntime's list after creation).
+    (onnxruntime's list after creation), threads (intra-op threads; 0 = onnxruntime's default).
     """
 
     def __init__(self, path: str | os.PathLike, config: SessionConfig = SessionConfig(),
@@ -184,6 +184,7 @@ class ModelSession:
             raise ModelFileError(f"model file {path} does not exist: run `make export` "
                                  "(python -m export --out exports) first, or pass the right --models folder")
         self.requested_provider = config.provider
+        self.threads = config.intra_op_threads
         self._session = _create_session(path, config)
         self.ort_providers = self._session.get_providers()
         self.provider = SHORT_NAMES.get(self.ort_providers[0], self.ort_providers[0])

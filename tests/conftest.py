@@ -4,6 +4,8 @@
 weights, parity-checked on one input each) into a temporary folder; returns that
 folder (pathlib.Path) holding fasthand_detector.onnx and fasthand_landmarks.onnx.
 ``exported_metadata``: their metadata_props as kind -> {key: value}.
+``peer_dir``: peer_models/ with the official MediaPipe files (skips without them);
+``fetched_peer_dir(name)`` does the same for any peer model set.
 """
 
 from __future__ import annotations
@@ -34,3 +36,26 @@ def exported_metadata(exported_models: Path) -> dict[str, dict[str, str]]:
         proto = onnx.load(str(exported_models / name), load_external_data=False)
         metadata[kind] = {p.key: p.value for p in proto.metadata_props}
     return metadata
+
+
+PEER_DIR = Path(__file__).resolve().parent.parent / "peer_models"
+
+
+def fetched_peer_dir(name: str) -> Path:
+    """peer_models/ when it holds the model set called name with the right hashes (and LiteRT
+    is installed for .tflite files); skips the calling test otherwise."""
+    from runtime.peer.fetch import MODEL_SETS, sha256
+
+    models = MODEL_SETS[name]
+    for file in (models.palm, models.landmarks):
+        if not (PEER_DIR / file.name).is_file() or sha256(PEER_DIR / file.name) != file.sha256:
+            pytest.skip(f"{name} peer models not fetched: run `python -m runtime.peer.fetch` (make peer-models)")
+    if models.palm.name.endswith(".tflite"):
+        pytest.importorskip("ai_edge_litert", reason="LiteRT not installed (pip install 'fasthand[peer]')")
+    return PEER_DIR
+
+
+@pytest.fixture(scope="session")
+def peer_dir() -> Path:
+    """peer_models/ with the official MediaPipe model set (the default peer); skips without it."""
+    return fetched_peer_dir("mediapipe")

@@ -156,15 +156,14 @@ def test_missing_teacher_models_name_the_fetch_command(tmp_path, capsys):
     assert "runtime.peer.fetch" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(not (REPO / PEER_MODELS_DIR / "hand_landmark_full.onnx").is_file() or not SHARED_PHOTOS.is_dir(),
-                    reason="needs the peer models (make peer-models) and ../shared/data")
-def test_peer_teacher_labels_real_photos(tmp_path):
+@pytest.mark.skipif(not SHARED_PHOTOS.is_dir(), reason="needs ../shared/data")
+def test_official_teacher_labels_real_photos_with_handedness(peer_dir, tmp_path):
     photos = sorted(SHARED_PHOTOS.glob("*.jpg"))
     (tmp_path / "photos").mkdir()
     for photo in photos:
         (tmp_path / "photos" / photo.name).write_bytes(photo.read_bytes())
     out = tmp_path / "out"
-    argv = ["--source", str(tmp_path / "photos"), "--out", str(out), "--peer-models", str(REPO / PEER_MODELS_DIR)]
+    argv = ["--source", str(tmp_path / "photos"), "--out", str(out), "--peer-models", str(peer_dir)]
     assert cli.main(argv) == 0
     dataset = open_dataset(f"labels:{out}")
     assert len(dataset) >= 1
@@ -172,3 +171,4 @@ def test_peer_teacher_labels_real_photos(tmp_path):
         for hand in dataset[i].hands:
             width, height = hand.box[2] - hand.box[0], hand.box[3] - hand.box[1]
             assert hand.visible.sum() >= 17 and min(width, height) > 20
+            assert hand.handedness in ("left", "right")

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.framing import CropRegion, frame_to_crop_matrix
 
 PALM_SCALE, PALM_SHIFT_Y = 2.6, -0.5
 LANDMARK_SCALE, LANDMARK_SHIFT_Y = 2.0, -0.1
@@ -34,9 +33,23 @@ class HandRegion:
     rotation: float
 
     def crop_matrix(self, crop_size: int) -> np.ndarray:
-        """2x3 float64 frame -> crop matrix for cv2.warpAffine (region edges on the crop's edges)."""
-        region = CropRegion(self.cx, self.cy, self.side, -math.degrees(self.rotation))
-        return frame_to_crop_matrix(region, crop_size)
+        """2x3 float64 frame -> crop matrix for cv2.warpAffine, MediaPipe's: the region's
+        corners land on the crop's corners (0 and crop_size), its centre on crop_size / 2."""
+        k = crop_size / self.side
+        c, s = math.cos(self.rotation) * k, math.sin(self.rotation) * k
+        rotate = np.array([[c, s], [-s, c]])
+        offset = np.array([crop_size / 2, crop_size / 2]) - rotate @ np.array([self.cx, self.cy])
+        return np.hstack([rotate, offset[:, None]])
+
+
+def region_iou(a: HandRegion, b: HandRegion) -> float:
+    """IoU of two regions as MediaPipe's association compares them: as upright squares
+    (rotation ignored)."""
+    lo = np.maximum([a.cx - a.side / 2, a.cy - a.side / 2], [b.cx - b.side / 2, b.cy - b.side / 2])
+    hi = np.minimum([a.cx + a.side / 2, a.cy + a.side / 2], [b.cx + b.side / 2, b.cy + b.side / 2])
+    inter = float(np.prod(np.clip(hi - lo, 0.0, None)))
+    union = a.side ** 2 + b.side ** 2 - inter
+    return inter / union if union > 0 else 0.0
 
 
 def hand_rotation(wrist, finger) -> float:

@@ -10,7 +10,7 @@ CAMPAIGN_HEADING = "## Campaign log"
 COLUMNS = ("date", "trained", "selection (distilled val; detector: + val backgrounds): before -> after", "shipped",
            "real_val (12): found / pipeline PCK@0.2 box / det AP", "test: det AP / landmark PCK / found",
            "synthetic: crops PCK / frames AP", "held-out backgrounds with a false hand",
-           "held-out video frames with a hand: FastHand / teacher")
+           "held-out video frames with a hand: FastHand / MediaPipe")
 INTRO = ("`python -m training.campaign` (`make campaign`) appends a row per campaign. Selection "
          "chose the snapshots, the ship decision and the thresholds; every other column chose "
          "nothing. Pipeline figures are at the calibrated threshold, misses counted as wrong.")
@@ -42,7 +42,7 @@ def row_cells(summary: dict) -> list[str]:
             f"{_num(figures.get('synthetic_crops', {}).get('landmark_pck@0.2_box'))} / "
             f"{_num(figures.get('synthetic_frames', {}).get('detector_ap@0.5'))}",
             _num(figures.get("backgrounds_test", {}).get("frames_with_false_positive")),
-            f"{_num(videos.get('fasthand_share_with_hand'))} / {_num(videos.get('teacher_share_with_hand'))}"]
+            f"{_num(videos.get('fasthand_share_with_hand'))} / {_num(videos.get('mediapipe_share_with_hand'))}"]
 
 
 def append_row(card: Path, summary: dict) -> None:

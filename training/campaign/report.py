@@ -57,7 +57,7 @@ def pipeline_figures(config: CampaignConfig, specs: dict[str, str], out: Path, l
 
 
 def video_figures(config: CampaignConfig, out: Path, log: Path) -> dict:
-    """Share of sampled frames of the held-out videos on which FastHand and the teacher
+    """Share of sampled frames of the held-out videos on which FastHand and the official MediaPipe
     each find a hand (benchmarks/accuracy.py --unlabelled, every 5th frame)."""
     json_path = out / "videos.json"
     run_step("held-out videos", [config.python, str(ACCURACY_SCRIPT), "--models", "fasthand,mediapipe",
@@ -66,7 +66,7 @@ def video_figures(config: CampaignConfig, out: Path, log: Path) -> dict:
                                  "--limit-per-source", "0", "--json", str(json_path)], log)
     pooled = json.loads(json_path.read_text())["unlabelled"]["all"]
     return {"frames": pooled["stills"], "fasthand_share_with_hand": pooled["fasthand"]["share_with_hand"],
-            "teacher_share_with_hand": pooled["mediapipe"]["share_with_hand"]}
+            "mediapipe_share_with_hand": pooled["mediapipe"]["share_with_hand"]}
 
 
 def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path) -> dict:
