@@ -51,8 +51,10 @@ def _bone_colors(style: DrawStyle) -> dict[tuple[int, int], Color]:
     return colors
 
 
-def draw_hand(image: np.ndarray, box, track_id: int, landmarks: np.ndarray, style: DrawStyle = DrawStyle()) -> None:
-    """Draw one hand in place: box (4,), its track id, and landmarks (21, 3) as a skeleton."""
+def draw_hand(image: np.ndarray, box, track_id: int, landmarks: np.ndarray, style: DrawStyle = DrawStyle(),
+              handedness: str | None = None) -> None:
+    """Draw one hand in place: box (4,), its track id (and handedness label, when given),
+    and landmarks (21, 3) as a skeleton."""
     s = _scale(image)
     thick = max(1, round(style.line_thickness * s))
     x1, y1, x2, y2 = (int(round(v)) for v in box)
@@ -67,7 +69,8 @@ def draw_hand(image: np.ndarray, box, track_id: int, landmarks: np.ndarray, styl
     for point, visible in zip(points, shown):
         if visible:
             cv2.circle(image, tuple(point), radius, style.point_color, -1, cv2.LINE_AA)
-    _label(image, f"#{track_id}", (x1, y1), style.box_color, style.font_scale * s, thick)
+    text = f"#{track_id}" + (f" {handedness}" if handedness else "")
+    _label(image, text, (x1, y1), style.box_color, style.font_scale * s, thick)
 
 
 def _label(image: np.ndarray, text: str, corner: tuple[int, int], color: Color, scale: float, thick: int) -> None:
@@ -103,7 +106,8 @@ def draw_result(image: np.ndarray, result, fps: float | None = None, warning: st
     image: HxWx3 uint8 BGR. Returns the same image.
     """
     for hand in result.hands:
-        draw_hand(image, hand.box, hand.track_id, hand.landmarks, style)
+        label = hand.handedness.label if hand.handedness is not None else None
+        draw_hand(image, hand.box, hand.track_id, hand.landmarks, style, label)
     if fps is not None:
         draw_fps(image, fps, style)
     if warning:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from runtime.drawing import DrawStyle, draw_result
-from runtime.pipeline import FrameResult, Hand
+from runtime.pipeline import FrameResult, Hand, Handedness
 
 
 def _result():
@@ -32,6 +32,17 @@ def test_low_confidence_points_are_hidden():
     image = np.zeros((480, 640, 3), np.uint8)
     draw_result(image, result, style=DrawStyle(min_confidence=0.5))
     assert not image[150, 170].any()
+
+
+def test_handedness_widens_the_label():
+    plain, labelled = np.zeros((480, 640, 3), np.uint8), np.zeros((480, 640, 3), np.uint8)
+    draw_result(plain, _result())
+    result = _result()
+    result.hands[0].handedness = Handedness("Right", 0.98)
+    draw_result(labelled, result)
+    rows = slice(60, 79)                                          # the label above the box's top edge
+    plain_end = np.nonzero(plain[rows].any(axis=(0, 2)))[0].max()
+    assert np.nonzero(labelled[rows].any(axis=(0, 2)))[0].max() > plain_end + 20
 
 
 @pytest.mark.parametrize("shape", [(1, 1, 3), (7, 1000, 3), (3000, 4000, 3)])

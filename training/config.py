@@ -127,9 +127,10 @@ class TrainConfig:
                                         "on CPU and tensor cores)")
     amp: bool = setting(True, "bfloat16 autocast on CUDA (ignored on CPU)")
     cpu_amp: bool = setting(False, "bfloat16 autocast on CPU too (validation stays float32): "
-                                   "1.3x faster for the landmark net on this project's AMX "
-                                   "CPU, slightly slower for the detector; measure yours with "
-                                   "benchmarks/train_speed.py")
+                                   "1.3x faster for the landmark net on an AMX CPU, slightly "
+                                   "slower for the detector; ignored, with a warning, on CPUs "
+                                   "without bfloat16 instructions (there it is ~25x slower); "
+                                   "measure yours with benchmarks/train_speed.py")
     checkpoint_every: int = setting(200, "also write checkpoint.pt every this many steps "
                                          "(0: only at epoch ends)")
     log_every: int = setting(10, "steps between rows of log.csv and progress-bar updates")

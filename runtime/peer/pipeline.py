@@ -10,8 +10,9 @@ gives what ``mp.solutions.hands.Hands`` gives (benchmarks/peer_faithfulness.py m
 it). Tracking (default): the next frame's region of each hand comes from its landmarks;
 the palm detector runs only while fewer than max_hands hands are tracked (at the start,
 when a hand is lost or its presence drops below presence_threshold). The regions of the
-palms found and of the tracked hands are then associated as MediaPipe does (associate()),
-so a tracked hand keeps its region and id. tracking=False runs the palm detector on
+palms found and of the tracked hands are then associated on every frame as MediaPipe
+does (associate()), so a tracked hand keeps its region and id and two tracks that came to
+overlap become one. tracking=False runs the palm detector on
 every frame. time_ms has HandPipeline's keys; "stabilizer" is the region computation,
 "detector" and "detector_model" are 0 on frames without detection.
 """
@@ -115,7 +116,9 @@ class PeerPipeline:
         return timed_detection(self.detector, frame, time_ms)
 
     def _add_palms(self, palms: list[Palm]) -> None:
-        """Associate the palms' regions with the tracked hands'; new hands get new ids."""
+        """Associate the palms' regions (none on frames without detection) with the tracked
+        hands', which also merges tracked hands whose regions came to overlap; new hands get
+        new ids."""
         tracks = associate([Track(None, region_from_palm(p.box, p.keypoints)) for p in palms] + self._tracks)
         self._tracks = []
         for track in tracks:
@@ -153,13 +156,10 @@ class PeerPipeline:
         time_ms = {"detector": 0.0, "detector_model": 0.0}
         if not self.tracking:
             self._tracks = []
-        if len(self._tracks) < self.max_hands:
-            palms = self.detect(frame, time_ms)
-            region_start = time.perf_counter()
-            self._add_palms(palms)
-            time_ms["stabilizer"] = (time.perf_counter() - region_start) * 1e3
-        else:
-            time_ms["stabilizer"] = 0.0
+        palms = self.detect(frame, time_ms) if len(self._tracks) < self.max_hands else []
+        region_start = time.perf_counter()
+        self._add_palms(palms)
+        time_ms["stabilizer"] = (time.perf_counter() - region_start) * 1e3
         hands = self._follow(frame, time_ms)
         time_ms["total"] = (time.perf_counter() - start) * 1e3
         result = FrameResult(self.frame_index, hands, time_ms, [note] if note else [])

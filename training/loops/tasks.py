@@ -9,8 +9,10 @@ when asked. ``train_module`` is what the optimiser steps through (and what DDP w
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
+import warnings
 from contextlib import nullcontext
 
 import numpy as np
@@ -50,11 +52,40 @@ def to_input(images: torch.Tensor, device: torch.device, channels_last: bool) ->
     return x.contiguous(memory_format=torch.channels_last) if channels_last else x
 
 
+BF16_CPU_FLAGS = ("amx_bf16", "avx512_bf16")
+"""/proc/cpuinfo flags of CPUs with bfloat16 instructions; elsewhere bfloat16 autocast is
+emulated (about 25x slower than float32 for the landmark net on an AMD EPYC without them)."""
+
+
+@functools.cache
+def cpu_has_bf16() -> bool:
+    """Whether this CPU has bfloat16 instructions (Linux /proc/cpuinfo flags; False where unknown)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as file:
+            flags = {flag for line in file if line.startswith("flags") for flag in line.split(":", 1)[1].split()}
+    except OSError:
+        return False
+    return any(flag in flags for flag in BF16_CPU_FLAGS)
+
+
 def autocast(device: torch.device, config: TrainConfig):
-    """bfloat16 autocast on CUDA when config.amp, on CPU when config.cpu_amp; else a no-op context."""
-    if (config.amp and device.type == "cuda") or (config.cpu_amp and device.type == "cpu"):
+    """bfloat16 autocast on CUDA when config.amp, on CPU when config.cpu_amp and the CPU has
+    bfloat16 instructions (else float32, with a warning once); else a no-op context."""
+    if config.amp and device.type == "cuda":
         return torch.autocast(device.type, dtype=torch.bfloat16)
+    if config.cpu_amp and device.type == "cpu":
+        if cpu_has_bf16():
+            return torch.autocast(device.type, dtype=torch.bfloat16)
+        warn_no_bf16()
     return nullcontext()
+
+
+@functools.cache
+def warn_no_bf16() -> None:
+    """Say once that --cpu-amp is ignored on this CPU."""
+    warnings.warn(f"--cpu-amp ignored: this CPU has no bfloat16 instructions ({' or '.join(BF16_CPU_FLAGS)}), "
+                  "where bfloat16 autocast is many times slower than float32; training in float32",
+                  RuntimeWarning, stacklevel=3)
 
 
 def progress(loader, config: TrainConfig):
