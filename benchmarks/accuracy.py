@@ -289,7 +289,8 @@ def _cell(value, digits: int = 3) -> str:
 def labelled_table(report: dict) -> list[str]:
     """Lines of the model x dataset table (* marks each model's headline pass)."""
     width = max(len("data"), *(len(spec) for spec in report))
-    header = (f"{'model':<32} {'data':<{width}} {'pass':<15} {'hands':>5} {'found':>5} {'recall':>6} "
+    label_width = max(len(LABELS[m]) for entry in report.values() for m in MODEL_NAMES if m in entry)
+    header = (f"{'model':<{label_width}} {'data':<{width}} {'pass':<15} {'hands':>5} {'found':>5} {'recall':>6} "
               f"{'PCK box':>7} {'PCK img':>7} {'AUC30':>6} {'EPE px':>6}")
     lines = [header, "-" * len(header)]
     for spec, entry in report.items():
@@ -297,7 +298,7 @@ def labelled_table(report: dict) -> list[str]:
             for name in PASSES[model]:
                 r = entry[model][name]
                 mark = "*" if name == entry[model]["headline"] else ""
-                lines.append(f"{LABELS[model]:<32} {spec:<{width}} {name + mark:<15} {r['hands']:>5} "
+                lines.append(f"{LABELS[model]:<{label_width}} {spec:<{width}} {name + mark:<15} {r['hands']:>5} "
                              f"{r['hands_found']:>5} {_cell(r['recall']):>6} {_cell(r[f'{PCK}_box']):>7} "
                              f"{_cell(r[f'paper_{PCK}']):>7} {_cell(r[f'auc_pck_0_{metrics.AUC_MAX_PX:g}px']):>6} "
                              f"{_cell(r['epe_px_found_hands'], 1):>6}")
