@@ -56,7 +56,8 @@ accuracy: export peer-models
 	$(PY) benchmarks/accuracy.py --models fasthand,mediapipe --data $(EVAL_DATA) --data synth-frames:100:4242 \
 		--unlabelled $(REAL_UNLABELLED) --limit-per-source 60 --json $(OUT_DIR)/accuracy.json
 
-# Teacher-labelled real data: the MediaPipe-style peer labels $(REAL_UNLABELLED), confident labels only.
+# Teacher-labelled real data: the official MediaPipe Hands (peer backend) labels $(REAL_UNLABELLED),
+# confident labels only, with handedness.
 distill: peer-models
 	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_TRAIN_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
 		--out $(DISTILLED)/train --overwrite
