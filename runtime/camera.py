@@ -57,10 +57,23 @@ def gui_available() -> bool:
     return True
 
 
+def camera_index(text: str) -> int:
+    """--device value -> camera index; argparse error for negative or non-numeric values
+    (a negative index crashes OpenCV's capture)."""
+    try:
+        index = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a camera index: give 0, 1, ... "
+                                         "(use --source for a file or a stream)") from None
+    if index < 0:
+        raise argparse.ArgumentTypeError(f"{index} is not a camera index: give 0 or more")
+    return index
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m runtime.camera", description=__doc__.split("\n\n")[0])
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--device", type=int, default=None, help="camera index (default 0 when no --source)")
+    where.add_argument("--device", type=camera_index, default=None, help="camera index (default 0 when no --source)")
     where.add_argument("--source", default=None, help="video file, image file, folder of images, or 'demo'")
     parser.add_argument("--model", choices=MODEL_NAMES, default="fasthand",
                         help="fasthand (default), or a peer: mediapipe (the official MediaPipe Hands full models), "

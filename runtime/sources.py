@@ -61,6 +61,9 @@ class CameraSource(FrameSource):
     """
 
     def __init__(self, index: int, width: int | None = None, height: int | None = None) -> None:
+        if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+            raise SourceError(f"camera index {index!r} is not a camera: give 0, 1, ... (the N of /dev/videoN), "
+                              "or --source for a file")
         self.name = f"camera {index}"
         self._capture = cv2.VideoCapture(index)
         if not self._capture.isOpened():

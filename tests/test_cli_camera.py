@@ -91,6 +91,20 @@ def test_bad_sources_exit_2(exported_models, tmp_path, capsys, make_source, frag
     assert fragment in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("device, message", [("-1", "is not a camera index: give 0 or more"),
+                                             ("front", "'front' is not a camera index")])
+def test_negative_or_non_numeric_device_is_refused_before_opencv(device, message):
+    result = cli("--device", device, "--headless")              # -1 used to segfault inside OpenCV
+    assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr
+
+
+def test_camera_source_refuses_a_negative_index():
+    from runtime.errors import SourceError
+    from runtime.sources import CameraSource
+    with pytest.raises(SourceError, match="not a camera"):
+        CameraSource(-1)
+
+
 def test_closed_camera_and_missing_models_exit_2_without_traceback(exported_models, tmp_path):
     result = cli("--device", "97", "--models", exported_models, "--headless")
     assert result.returncode == 2 and "camera 97 did not open" in result.stderr
