@@ -81,6 +81,28 @@ def test_bad_input_is_a_clear_error_with_exit_code_2(tmp_path, capsys, args, mes
     assert err.startswith("error: ") and message in err and "Traceback" not in err
 
 
+def test_out_under_a_file_is_a_clear_error(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("mine")
+    assert main(["landmarks", "--data", "synth-crops:9", "--out", str(tmp_path / "notes.txt" / "run")]) == 2
+    err = capsys.readouterr().err
+    assert "notes.txt is a file, not a folder" in err and "Traceback" not in err
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+
+
+def test_an_existing_run_is_not_overwritten_without_being_asked(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "checkpoint.pt").write_bytes(b"an earlier run")
+    args = ["landmarks", "--data", "synth-crops:24", "--val-size", "4", "--epoch-size", "8", "--batch-size", "4",
+            "--epochs", "1", "--arch", json.dumps(TINY_LANDMARKS), "--workers", "0", "--no-progress", "--out", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "already holds a run" in err and "--resume" in err and "--overwrite" in err
+    assert (out / "checkpoint.pt").read_bytes() == b"an earlier run"
+    assert main(args + ["--overwrite"]) == 0
+    assert (out / "checkpoint.pt").read_bytes() != b"an earlier run"
+
+
 def test_argparse_errors_exit_2_without_traceback():
     result = run_cli(["landmarks", "--data", "synth-crops:9", "--epochs", "many"], timeout=60)
     assert result.returncode == 2 and "invalid int value" in result.stderr

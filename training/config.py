@@ -39,6 +39,8 @@ class TrainConfig:
     out: str = setting("runs/default", "run folder: checkpoint.pt, log.csv, curves.png, weights")
     resume: bool = setting(False, "continue the run in --out from its checkpoint.pt exactly "
                                   "where it stopped (same settings required)")
+    overwrite: bool = setting(False, "replace the run already in --out (without --resume or this, "
+                                     "a folder that holds a checkpoint.pt is refused)")
     arch: dict = setting({}, "JSON object of keyword arguments for the model constructor "
                              "(models.landmark_net.LandmarkNet / models.detector.HandDetector)")
     init_weights: str = setting("", "start from these shipped weights (a models/weights/*.pt "
@@ -175,7 +177,7 @@ class TrainConfig:
         return asdict(self)
 
 
-RESUME_MAY_CHANGE = ("resume", "epochs", "max_steps", "progress", "workers", "threads",
+RESUME_MAY_CHANGE = ("resume", "overwrite", "epochs", "max_steps", "progress", "workers", "threads",
                      "device", "cpu_amp", "log_every", "checkpoint_every")
 """Settings a resumed run may change; all others must equal the checkpoint's."""
 

@@ -166,6 +166,7 @@ class Trainer:
                  command: str = "") -> None:
         self.config, self.env, self.command = config, env, command
         self.out = Path(config.out)
+        check_run_folder(self.out, config)
         self.threads = configure_threads(config, env)
         self.workers = auto_workers(config, env)
         if config.batch_size % env.world_size:
@@ -386,6 +387,17 @@ def initial_weights(config: TrainConfig) -> torch.nn.Module:
     except CheckpointError as err:
         raise ConfigError(f"--init-weights: {err}") from None
     return model.float()
+
+
+def check_run_folder(out: Path, config: TrainConfig) -> None:
+    """ConfigError when --out cannot hold this run: it or a folder above it is a file, or it
+    holds another run (a checkpoint.pt) that neither --resume nor --overwrite names."""
+    blocking = next((p for p in (out, *out.parents) if p.exists() and not p.is_dir()), None)
+    if blocking is not None:
+        raise ConfigError(f"--out {out}: {blocking} is a file, not a folder; give a folder for the run")
+    if (out / CHECKPOINT_NAME).exists() and not (config.resume or config.overwrite):
+        raise ConfigError(f"--out {out} already holds a run ({CHECKPOINT_NAME}): continue it with --resume, "
+                          "replace it with --overwrite, or give another --out")
 
 
 def train(config: TrainConfig, train_source=None, val_source=None, command: str = "") -> TrainResult:
