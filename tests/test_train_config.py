@@ -6,6 +6,7 @@ import pytest
 import torch
 
 from training.config import ConfigError, TrainConfig, build_parser, parse_config
+from training.loops import tasks
 from training.loops.tasks import LandmarkTask, autocast
 from training.train import lr_factor
 
@@ -61,12 +62,21 @@ def test_warmup_rises_linearly_to_the_schedule_then_leaves_it_alone():
     ({"amp": False}, "cuda", None),
 ])
 @pytest.mark.filterwarnings("ignore:CUDA is not available")
-def test_bf16_autocast_follows_amp_on_cuda_and_cpu_amp_on_cpu(settings, device, expected):
+def test_bf16_autocast_follows_amp_on_cuda_and_cpu_amp_on_cpu(settings, device, expected, monkeypatch):
+    monkeypatch.setattr(tasks, "cpu_has_bf16", lambda: True)
     context = autocast(torch.device(device), TrainConfig(**settings))
     if expected is None:
         assert not isinstance(context, torch.autocast)
     else:
         assert isinstance(context, torch.autocast) and context.fast_dtype == expected
+
+
+def test_cpu_amp_is_ignored_with_a_warning_on_cpus_without_bfloat16(monkeypatch):
+    monkeypatch.setattr(tasks, "cpu_has_bf16", lambda: False)
+    tasks.warn_no_bf16.cache_clear()
+    with pytest.warns(RuntimeWarning, match="no bfloat16 instructions"):
+        context = autocast(torch.device("cpu"), TrainConfig(cpu_amp=True))
+    assert not isinstance(context, torch.autocast)
 
 
 def test_cpu_amp_landmark_step_gives_float32_heatmaps_and_a_finite_loss():
