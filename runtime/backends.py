@@ -18,9 +18,10 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
                   stabilize: bool = True, tracking: bool = True, tracking_confidence: float | None = None):
     """A HandPipeline or PeerPipeline (same process(frame) -> FrameResult interface).
 
-    model: one of MODEL_NAMES. models_dir None = the model's default folder (exports, peer_models). stabilize applies
-    to fasthand only; tracking (follow hands by their landmarks and skip the detector while
-    max_hands are followed; False = detector on every frame) to both. detection_threshold
+    model: one of MODEL_NAMES. models_dir None = the model's default folder (exports,
+    peer_models). stabilize applies to fasthand only; tracking (follow hands by their
+    landmarks and skip the detector while max_hands are followed; False = detector on every
+    frame) to both. detection_threshold
     None = the model's default (for fasthand the calibrated value in its detector file);
     tracking_confidence (None = the landmarks file's value) applies to fasthand only.
     """
