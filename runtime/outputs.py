@@ -6,6 +6,7 @@ Both flush what they have written on close(), so an interrupted run leaves reada
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import cv2
@@ -54,22 +55,42 @@ class VideoOutput:
 
 
 class JsonLinesOutput:
-    """Writes one JSON object a line, flushed after every line."""
+    """Writes one JSON object a line, each line straight to the file (no buffer).
+
+    A failed write (a full disk, /dev/full) truncates the file back to its last whole line,
+    where the filesystem allows, and raises OutputError: the file never ends in half a line
+    and the lines already written stay.
+    """
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.lines = 0
+        self._size = 0
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = open(self.path, "w", encoding="utf-8")
+            self._file = open(self.path, "wb", buffering=0)
         except OSError as exc:
             raise OutputError(f"{self.path}: cannot write the JSON Lines file ({exc.strerror})") from None
 
     def write(self, record: dict) -> None:
-        """Append one record as a line."""
-        self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
-        self._file.flush()
+        """Append one record as a line; OutputError (file cut back to whole lines) when it fails."""
+        data = (json.dumps(record, separators=(",", ":")) + "\n").encode("utf-8")
+        try:
+            written = 0
+            while written < len(data):
+                written += self._file.write(data[written:])
+        except OSError as exc:
+            self._cut_to_whole_lines()
+            raise OutputError(f"{self.path}: writing the JSON Lines file failed ({exc.strerror}); it keeps the "
+                              f"{self.lines} whole lines written before") from None
+        self._size += len(data)
         self.lines += 1
+
+    def _cut_to_whole_lines(self) -> None:
+        try:
+            os.ftruncate(self._file.fileno(), self._size)
+        except OSError:  # not a regular file (a device, a pipe): nothing to cut back
+            pass
 
     def close(self) -> None:
         """Close the file; safe to call twice."""
