@@ -1,6 +1,7 @@
 """Output files of the camera CLI: an annotated video and a JSON Lines file of results.
 
-Both flush what they have written on close(), so an interrupted run leaves readable files.
+The video is finished on close(); each JSON Lines record reaches the file when it is
+written. Either way an interrupted run leaves readable files.
 """
 
 from __future__ import annotations
