@@ -50,6 +50,7 @@ from runtime.backends import make_pipeline
 from runtime.boxes import box_iou
 from runtime.errors import FastHandError
 from runtime.peer.fetch import PEER_MODELS_DIR
+from runtime.peer.pipeline import landmark_box
 from runtime.sources import DemoSource, VideoSource
 from training.distill.cli import scale_to
 from training.media import IMAGE, VIDEO, evenly_spaced, find_media
@@ -157,11 +158,6 @@ def run_ours(sequences: list[Sequence], model: str, models_dir: str, max_hands: 
                             "score": h.handedness.score} for h in hands])
         results.append(frames)
     return results
-
-
-def landmark_box(points: np.ndarray) -> np.ndarray:
-    """(4,) x1y1x2y2 of (21, 2) points."""
-    return np.concatenate([points.min(axis=0), points.max(axis=0)])
 
 
 def match_frame(official: list[dict], ours: list[dict]) -> tuple[bool, list[tuple[float, bool]]]:
