@@ -52,13 +52,14 @@ import onnxruntime as ort
 
 from runtime.errors import FastHandError
 from runtime.frames import as_bgr_frame
-from runtime.backends import LABELS, MODEL_NAMES, make_pipeline, operating_point, operating_point_text
+from runtime.backends import LABELS, MODEL_NAMES, make_pipeline
 from runtime.peer.fetch import PEER_MODELS_DIR
-from runtime.peer.pipeline import PeerPipeline
+from runtime.protocol import thresholds_text
 from runtime.session import PROVIDER_NAMES
+from runtime.stage_timer import StageTimer
 from runtime.sources import DemoSource, open_source
 
-STAGES = ("decode", "detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess",
+STAGES = ("decode", "detector", "detector_model", "regions", "crop", "landmark_model", "postprocess",
           "runtime_overhead", "end_to_end")
 """Reported stages (ms per frame). runtime_overhead = end_to_end minus both networks;
 end_to_end = one frame through the pipeline (frames already in memory, decode excluded)."""
@@ -67,7 +68,7 @@ COMPARE_MODES = {"detect-every-frame": False, "tracking": True}
 """Pipeline modes: name -> whether the pipelines track (skip their detector while they follow max_hands hands)."""
 COMPARE_COLUMNS = {"detect-every-frame": "every", "tracking": "track"}
 """Short mode names for the --compare table's column heads."""
-COMPARE_STAGES = ("detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess",
+COMPARE_STAGES = ("detector", "detector_model", "regions", "crop", "landmark_model", "postprocess",
                   "runtime_overhead", "end_to_end")
 
 
@@ -148,13 +149,12 @@ def run_frame(pipeline, frame: np.ndarray, boxes, use_labels: bool) -> tuple[dic
     if not use_labels:
         result = pipeline.process(frame)
         return dict(result.time_ms), len(result.hands)
-    time_ms: dict[str, float] = {}
-    start = time.perf_counter()
-    pipeline.detect(frame, time_ms)
-    detector_ms = (time.perf_counter() - start) * 1e3
+    timer = StageTimer()
+    pipeline.detect(frame, timer)
     result = pipeline.process_with_boxes(frame, boxes)
-    time_ms.update(result.time_ms)
-    time_ms["total"] = detector_ms + result.time_ms["total"]
+    detector_ms = timer.finish()["total"]
+    time_ms = {**result.time_ms, "detector": timer.time_ms["detector"],
+               "detector_model": timer.time_ms["detector_model"], "total": detector_ms + result.time_ms["total"]}
     return time_ms, len(result.hands)
 
 
@@ -178,7 +178,7 @@ def rates(records: list[dict], hands: list[int], decode: list[float], wall_s: fl
 
     stats = {
         "decode": summarise(decode),
-        **{key: summarise(stage(key)) for key in ("detector", "detector_model", "stabilizer", "crop",
+        **{key: summarise(stage(key)) for key in ("detector", "detector_model", "regions", "crop",
                                                   "landmark_model", "postprocess")},
         "runtime_overhead": summarise([r["total"] - r["detector_model"] - r.get("landmark_model", 0.0)
                                        for r in records]),
@@ -203,32 +203,8 @@ def open_pipeline(args, model: str, tracking: bool):
                          tracking=tracking, detection_threshold=threshold)
 
 
-def weights_of(pipeline) -> dict[str, str]:
-    """{"detector": ..., "landmarks": ...}: "random", "trained" or "pretrained (PEER MODEL SET)"."""
-    if isinstance(pipeline, PeerPipeline):
-        weights = f"pretrained ({pipeline.model_set.name})"
-        return {"detector": weights, "landmarks": weights}
-    return {kind: "random" if session.info.weights_are_random else "trained"
-            for kind, session in (("detector", pipeline.detector_session), ("landmarks", pipeline.landmark_session))}
-
-
-def model_files(pipeline) -> dict[str, str]:
-    """Paths of the pipeline's two ONNX files."""
-    if isinstance(pipeline, PeerPipeline):
-        return {"detector": pipeline.detector_session.path, "landmarks": pipeline.landmark_session.path}
-    return {"detector": pipeline.detector_session.info.path, "landmarks": pipeline.landmark_session.info.path}
-
-
-def engine_of(session) -> dict:
-    """{"runtime", "providers", "threads"} of one model session: onnxruntime's provider list and
-    intra-op threads (0 = its default, one per physical core), or LiteRT's CPU threads."""
-    if hasattr(session, "ort_providers"):
-        return {"runtime": "onnxruntime", "providers": session.ort_providers, "threads": session.threads}
-    return {"runtime": "LiteRT", "providers": ["XNNPACK (CPU)"], "threads": session.threads}
-
-
 def engine_text(engine: dict) -> str:
-    """"onnxruntime ['CPUExecutionProvider'], threads 0 (default)" for an engine_of dict."""
+    """"onnxruntime ['CPUExecutionProvider'], threads 0 (default)" for a session's engine dict."""
     threads = engine["threads"]
     return f"{engine['runtime']} {engine['providers']}, threads {threads}{' (default)' if threads == 0 else ''}"
 
@@ -242,7 +218,8 @@ def machine() -> dict:
 def benchmark(args) -> dict:
     """Run the benchmark described by the parsed arguments; returns the report dict."""
     pipeline = open_pipeline(args, args.model, tracking=not args.detect_every_frame)
-    detector_random = weights_of(pipeline)["detector"] == "random"
+    described = pipeline.describe()
+    detector_random = described.weights["detector"] == "random"
     use_labels = args.labels if args.labels is not None else (args.source == "demo" and detector_random)
     if use_labels and args.source != "demo":
         raise FastHandError("--boxes-from-labels needs the demo source (other sources have no labels)")
@@ -272,16 +249,15 @@ def benchmark(args) -> dict:
 
     height, width = frames[0].shape[:2]
     return {
-        "model": LABELS[args.model],
+        "model": described.label,
         "pipeline_mode": "detect-every-frame" if args.detect_every_frame or use_labels else "tracking",
         "provider_requested": args.provider,
-        "provider": pipeline.provider,
-        "engines": {"detector": engine_of(pipeline.detector_session),
-                    "landmarks": engine_of(pipeline.landmark_session)},
+        "provider": described.provider,
+        "engines": described.engines,
         "fp16": args.fp16,
-        "models": model_files(pipeline),
-        "weights": weights_of(pipeline),
-        **operating_point(pipeline),
+        "models": described.files,
+        "weights": described.weights,
+        "thresholds": described.thresholds,
         "source": args.source,
         "decode_measures": "synthetic rendering" if args.source == "demo" else "decoding the source",
         "mode": "boxes-from-labels" if use_labels else "detector-boxes",
@@ -308,7 +284,7 @@ def compare_models(spec: str) -> list[str]:
     return names
 
 
-def peer_boxes(pipeline: PeerPipeline, frames: list[np.ndarray]) -> list[np.ndarray]:
+def peer_boxes(pipeline, frames: list[np.ndarray]) -> list[np.ndarray]:
     """Hand boxes (N, 4) float32 the peer finds on each frame (palm detector on every frame)."""
     return [np.array([hand.box for hand in pipeline.process(frame).hands], dtype=np.float32).reshape(-1, 4)
             for frame in frames]
@@ -334,12 +310,11 @@ def time_alternating(pipelines: dict, warm_frames: list, frames: list, fasthand_
             time_ms, found = run_frame(pipelines[name], frame, fasthand_boxes[k] if use_boxes else None, use_boxes)
             records[name].append(time_ms)
             hands[name].append(found)
+    described = {name: pipeline.describe() for name, pipeline in pipelines.items()}
     return {name: {"timed": (records[name], hands[name], sum(r["total"] for r in records[name]) / 1e3),
-                   "hands_per_frame": float(np.mean(hands[name])), "provider": pipelines[name].provider,
-                   "models": model_files(pipelines[name]), "weights": weights_of(pipelines[name]),
-                   "engines": {"detector": engine_of(pipelines[name].detector_session),
-                               "landmarks": engine_of(pipelines[name].landmark_session)},
-                   **operating_point(pipelines[name])}
+                   "hands_per_frame": float(np.mean(hands[name])), "provider": described[name].provider,
+                   "models": described[name].files, "weights": described[name].weights,
+                   "engines": described[name].engines, "thresholds": described[name].thresholds}
             for name in names}
 
 
@@ -357,7 +332,7 @@ def compare(args) -> dict:
     order = list(itertools.islice(itertools.cycle(range(len(frames))), args.frames))
     boxes_from = args.fasthand_boxes
     if boxes_from is None:
-        fasthand_detector = weights_of(open_pipeline(args, "fasthand", True))["detector"]
+        fasthand_detector = open_pipeline(args, "fasthand", True).describe().weights["detector"]
         boxes_from = "peer" if fasthand_detector == "random" else "detector"
     peer = next((name for name in names if name != "fasthand"), names[0])
     boxes = peer_boxes(open_pipeline(args, peer, False), frames) if boxes_from == "peer" else None
@@ -396,7 +371,8 @@ def format_compare(report: dict) -> str:
                                 f"{report['modes']['tracking'][n]['weights']['landmarks']}" for n in names),
         "threads: " + ", ".join(f"{report['labels'][n]} {engine_text(report['modes']['tracking'][n]['engines']['landmarks'])}"
                                 for n in names),
-        *(["FastHand " + operating_point_text(report["modes"]["tracking"]["fasthand"])] if "fasthand" in names else []),
+        "thresholds: " + ", ".join(f"{report['labels'][n]} {thresholds_text(report['modes']['tracking'][n]['thresholds'])}"
+                                   for n in names),
         "",
         f"{'median ms':<18}" + "".join(f"{COMPARE_COLUMNS[mode] + '/' + name:>18}" for mode, name in columns),
     ]
@@ -428,7 +404,7 @@ def _ms(value) -> str:
 def format_report(report: dict) -> str:
     """The report as a readable table."""
     lines = [
-        f"model: {report['model']} ({', '.join(filter(None, (report['pipeline_mode'], operating_point_text(report))))})",
+        f"model: {report['model']} ({report['pipeline_mode']}, {thresholds_text(report['thresholds'])})",
         f"provider: {report['provider']} (requested {report['provider_requested']}{', fp16' if report['fp16'] else ''})"
         f"  {engine_text(report['engines']['landmarks'])}",
         f"weights: detector {report['weights']['detector']}, landmarks {report['weights']['landmarks']}",

@@ -94,6 +94,7 @@ def landmark_metadata(checkpoint: Path | None, meta: dict | None) -> dict[str, s
         "keypoint_names": json.dumps(list(config.KEYPOINT_NAMES)),
         "heatmap_size": json.dumps([size, size]),
         "crop_scale": str(config.CROP_SCALE),
+        "box_margin": str(config.BOX_MARGIN),
         "heatmap_sigma": str(training_heatmap_sigma(meta)),
         "tracking_confidence": str(operating_point(meta, "tracking_confidence", TRACKING_CONFIDENCE)),
     })

@@ -29,6 +29,10 @@ LETTERBOX_ALIGN = "centre"
 LETTERBOX_PAD_VALUE = 0
 """How a frame is letterboxed into the detector input (aspect kept, centred, pad 0)."""
 
+BOX_MARGIN = 0.1
+"""A hand's box is the box of its keypoints grown by this fraction of its size on each side
+(training labels; the runtime's tracking reads it back as the landmarks file's box_margin)."""
+
 BOX_VARIANCES = (0.1, 0.1, 0.2, 0.2)
 """SSD box-encoding variances for (cx, cy, w, h); see models/anchors.py."""
 
@@ -37,6 +41,7 @@ LANDMARK_OUTPUT = "heatmaps"
 DETECTOR_OUTPUTS = ("boxes", "scores")
 
 __all__ = [
+    "BOX_MARGIN",
     "BOX_VARIANCES",
     "COLOR_ORDER",
     "CROP_SCALE",

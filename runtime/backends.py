@@ -16,7 +16,7 @@ LABELS = {"fasthand": "FastHand", **{name: models.label for name, models in MODE
 def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = "cpu", max_hands: int = 2,
                   detection_threshold: float | None = None, allow_fallback: bool = False, fp16: bool = False,
                   stabilize: bool = True, tracking: bool = True, tracking_confidence: float | None = None):
-    """A HandPipeline or PeerPipeline (same process(frame) -> FrameResult interface).
+    """A HandPipeline or PeerPipeline: either implements runtime/protocol.py Pipeline.
 
     model: one of MODEL_NAMES. models_dir None = the model's default folder (exports,
     peer_models). stabilize applies to fasthand only; tracking (follow hands by their
@@ -35,20 +35,3 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
         return HandPipeline(folder, stabilize=stabilize, tracking=tracking, tracking_confidence=tracking_confidence,
                             **common)
     return PeerPipeline(folder, model=model, tracking=tracking, **common)
-
-
-def operating_point(pipeline) -> dict[str, float | None]:
-    """{"detection_threshold", "tracking_confidence"} a HandPipeline uses; both None for a
-    PeerPipeline (it keeps its own thresholds)."""
-    if isinstance(pipeline, PeerPipeline):
-        return {"detection_threshold": None, "tracking_confidence": None}
-    return {"detection_threshold": pipeline.detection_threshold, "tracking_confidence": pipeline.tracking_confidence}
-
-
-def operating_point_text(point: dict) -> str:
-    """"detection threshold X, tracking confidence Y" of a mapping holding operating_point's two
-    keys; "" when its detection_threshold is None (the peer)."""
-    if point["detection_threshold"] is None:
-        return ""
-    return (f"detection threshold {point['detection_threshold']:g}, "
-            f"tracking confidence {point['tracking_confidence']:g}")

@@ -53,3 +53,22 @@ def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float, max_keep: i
         overlap = box_iou(boxes[best], boxes[rest])[0]
         order = rest[overlap <= iou_threshold]
     return np.asarray(keep, dtype=np.int64)
+
+
+def hand_box(points: np.ndarray, margin: float, frame_size: tuple[int, int] | None = None) -> np.ndarray:
+    """The box of a hand's points grown by ``margin`` of its width / height on each side: the
+    framing the networks are trained with and the tracker crops with (docs/design.md).
+
+    points: (N, 2+) x, y in pixels (N >= 1; further columns are ignored); frame_size:
+    (width, height) to clip the box to the frame, whose pixels cover [-0.5, W - 0.5] x
+    [-0.5, H - 0.5] (pixel centres are integers). Returns (4,) float32 x1, y1, x2, y2; it
+    is empty (x2 <= x1 or y2 <= y1) when the points lie wholly outside the frame.
+    """
+    xy = np.asarray(points, dtype=np.float64)[:, :2]
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    grow = (hi - lo) * margin
+    lo, hi = lo - grow, hi + grow
+    if frame_size is not None:
+        limit = np.array(frame_size, dtype=np.float64) - 0.5
+        lo, hi = np.clip(lo, -0.5, limit), np.clip(hi, -0.5, limit)
+    return np.concatenate([lo, hi]).astype(np.float32)

@@ -33,7 +33,7 @@ from runtime.drawing import draw_result
 from runtime.errors import FastHandError
 from runtime.frames import as_bgr_frame
 from runtime.outputs import JsonLinesOutput, VideoOutput
-from runtime.backends import LABELS, MODEL_NAMES, make_pipeline, operating_point, operating_point_text
+from runtime.backends import MODEL_NAMES, make_pipeline
 from runtime.session import PROVIDER_NAMES
 from runtime.sources import DEMO_FRAMES, open_source
 
@@ -201,11 +201,11 @@ def run(args: argparse.Namespace) -> int:
                              detection_threshold=args.threshold, allow_fallback=args.allow_fallback,
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
                              tracking_confidence=args.tracking_confidence)
-    mode = "tracking" if args.tracking else "detector on every frame"
-    details = ", ".join(filter(None, (mode, operating_point_text(operating_point(pipeline)))))
-    _say(f"model: {LABELS[args.model]} ({details}), provider: {pipeline.provider} "
+    described = pipeline.describe()
+    mode = "tracking" if described.tracking else "detector on every frame"
+    _say(f"model: {described.label} ({mode}, {described.thresholds_text()}), provider: {described.provider} "
          f"(requested {args.provider})")
-    banner = "RANDOM WEIGHTS: untrained models, results are meaningless" if pipeline.weights_warnings else None
+    banner = "RANDOM WEIGHTS: untrained models, results are meaningless" if described.warnings else None
     spec = args.source if args.source is not None else (args.device if args.device is not None else 0)
     flag, totals = StopFlag(), []
     with contextlib.ExitStack() as stack:

@@ -17,6 +17,8 @@ MODEL_KINDS = ("detector", "landmarks")
 COLOR_ORDERS = ("RGB", "BGR")
 LETTERBOX_ALIGNS = ("centre",)
 OUTPUT_NAMES = {"detector": ("boxes", "scores"), "landmarks": ("heatmaps",)}
+LEGACY_BOX_MARGIN = 0.1
+"""box_margin of landmark files exported before the key was written (the value they were trained with)."""
 COMMON_KEYS = (
     "fasthand.kind", "fasthand.version", "input_name", "input_size", "layout",
     "color_order", "normalization", "output_layout", "training",
@@ -34,7 +36,9 @@ class ModelInfo:
     input_size and heatmap_size are (width, height). mean and std are per channel in
     ``color_order`` on 0..255 pixels. Kind-specific fields are None for the other kind.
     score_threshold (detector) and tracking_confidence (landmarks) are the calibrated
-    operating points in [0, 1], None when the file has none (older exports).
+    operating points in [0, 1], None when the file has none (older exports). box_margin
+    (landmarks): the growth of a hand's keypoint box on each side in training, which
+    tracking uses for the next frame's box (LEGACY_BOX_MARGIN for files without it).
     """
 
     path: str
@@ -57,6 +61,7 @@ class ModelInfo:
     letterbox_pad_value: float | None = None
     score_threshold: float | None = None
     tracking_confidence: float | None = None
+    box_margin: float | None = None
 
     @property
     def weights_are_random(self) -> bool:
@@ -172,6 +177,10 @@ def parse_model_info(metadata: dict[str, str], path: str, expected_kind: str | N
     return ModelInfo(**fields)
 
 
+def _first_given(value: float | None, default: float) -> float:
+    return default if value is None else value
+
+
 def _landmark_fields(path: str, metadata: dict[str, str], input_size: tuple[int, int]) -> dict:
     names = _json(path, metadata, "keypoint_names")
     if names != list(KEYPOINT_NAMES):
@@ -184,6 +193,7 @@ def _landmark_fields(path: str, metadata: dict[str, str], input_size: tuple[int,
         crop_scale=_positive_float(path, metadata, "crop_scale"),
         heatmap_sigma=_positive_float(path, metadata, "heatmap_sigma"),
         tracking_confidence=_optional_unit_float(path, metadata, "tracking_confidence"),
+        box_margin=_first_given(_optional_unit_float(path, metadata, "box_margin"), LEGACY_BOX_MARGIN),
     )
 
 

@@ -172,7 +172,7 @@ def _create_session(path: str, config: SessionConfig) -> ort.InferenceSession:
 class ModelSession:
     """An onnxruntime session of one FastHand ONNX file.
 
-    Attributes: info (ModelInfo), provider (short name of the provider that actually
+    Attributes: path, info (ModelInfo), provider (short name of the provider that actually
     runs the graph: "cpu", "cuda" or "tensorrt"), requested_provider, ort_providers
     (onnxruntime's list after creation), threads (intra-op threads; 0 = onnxruntime's default).
     """
@@ -183,6 +183,7 @@ class ModelSession:
         if not os.path.isfile(path):
             raise ModelFileError(f"model file {path} does not exist: run `make export` "
                                  "(python -m export --out exports) first, or pass the right --models folder")
+        self.path = path
         self.requested_provider = config.provider
         self.threads = config.intra_op_threads
         self._session = _create_session(path, config)
@@ -205,6 +206,11 @@ class ModelSession:
                       [(t.name, t.shape) for t in self._session.get_outputs()])
         return self.info.input_name
 
+    @property
+    def engine(self) -> dict:
+        """{"runtime": "onnxruntime", "providers": onnxruntime's provider list, "threads": intra-op threads}."""
+        return {"runtime": "onnxruntime", "providers": list(self.ort_providers), "threads": self.threads}
+
     def run(self, tensor: np.ndarray) -> dict[str, np.ndarray]:
         """Run the graph on one input tensor (float32, the model's input shape); returns {output name: array}."""
         outputs = self._session.run(self._output_names, {self._input_name: tensor})
@@ -214,7 +220,7 @@ class ModelSession:
 class ForeignModelSession(ModelSession):
     """A session of an ONNX file without FastHand metadata (e.g. the peer models).
 
-    Same providers and checks as ModelSession; instead of ``info`` it has ``path``,
+    Same providers and checks as ModelSession; instead of ``info`` it has
     ``input_shape`` and ``output_shapes`` ({name: shape}) read from the graph. The file
     must have exactly one input.
     """
@@ -223,7 +229,6 @@ class ForeignModelSession(ModelSession):
         inputs = self._session.get_inputs()
         if len(inputs) != 1:
             raise ModelFileError(f"{path}: expected a model with one input, it has {len(inputs)}")
-        self.path = path
         self.input_shape = list(inputs[0].shape)
         self.output_shapes = {t.name: list(t.shape) for t in self._session.get_outputs()}
         return inputs[0].name

@@ -1,65 +1,95 @@
-"""Tracking mode of HandPipeline: each followed hand's next box comes from its landmarks.
+"""Tracking mode of every pipeline: each followed hand's next crop region comes from its landmarks.
 
-A hand found by the detector is followed from frame to frame: the box of frame t + 1
-is the box of its frame-t landmarks, grown by BOX_MARGIN of its size on each side (the
-convention the networks were trained with, training/datasets/base.py keypoint_box).
-A followed hand is lost when the mean confidence of its landmarks falls below the
-tracking confidence; the pipeline runs the detector only while fewer than max_hands
-hands are followed, and ignores detections of hands it already follows.
+One HandTracker serves FastHand (runtime/pipeline.py) and the MediaPipe peers
+(runtime/peer/pipeline.py); what differs between them is a RegionRules object:
 
-The threshold travels with the weights: ``python -m training.calibrate`` picks it on
-labelled data (mean landmark confidence on true boxes against boxes slid one side off the
-hand) and the export writes it into the landmarks file's ``tracking_confidence`` metadata.
-TRACKING_CONFIDENCE is the fallback for files without it, measured by hand for the first
-shipped weights (0.39-0.57 on real_val hands, 0.12-0.27 on blank frames, p95 0.37-0.39 for
-boxes off the hands).
+- ``from_detection(detection)``: a detection's crop region (FastHand: its box; the peers:
+  the rotated region of a palm);
+- ``from_landmarks(landmarks, frame_size)``: the next frame's region of a hand, or None when
+  the hand left the frame;
+- ``merge(detected, followed, max_hands)``: this frame's regions from the new detections
+  and the followed hands;
+- ``is_duplicate(region, kept)``: whether a next region repeats one already followed;
+- ``report_unsure_detections``: whether a newly detected hand below the tracking
+  confidence is still reported (FastHand) or dropped (the peers).
+
+The detector runs only while fewer than max_hands hands are followed. A followed hand is
+lost when its confidence (FastHand: mean landmark confidence; the peers: hand presence)
+falls below the tracking confidence, or when its next region repeats an older hand's.
+
+FastHand's threshold travels with the weights: ``python -m training.calibrate`` picks it
+on labelled data (mean landmark confidence on true boxes against boxes slid one side off
+the hand) and the export writes it into the landmarks file's ``tracking_confidence``
+metadata. TRACKING_CONFIDENCE is the fallback for files without it, measured by hand for
+the first shipped weights (0.39-0.57 on real_val hands, 0.12-0.27 on blank frames, p95
+0.37-0.39 for boxes off the hands).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any, Protocol
 
 import numpy as np
 
-from runtime.boxes import centre_in_any, overlaps_any
+from runtime.boxes import box_area, centre_in_any, hand_box, overlaps_any
 
-BOX_MARGIN = 0.1
-"""Landmark boxes are grown by this fraction of their size on each side (as in training)."""
 KEYPOINT_CONFIDENCE = 0.4
-"""Landmarks below this confidence are left out of the next box (when MIN_KEYPOINTS remain)."""
+"""Landmarks below this confidence are left out of FastHand's next box (when MIN_KEYPOINTS remain)."""
 MIN_KEYPOINTS = 6
 """Fewest confident landmarks that make a box; with fewer, all 21 are used."""
 TRACKING_CONFIDENCE = 0.38
-"""Least mean landmark confidence of a followed hand when the model file carries none (see the module docstring)."""
+"""Least mean landmark confidence of a followed FastHand hand when the model file carries none
+(see the module docstring)."""
 SAME_HAND_IOU = 0.5
 """A detection overlapping a followed hand's box by more than this (or centred in it) is that hand;
 two followed hands whose next boxes overlap by more than this are one (the older stays)."""
 
 
-def landmarks_to_box(landmarks: np.ndarray, frame_size: tuple[int, int] | None = None,
-                     min_confidence: float = KEYPOINT_CONFIDENCE, min_points: int = MIN_KEYPOINTS,
-                     margin: float = BOX_MARGIN) -> np.ndarray | None:
-    """Hand box around landmarks, for cropping the hand in the next frame.
+@dataclass(frozen=True)
+class Track:
+    """A hand region to crop in this frame.
 
-    landmarks: (21, 3) [x, y, confidence] frame pixels. Uses the landmarks whose
-    confidence is at least min_confidence when there are min_points of them, else all;
-    grows their box by margin of its width / height on each side. frame_size: (width,
-    height) to clip the box to the frame's edges [-0.5, W - 0.5] x [-0.5, H - 0.5].
-    Returns (4,) float32 x1, y1, x2, y2, or None when the clipped box is empty (the
-    hand left the frame).
+    track_id: the hand's id (None for a new detection until the pipeline numbers it);
+    region: what the pipeline crops (FastHand: a (4,) float32 box; the peers: a HandRegion);
+    score: the detector score of the detection that started it; followed: True when it was
+    followed into this frame from the previous one.
+    """
+
+    track_id: int | None
+    region: Any
+    score: float
+    followed: bool = False
+
+
+class RegionRules(Protocol):
+    """How one pipeline turns detections and landmarks into crop regions (module docstring)."""
+
+    report_unsure_detections: bool
+
+    def from_detection(self, detection) -> Any: ...
+
+    def from_landmarks(self, landmarks: np.ndarray, frame_size: tuple[int, int]) -> Any | None: ...
+
+    def merge(self, detected: list[Track], followed: list[Track], max_hands: int) -> list[Track]: ...
+
+    def is_duplicate(self, region, kept: list) -> bool: ...
+
+
+def confident_landmark_box(landmarks: np.ndarray, margin: float, frame_size: tuple[int, int] | None = None,
+                           min_confidence: float = KEYPOINT_CONFIDENCE,
+                           min_points: int = MIN_KEYPOINTS) -> np.ndarray | None:
+    """FastHand's next box of a hand: hand_box of its landmarks whose confidence is at least
+    min_confidence when there are min_points of them, else of all.
+
+    landmarks: (21, 3) [x, y, confidence] frame pixels; margin: the landmarks file's
+    box_margin; frame_size: (width, height) to clip to. Returns (4,) float32 x1, y1, x2,
+    y2, or None when the clipped box is empty (the hand left the frame).
     """
     points = np.asarray(landmarks, dtype=np.float64).reshape(-1, 3)
     confident = points[:, 2] >= min_confidence
-    xy = points[confident, :2] if confident.sum() >= min_points else points[:, :2]
-    lo, hi = xy.min(axis=0), xy.max(axis=0)
-    grow = (hi - lo) * margin
-    lo, hi = lo - grow, hi + grow
-    if frame_size is not None:
-        limit = np.array(frame_size, dtype=np.float64) - 0.5
-        lo, hi = np.clip(lo, -0.5, limit), np.clip(hi, -0.5, limit)
-    if (hi <= lo).any():
-        return None
-    return np.concatenate([lo, hi]).astype(np.float32)
+    box = hand_box(points[confident] if confident.sum() >= min_points else points, margin, frame_size)
+    return box if box_area(box)[0] > 0 else None
 
 
 def is_same_hand(box: np.ndarray, followed: np.ndarray) -> bool:
@@ -67,74 +97,94 @@ def is_same_hand(box: np.ndarray, followed: np.ndarray) -> bool:
     return centre_in_any(box, followed) or overlaps_any(box, followed, SAME_HAND_IOU)
 
 
-@dataclass
-class FollowedHand:
-    """A hand to look for in the next frame: track_id, box (4,) float32 frame pixels, detector score."""
+@dataclass(frozen=True)
+class BoxRules:
+    """FastHand's RegionRules: regions are axis-aligned boxes (4,) float32 in frame pixels.
 
-    track_id: int
-    box: np.ndarray
-    score: float
+    margin: growth of the landmark box on each side (the landmarks file's box_margin).
+    A detection that is the same hand as a followed one (is_same_hand) is dropped; the
+    followed hands come first, then the new detections, at most max_hands in all.
+    """
+
+    margin: float
+    report_unsure_detections: bool = True
+
+    def from_detection(self, detection) -> np.ndarray:
+        return detection.box
+
+    def from_landmarks(self, landmarks: np.ndarray, frame_size: tuple[int, int]) -> np.ndarray | None:
+        return confident_landmark_box(landmarks, self.margin, frame_size)
+
+    def merge(self, detected: list[Track], followed: list[Track], max_hands: int) -> list[Track]:
+        followed_boxes = np.array([t.region for t in followed], dtype=np.float32).reshape(-1, 4)
+        new = [t for t in detected if not is_same_hand(t.region, followed_boxes)]
+        return (followed + new)[:max_hands]
+
+    def is_duplicate(self, region, kept: list) -> bool:
+        return overlaps_any(region, kept, SAME_HAND_IOU)
 
 
 class HandTracker:
-    """The hands a HandPipeline follows between frames (see the module docstring).
+    """The hands a pipeline follows between frames (see the module docstring).
 
-    max_hands: most hands followed; confidence: least mean landmark confidence that
-    keeps a hand followed. hands: the followed hands, oldest first.
+    rules: the pipeline's RegionRules; max_hands: most hands followed; confidence: least
+    confidence that keeps a hand followed. followed: the hands to look for in the next
+    frame, oldest first.
     """
 
-    def __init__(self, max_hands: int, confidence: float = TRACKING_CONFIDENCE) -> None:
+    def __init__(self, rules: RegionRules, max_hands: int, confidence: float) -> None:
+        self.rules = rules
         self.max_hands = max_hands
         self.confidence = confidence
-        self.hands: list[FollowedHand] = []
+        self.followed: list[Track] = []
+        self._next_id = 1
 
     def reset(self) -> None:
-        """Follow no hand."""
-        self.hands = []
+        """Follow no hand (ids keep increasing)."""
+        self.followed = []
 
     @property
     def needs_detection(self) -> bool:
         """True while fewer than max_hands hands are followed."""
-        return len(self.hands) < self.max_hands
+        return len(self.followed) < self.max_hands
 
-    def candidates(self, boxes: np.ndarray, scores) -> tuple[np.ndarray, list[float], list[int | None]]:
-        """This frame's boxes: the followed hands', then new detections that are not followed hands.
+    def regions(self, detections: list) -> list[Track]:
+        """This frame's regions: the rules' merge of the detections (best first; none on frames
+        without detection) with the followed hands. New ones have track_id None."""
+        detected = [Track(None, self.rules.from_detection(d), float(d.score)) for d in detections]
+        return self.rules.merge(detected, self.followed, self.max_hands)
 
-        boxes (N, 4), scores (N,): detections, best first (N = 0 on frames without
-        detection). Returns (boxes (M, 4) float32, scores, track ids with None for new
-        hands), at most max_hands entries.
-        """
-        kept = [hand.box for hand in self.hands]
-        out_scores: list[float] = [hand.score for hand in self.hands]
-        ids: list[int | None] = [hand.track_id for hand in self.hands]
-        for box, score in zip(np.asarray(boxes, dtype=np.float32).reshape(-1, 4), scores):
-            if len(kept) >= self.max_hands:
-                break
-            if not is_same_hand(box, np.array(kept)):
-                kept.append(box)
-                out_scores.append(float(score))
-                ids.append(None)
-        return np.array(kept, dtype=np.float32).reshape(-1, 4), out_scores, ids
+    def number(self, tracks: list[Track]) -> list[Track]:
+        """The tracks, each new one (track_id None) given the next free id."""
+        numbered = []
+        for track in tracks:
+            if track.track_id is None:
+                track = replace(track, track_id=self._next_id)
+                self._next_id += 1
+            numbered.append(track)
+        return numbered
 
-    def follow(self, hands: list, followed: list[bool], frame_size: tuple[int, int]) -> list:
+    def follow(self, tracks: list[Track], hands: list, confidences: list[float],
+               frame_size: tuple[int, int]) -> list:
         """Decide which of this frame's hands to report and to follow into the next frame.
 
-        hands: runtime.pipeline.Hand list, in candidates() order; followed: per hand,
-        True when it was followed into this frame (False: detected in this frame);
-        frame_size: (width, height). A followed hand whose mean landmark confidence is
-        below ``confidence``, or whose next box overlaps an older hand's by more than
-        SAME_HAND_IOU, is lost and not reported; a detected hand is always reported, and
-        followed when it is confident and not such a duplicate.
+        tracks: this frame's numbered regions; hands: the runtime.results.Hand found in
+        each; confidences: each hand's confidence; frame_size: (width, height). A followed
+        hand below ``confidence``, or whose next region repeats an older hand's, is lost and
+        not reported; a new detection is reported when the rules report unsure detections
+        or it is confident, and followed when it is confident and no duplicate.
         Returns the hands to report.
         """
-        reported, self.hands = [], []
-        for hand, was_followed in zip(hands, followed):
-            next_box = landmarks_to_box(hand.landmarks, frame_size)
-            confident = float(hand.landmarks[:, 2].mean()) >= self.confidence
-            duplicate = next_box is not None and overlaps_any(next_box, [h.box for h in self.hands], SAME_HAND_IOU)
-            if was_followed and (not confident or duplicate):
+        reported, self.followed = [], []
+        for track, hand, confidence in zip(tracks, hands, confidences):
+            next_region = self.rules.from_landmarks(hand.landmarks, frame_size)
+            confident = confidence >= self.confidence
+            duplicate = next_region is not None and self.rules.is_duplicate(
+                next_region, [t.region for t in self.followed])
+            must_be_sure = track.followed or not self.rules.report_unsure_detections
+            if must_be_sure and (not confident or duplicate):
                 continue
             reported.append(hand)
-            if confident and next_box is not None and not duplicate:
-                self.hands.append(FollowedHand(hand.track_id, next_box, hand.score))
+            if confident and next_region is not None and not duplicate:
+                self.followed.append(Track(hand.track_id, next_region, track.score, followed=True))
         return reported

@@ -12,7 +12,7 @@ import pytest
 from benchmarks import accuracy
 from benchmarks.stills import plan_stills, read_stills
 from training.media import evenly_spaced
-from runtime.pipeline import Hand
+from runtime.results import Hand
 from training.evaluate import KeypointRecords
 from training.labels_json import write_labels
 from training.sample import HandAnnotation

@@ -11,7 +11,7 @@ import onnxruntime as ort
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-STAGES = ("decode", "detector", "detector_model", "stabilizer", "crop", "landmark_model", "postprocess",
+STAGES = ("decode", "detector", "detector_model", "regions", "crop", "landmark_model", "postprocess",
           "runtime_overhead", "end_to_end")
 
 
@@ -78,4 +78,4 @@ def test_tracking_is_the_default_and_detect_every_frame_turns_it_off(exported_mo
         assert result.returncode == 0, result.stderr
         report = json.loads((tmp_path / "r.json").read_text())
         assert report["pipeline_mode"] == mode and f"model: FastHand ({mode}, detection threshold 0.5, " in result.stdout
-        assert (report["detection_threshold"], report["tracking_confidence"]) == (0.5, 0.38)
+        assert report["thresholds"] == {"detection_threshold": 0.5, "tracking_confidence": 0.38}

@@ -12,8 +12,9 @@ from runtime.peer.anchors import palm_anchors
 from runtime.peer.fetch import peer_model_paths
 from runtime.peer.landmarks import handedness_of, landmarks_to_frame
 from runtime.peer.palm import Palm, decode_palms, letterbox_matrix, palms_to_frame, weighted_nms
-from runtime.peer.pipeline import Track, associate
-from runtime.peer.roi import HandRegion, hand_rotation, region_from_landmarks, region_from_palm, region_iou
+from runtime.peer.roi import (HandRegion, associate, hand_rotation, region_from_landmarks, region_from_palm,
+                              region_iou)
+from runtime.tracking import Track
 from runtime.framing import apply_affine, invert_affine
 
 
@@ -142,9 +143,9 @@ def test_association_keeps_the_later_region_and_the_tracked_id():
     palm_a, palm_b = HandRegion(100, 100, 50, 0.0), HandRegion(104, 100, 50, 0.3)   # one hand found twice
     far = HandRegion(400, 100, 50, 0.0)
     tracked = HandRegion(402, 101, 50, 0.1)                                        # a followed hand
-    kept = associate([Track(None, palm_a), Track(None, palm_b), Track(None, far), Track(7, tracked)])
+    kept = associate([Track(None, palm_a, 1.0), Track(None, palm_b, 1.0), Track(None, far, 1.0), Track(7, tracked, 1.0)])
     assert [(t.track_id, t.region) for t in kept] == [(None, palm_b), (7, tracked)]
-    moved = associate([Track(3, palm_a), Track(None, palm_b)])                     # an id passes to its successor
+    moved = associate([Track(3, palm_a, 1.0), Track(None, palm_b, 1.0)])                     # an id passes to its successor
     assert [(t.track_id, t.region) for t in moved] == [(3, palm_b)]
 
 

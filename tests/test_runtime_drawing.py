@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from runtime.drawing import DrawStyle, draw_result
-from runtime.pipeline import FrameResult, Hand, Handedness
+from runtime.results import FrameResult, Hand, Handedness
 
 
 def _result():

@@ -9,7 +9,8 @@ import pytest
 from runtime.detector import Detection, HandDetector
 from runtime.errors import FrameFormatError, ModelFileError
 from runtime.landmarks import LandmarkEstimator
-from runtime.pipeline import STAGES, HandPipeline
+from runtime.pipeline import HandPipeline
+from runtime.results import STAGES
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +82,7 @@ def test_given_boxes_give_several_hands_with_stable_ids(pipeline):
     second = pipeline.process_with_boxes(frame, boxes + 3)
     assert len(first.hands) == 2
     assert [h.track_id for h in first.hands] == [h.track_id for h in second.hands]
-    assert "detector" not in second.time_ms and second.time_ms["landmark_model"] > 0
+    assert second.time_ms["detector_model"] == 0.0 and second.time_ms["landmark_model"] > 0
     region_centres = (boxes[:, :2] + boxes[:, 2:]) / 2
     for hand, centre, box in zip(second.hands, region_centres, boxes):
         side = 1.5 * max(box[2] - box[0], box[3] - box[1])

@@ -9,11 +9,18 @@ import pytest
 from runtime import camera
 from runtime.backends import make_pipeline
 from runtime.boxes import box_iou
-from runtime.pipeline import STAGES, Hand, HandPipeline
+from runtime.pipeline import HandPipeline
+from runtime.results import STAGES, Hand
 from runtime.stabilizer import BoxStabilizer
-from runtime.tracking import TRACKING_CONFIDENCE, FollowedHand, HandTracker, is_same_hand, landmarks_to_box
+from runtime.detector import Detection
+from runtime.tracking import (TRACKING_CONFIDENCE, BoxRules, HandTracker, Track, confident_landmark_box,
+                              is_same_hand)
 
 REPO = Path(__file__).resolve().parent.parent
+
+
+def landmarks_to_box(landmarks, frame_size=None):
+    return confident_landmark_box(landmarks, 0.1, frame_size)
 
 
 def _landmarks(xy, confidence=0.9):
@@ -55,29 +62,32 @@ def test_same_hand_by_overlap_or_centre():
 
 
 def test_detections_of_followed_hands_are_ignored():
-    tracker = HandTracker(max_hands=3)
-    tracker.hands = [FollowedHand(7, np.array([100, 100, 200, 200], np.float32), 0.9)]
-    detections = np.array([[105, 100, 205, 200], [150, 150, 240, 240], [400, 50, 480, 150], [0, 0, 40, 40]],
-                          np.float32)
-    boxes, scores, ids = tracker.candidates(detections, [0.95, 0.9, 0.8, 0.7])
-    np.testing.assert_array_equal(boxes, [[100, 100, 200, 200], [400, 50, 480, 150], [0, 0, 40, 40]])
-    assert scores == pytest.approx([0.9, 0.8, 0.7]) and ids == [7, None, None]
+    tracker = HandTracker(BoxRules(margin=0.1), max_hands=3, confidence=TRACKING_CONFIDENCE)
+    tracker.followed = [Track(7, np.array([100, 100, 200, 200], np.float32), 0.9, followed=True)]
+    boxes = np.array([[105, 100, 205, 200], [150, 150, 240, 240], [400, 50, 480, 150], [0, 0, 40, 40]], np.float32)
+    detections = [Detection(box, score) for box, score in zip(boxes, [0.95, 0.9, 0.8, 0.7])]
+    tracks = tracker.regions(detections)
+    np.testing.assert_array_equal([t.region for t in tracks], [[100, 100, 200, 200], [400, 50, 480, 150], [0, 0, 40, 40]])
+    assert [t.score for t in tracks] == pytest.approx([0.9, 0.8, 0.7])
+    assert [t.track_id for t in tracks] == [7, None, None] and [t.followed for t in tracks] == [True, False, False]
     tracker.max_hands = 2                                     # room for one new hand only
-    assert tracker.candidates(detections, [0.95, 0.9, 0.8, 0.7])[2] == [7, None]
+    assert [t.track_id for t in tracker.regions(detections)] == [7, None]
+    assert [t.track_id for t in tracker.number(tracker.regions(detections))] == [7, 1]
 
 
 def test_follow_drops_lost_and_duplicate_hands_and_keeps_detected_ones():
-    tracker = HandTracker(max_hands=4, confidence=0.5)
+    tracker = HandTracker(BoxRules(margin=0.1), max_hands=4, confidence=0.5)
     xy = np.random.default_rng(2).uniform(100, 200, (21, 2))
 
     def hand(track_id, confidence, shift=0.0):
         return Hand(np.zeros(4, np.float32), 0.9, track_id, _landmarks(xy + shift, confidence))
 
     hands = [hand(1, 0.8), hand(2, 0.8, shift=3.0), hand(3, 0.3, shift=300.0), hand(4, 0.3, shift=600.0)]
-    reported = tracker.follow(hands, [True, True, True, False], frame_size=(1000, 1000))
+    tracks = [Track(h.track_id, h.box, h.score, followed=k < 3) for k, h in enumerate(hands)]
+    reported = tracker.follow(tracks, hands, [0.8, 0.8, 0.3, 0.3], frame_size=(1000, 1000))
     assert [h.track_id for h in reported] == [1, 4]       # 2 duplicates 1, 3 is lost, 4 was just detected
-    assert [h.track_id for h in tracker.hands] == [1]     # 4 is reported but not confident enough to follow
-    np.testing.assert_allclose(tracker.hands[0].box, landmarks_to_box(hands[0].landmarks))
+    assert [t.track_id for t in tracker.followed] == [1]  # 4 is reported but not confident enough to follow
+    np.testing.assert_allclose(tracker.followed[0].region, landmarks_to_box(hands[0].landmarks))
 
 
 def test_stabilizer_continues_the_track_it_is_told():
@@ -179,7 +189,7 @@ def test_process_with_boxes_forgets_the_followed_hands(exported_models, demo_fra
     spy = DetectorSpy(pipeline)
     pipeline.process(demo_frames[0].image)
     given = pipeline.process_with_boxes(demo_frames[1].image, [demo_frames[1].hands[0].box])
-    assert "detector" not in given.time_ms and spy.calls == 1
+    assert given.time_ms["detector"] == given.time_ms["detector_model"] == 0.0 and spy.calls == 1
     pipeline.process(demo_frames[2].image)
     assert spy.calls == 2
 

@@ -28,6 +28,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from models.config import BOX_MARGIN
+from runtime.boxes import hand_box
 from training.sample import HANDEDNESS, HandAnnotation, Sample
 
 LABELS_FILE = "labels.json"
@@ -111,10 +113,7 @@ def _parse_hand(hand: object, where: str) -> HandAnnotation:
         raise ValueError(f"{where}: 'keypoints' must be 21 rows of [x, y, visible], got shape {kp.shape}")
     box = hand.get("box")
     if box is None:
-        xy = kp[:, :2]
-        lo, hi = xy.min(axis=0), xy.max(axis=0)
-        pad = (hi - lo) * 0.1
-        box = [*(lo - pad), *(hi + pad)]
+        box = hand_box(kp[:, :2], BOX_MARGIN)
     try:
         box = np.asarray(box, dtype=np.float64)
     except (TypeError, ValueError):

@@ -17,7 +17,7 @@ from runtime.errors import ModelFileError
 from runtime.framing import apply_affine, invert_affine
 from runtime.keypoints import NUM_KEYPOINTS
 from runtime.peer.roi import HandRegion
-from runtime.pipeline import Handedness
+from runtime.results import Handedness
 
 LANDMARK_INPUT_SIZE = 224
 BORDER = cv2.BORDER_REPLICATE

@@ -70,6 +70,11 @@ class LiteRTSession:
         self._outputs = [(d["name"], d["index"]) for d in outputs]
         self.output_shapes = {d["name"]: [int(v) for v in d["shape"]] for d in outputs}
 
+    @property
+    def engine(self) -> dict:
+        """{"runtime": "LiteRT", "providers": ["XNNPACK (CPU)"], "threads": interpreter threads}."""
+        return {"runtime": "LiteRT", "providers": ["XNNPACK (CPU)"], "threads": self.threads}
+
     def run(self, tensor: np.ndarray) -> dict[str, np.ndarray]:
         """Run the model on one float32 tensor of input_shape; returns {output name: array} (copies)."""
         tensor = np.ascontiguousarray(tensor, dtype=np.float32)

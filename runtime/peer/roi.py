@@ -12,11 +12,16 @@ the rotated frame, scaled by 2.0 and shifted 0.1 towards the fingers.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from runtime.tracking import Track
 
+
+SAME_HAND_IOU = 0.5
+"""Two regions that overlap by more than this (region_iou) are one hand: MediaPipe's
+association threshold."""
 PALM_SCALE, PALM_SHIFT_Y = 2.6, -0.5
 LANDMARK_SCALE, LANDMARK_SHIFT_Y = 2.0, -0.1
 PALM_LANDMARKS = (0, 1, 2, 3, 5, 6, 9, 10, 13, 14, 17, 18)
@@ -91,3 +96,40 @@ def region_from_landmarks(landmarks, scale: float = LANDMARK_SCALE, shift_y: flo
     width, height = hi - lo
     return transform_region(float(centre[0]), float(centre[1]), float(width), float(height), rotation,
                             scale, shift_y)
+
+
+def associate(tracks: list[Track]) -> list[Track]:
+    """MediaPipe's association of regions: in order, each one removes the ones before it that
+    it overlaps by region_iou > SAME_HAND_IOU and takes over the id of a removed one that had
+    an id. Pass the palms' regions first and the tracked hands' last, so that a tracked hand
+    keeps its own region."""
+    kept: list[Track] = []
+    for track in tracks:
+        removed = [t for t in kept if region_iou(t.region, track.region) > SAME_HAND_IOU]
+        inherited = [t.track_id for t in removed if t.track_id is not None]
+        if track.track_id is None and inherited:
+            track = replace(track, track_id=inherited[-1])
+        kept = [t for t in kept if t not in removed] + [track]
+    return kept
+
+
+@dataclass(frozen=True)
+class MediaPipeRules:
+    """The peers' RegionRules (runtime/tracking.py): regions are HandRegions, a palm's from
+    region_from_palm, a hand's next one from region_from_landmarks; the palms and the
+    followed hands are associated on every frame (associate(), followed hands last); a hand
+    below the presence threshold is never reported."""
+
+    report_unsure_detections: bool = False
+
+    def from_detection(self, palm) -> HandRegion:
+        return region_from_palm(palm.box, palm.keypoints)
+
+    def from_landmarks(self, landmarks: np.ndarray, frame_size: tuple[int, int]) -> HandRegion:
+        return region_from_landmarks(landmarks)
+
+    def merge(self, detected: list[Track], followed: list[Track], max_hands: int) -> list[Track]:
+        return associate(detected + followed)
+
+    def is_duplicate(self, region, kept: list) -> bool:
+        return False

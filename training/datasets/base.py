@@ -13,12 +13,12 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from models.config import BOX_MARGIN
+from runtime.boxes import hand_box
 from training.sample import Sample
 
 PROGRESS_MIN = 5000
 """Annotation lists at least this long show a progress bar while they are parsed."""
-BOX_MARGIN = 0.1
-"""Keypoint boxes are grown by this fraction of their size on each side (training/sample.py)."""
 
 
 class AnnotationError(ValueError):
@@ -67,23 +67,15 @@ def read_image(path) -> np.ndarray:
 
 def keypoint_box(keypoints: np.ndarray, visible: np.ndarray, image_size=None,
                  margin: float = BOX_MARGIN) -> np.ndarray:
-    """Box around a hand's keypoints, grown by ``margin`` of its size on each side.
+    """Box around a hand's keypoints: runtime.boxes.hand_box of the visible ones (of all
+    when none is visible).
 
-    keypoints: (21, 2) pixels; visible: (21,) bool (all keypoints are used when none
-    is visible); image_size: optional (width, height) to clip the box to.
-    Returns (4,) float32 x1, y1, x2, y2.
+    keypoints: (21, 2) pixels; visible: (21,) bool; image_size: optional (width, height)
+    to clip the box to the image. Returns (4,) float32 x1, y1, x2, y2.
     """
     points = np.asarray(keypoints, dtype=np.float64).reshape(-1, 2)
     mask = np.asarray(visible, dtype=bool).reshape(-1)
-    if mask.any():
-        points = points[mask]
-    (x1, y1), (x2, y2) = points.min(axis=0), points.max(axis=0)
-    dx, dy = (x2 - x1) * margin, (y2 - y1) * margin
-    box = np.array([x1 - dx, y1 - dy, x2 + dx, y2 + dy])
-    if image_size is not None:
-        w, h = image_size
-        box = np.clip(box, 0.0, [w - 1, h - 1, w - 1, h - 1])
-    return box.astype(np.float32)
+    return hand_box(points[mask] if mask.any() else points, margin, image_size)
 
 
 def read_json(path):

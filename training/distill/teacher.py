@@ -16,10 +16,9 @@ import numpy as np
 
 from runtime.boxes import overlaps_any
 from runtime.peer.fetch import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES, model_set, peer_model_paths
-from runtime.peer.landmarks import handedness_of, landmarks_to_frame
-from runtime.peer.pipeline import SAME_HAND_IOU, PeerPipeline, landmark_box
-from runtime.peer.roi import HandRegion, region_from_landmarks, region_from_palm
-from runtime.pipeline import Handedness
+from runtime.peer.pipeline import PeerPipeline, landmark_box
+from runtime.peer.roi import SAME_HAND_IOU, HandRegion, region_from_landmarks, region_from_palm
+from runtime.results import Handedness
 
 TEACHERS = PEER_NAMES
 
@@ -32,7 +31,7 @@ class TeacherHand:
     palm_score: palm detector score (None for tracked video frames); drift: mean distance
     between the two landmark passes over the hand size (None for video frames);
     track_id: the hand's track in a video (0 for stills); handedness: the landmark
-    model's Handedness (runtime/pipeline.py), None when it gives none.
+    model's Handedness (runtime/results.py), None when it gives none.
     """
 
     keypoints: np.ndarray
@@ -67,7 +66,7 @@ class PeerTeacher:
     palm_threshold: least palm score for a palm to be looked at (low, so that unsure
     hands are seen and the whole image can be rejected); max_hands: most hands per frame.
     Stills and videos share the sessions of one PeerPipeline (its palm detector and
-    landmark model for stills, the pipeline itself in tracking mode for videos).
+    landmark stage for stills, the pipeline itself in tracking mode for videos).
     Raises runtime.errors.ModelFileError naming the fetch command when the files are missing.
     """
 
@@ -75,14 +74,13 @@ class PeerTeacher:
                  max_hands: int = 2, palm_threshold: float = 0.3) -> None:
         self.name = model_set(model).label
         self.paths = peer_model_paths(models_dir, model)
-        self.tracker = PeerPipeline(models_dir, model=model, provider=provider, max_hands=max_hands,
+        self.pipeline = PeerPipeline(models_dir, model=model, provider=provider, max_hands=max_hands,
                                     detection_threshold=palm_threshold, tracking=True)
-        self.palms, self.landmarks = self.tracker.detector, self.tracker.landmark_model
+        self.palms = self.pipeline.detector
 
     def _landmarks(self, frame: np.ndarray, region: HandRegion) -> tuple[np.ndarray, float, Handedness]:
-        tensor, matrix = self.landmarks.crop(frame, region)
-        values, presence, handedness = self.landmarks.infer(tensor)
-        return landmarks_to_frame(values, presence, matrix)[:, :2], presence, handedness_of(handedness)
+        found = self.pipeline.region_landmarks(frame, region)
+        return found.landmarks[:, :2], found.confidence, found.handedness
 
     def label_image(self, frame: np.ndarray) -> list[TeacherHand]:
         """Hands in one HxWx3 uint8 BGR still (two passes per palm, duplicates merged)."""
@@ -97,11 +95,11 @@ class PeerTeacher:
 
     def track_video(self, frames: Iterable[np.ndarray]) -> Iterator[tuple[np.ndarray, list[TeacherHand]]]:
         """(frame, its tracked hands) for each BGR frame of one video, in order (peer tracking mode)."""
-        self.tracker.reset()
+        self.pipeline.reset()
         for frame in frames:
             yield frame, [TeacherHand(h.landmarks[:, :2].copy(), float(h.score), track_id=h.track_id,
                                       handedness=h.handedness)
-                          for h in self.tracker.process(frame).hands]
+                          for h in self.pipeline.process(frame).hands]
 
 
 def open_teacher(name: str, models_dir=PEER_MODELS_DIR, provider: str = "cpu", max_hands: int = 2) -> PeerTeacher:

@@ -1,0 +1,71 @@
+"""The interface every hand pipeline implements, so that no caller needs to know which one it holds.
+
+    pipeline.process(frame) -> FrameResult    # runtime/results.py
+    pipeline.reset()                          # between unrelated images or videos
+    pipeline.describe() -> PipelineDescription
+
+FastHand (runtime/pipeline.py HandPipeline) and the MediaPipe peers (runtime/peer/pipeline.py
+PeerPipeline) implement it; runtime/backends.py make_pipeline opens either by name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from runtime.results import FrameResult
+
+
+def thresholds_text(thresholds: dict[str, float]) -> str:
+    """{"detection_threshold": 0.28, ...} -> "detection threshold 0.28, ..." (values %g)."""
+    return ", ".join(f"{name.replace('_', ' ')} {value:g}" for name, value in thresholds.items())
+
+
+@dataclass(frozen=True)
+class PipelineDescription:
+    """What a pipeline is and runs.
+
+    name: its --model name ("fasthand", "mediapipe", ...); label: the name to print;
+    provider: the provider that actually runs ("cpu", "cuda", "tensorrt", or "a/b" when the
+    two models differ); tracking: True in tracking mode; max_hands: most hands per frame;
+    files: {"detector", "landmarks"} model file paths; weights: {"detector", "landmarks"}
+    "trained", "random" or "pretrained (MODEL SET)"; thresholds: the operating point in use,
+    {name: value} (FastHand: detection_threshold and tracking_confidence, the calibrated
+    values of its files unless given; the peers: detection_threshold and
+    presence_threshold); engines: {"detector", "landmarks"} {"runtime", "providers",
+    "threads"} of each model's session; warnings: one line per untrained model.
+    """
+
+    name: str
+    label: str
+    provider: str
+    tracking: bool
+    max_hands: int
+    files: dict[str, str]
+    weights: dict[str, str]
+    thresholds: dict[str, float]
+    engines: dict[str, dict] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
+
+    def thresholds_text(self) -> str:
+        """The thresholds as text (thresholds_text)."""
+        return thresholds_text(self.thresholds)
+
+    def to_json(self) -> dict:
+        """The description as a JSON-ready dict."""
+        record = asdict(self)
+        record["warnings"] = list(self.warnings)
+        return record
+
+
+@runtime_checkable
+class Pipeline(Protocol):
+    """A hand pipeline: BGR frames in, FrameResults out (see the module docstring)."""
+
+    def process(self, frame: np.ndarray) -> FrameResult: ...
+
+    def reset(self) -> None: ...
+
+    def describe(self) -> PipelineDescription: ...

@@ -1,0 +1,147 @@
+"""The frame loop every pipeline shares: detector -> regions -> per-hand crop -> landmark
+model -> landmarks, with tracking (runtime/tracking.py) and one stage timer.
+
+A pipeline subclasses TwoStagePipeline and gives:
+- ``detector``: an object with ``preprocess(frame) -> (tensor, context)``,
+  ``infer(tensor) -> outputs`` (a tuple) and ``postprocess(*outputs, context) -> detections``
+  (best first, each with ``.score``);
+- ``tracker``: a HandTracker with the pipeline's RegionRules;
+- ``crop(frame, region) -> (tensor, matrix)``, ``infer(tensor) -> outputs`` and
+  ``decode(outputs, matrix) -> RegionLandmarks``: the landmark stage of one region;
+- ``hand(track, landmarks) -> Hand``: the reported hand;
+- optionally ``settle(tracks) -> tracks``: the regions' final boxes and ids (default: the
+  tracker numbers new ones).
+It also implements the Pipeline protocol's ``describe()`` (runtime/protocol.py).
+"""
+
+from __future__ import annotations
+
+import logging
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.frames import as_bgr_frame
+from runtime.results import FrameResult, Hand, Handedness
+from runtime.stage_timer import StageTimer
+from runtime.tracking import HandTracker, Track
+
+log = logging.getLogger("fasthand")
+
+
+@dataclass
+class RegionLandmarks:
+    """What the landmark model found in one region: landmarks (21, 3) float32 [x, y,
+    confidence] in frame pixels, confidence (what tracking compares with its threshold:
+    FastHand's mean landmark confidence, a peer's hand presence) and handedness (None where
+    the model does not tell)."""
+
+    landmarks: np.ndarray
+    confidence: float
+    handedness: Handedness | None = None
+
+
+def timed_detection(detector, frame: np.ndarray, timer: StageTimer) -> list:
+    """Run a detector (preprocess -> infer -> postprocess) on a checked BGR frame.
+
+    Returns its detections; adds "detector" (whole stage) and "detector_model" (the network
+    alone) to the timer.
+    """
+    with timer.stage("detector"):
+        tensor, context = detector.preprocess(frame)
+        with timer.stage("detector_model"):
+            outputs = detector.infer(tensor)
+        return detector.postprocess(*outputs, context)
+
+
+class TwoStagePipeline(ABC):
+    """Base of the pipelines (see the module docstring). Subclasses set detector, tracker,
+    tracking (False: the detector runs on every frame) and the landmark stage."""
+
+    detector = None
+    tracker: HandTracker
+    tracking: bool = True
+
+    def __init__(self) -> None:
+        self.frame_index = 0
+        self._frame_shape: tuple[int, int] | None = None
+        self._noted: set[str] = set()
+
+    @abstractmethod
+    def crop(self, frame: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
+        """The landmark model's input tensor of one region of a BGR frame, and the frame -> crop matrix."""
+
+    @abstractmethod
+    def infer(self, tensor: np.ndarray):
+        """The landmark model's outputs for one input tensor."""
+
+    @abstractmethod
+    def decode(self, outputs, matrix: np.ndarray) -> RegionLandmarks:
+        """The landmark model's outputs mapped back to the frame with the frame -> crop matrix."""
+
+    @abstractmethod
+    def hand(self, track: Track, found: RegionLandmarks) -> Hand:
+        """The Hand reported for what was found in a track's region."""
+
+    def settle(self, tracks: list[Track]) -> list[Track]:
+        """This frame's tracks with their final regions and ids: new ones numbered."""
+        return self.tracker.number(tracks)
+
+    def reset(self) -> None:
+        """Forget the followed hands (call between unrelated images or videos)."""
+        self.tracker.reset()
+
+    def check_frame(self, frame) -> tuple[np.ndarray, list[str]]:
+        """The frame as HxWx3 uint8 BGR and the notes on its conversion (each note logged once)."""
+        frame, note = as_bgr_frame(frame)
+        if note is None:
+            return frame, []
+        if note not in self._noted:
+            self._noted.add(note)
+            log.warning("%s (further frames like this are converted silently)", note)
+        return frame, [note]
+
+    def detect(self, frame: np.ndarray, timer: StageTimer) -> list:
+        """Detector stage on a checked BGR frame (timed into timer)."""
+        return timed_detection(self.detector, frame, timer)
+
+    def region_landmarks(self, frame: np.ndarray, region, timer: StageTimer | None = None) -> RegionLandmarks:
+        """The landmark stage on one region of a checked BGR frame: crop, model, decode
+        (each timed into timer when one is given)."""
+        timer = timer or StageTimer()
+        with timer.stage("crop"):
+            tensor, matrix = self.crop(frame, region)
+        with timer.stage("landmark_model"):
+            outputs = self.infer(tensor)
+        with timer.stage("postprocess"):
+            return self.decode(outputs, matrix)
+
+    def _landmarks(self, frame: np.ndarray, tracks: list[Track], timer: StageTimer) -> tuple[list[Hand], list[float]]:
+        hands, confidences = [], []
+        for track in tracks:
+            found = self.region_landmarks(frame, track.region, timer)
+            hands.append(self.hand(track, found))
+            confidences.append(found.confidence)
+        return hands, confidences
+
+    def _result(self, hands: list[Hand], timer: StageTimer, notes: list[str]) -> FrameResult:
+        result = FrameResult(self.frame_index, hands, timer.finish(), notes)
+        self.frame_index += 1
+        return result
+
+    def process(self, frame) -> FrameResult:
+        """Find the hands and landmarks in one frame (HxWx3 uint8 BGR; grayscale/BGRA converted)."""
+        timer = StageTimer()
+        frame, notes = self.check_frame(frame)
+        if not self.tracking or frame.shape[:2] != self._frame_shape:
+            self._frame_shape = frame.shape[:2]
+            self.tracker.reset()
+        detections = self.detect(frame, timer) if self.tracker.needs_detection else []
+        with timer.stage("regions"):
+            tracks = self.settle(self.tracker.regions(detections))
+        hands, confidences = self._landmarks(frame, tracks, timer)
+        with timer.stage("postprocess"):
+            height, width = frame.shape[:2]
+            hands = self.tracker.follow(tracks, hands, confidences, (width, height))
+        return self._result(hands, timer, notes)
