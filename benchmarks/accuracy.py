@@ -8,7 +8,9 @@ unlabelled real images.
 Labelled data (--data SPEC, training/datasets specs): every image is an unrelated still, so
 each pipeline is reset() and runs in full on it, detector included. The hands it finds are
 matched to the labelled hands by training.metrics.greedy_match on boxes (IoU >= --match-iou);
-a labelled hand without a match counts as wrong at every keypoint. Per model and dataset:
+a labelled hand without a match counts as wrong at every keypoint (the evaluation library's
+training/evaluation/full_pipeline.py, which also gives training.evaluate's pipeline figure).
+Per model and dataset:
 hands, hands found (recall), PCK@0.2 of the labelled box, the paper's PCK@0.2 of the image
 size, AUC of PCK over 0..30 px (misses count as wrong in these three) and EPE in pixels over
 the found hands (training/metrics.py). Two passes per model:
@@ -36,7 +38,6 @@ dataset spec, missing exports or peer models, unwritable --json).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,7 +55,11 @@ from runtime.peer.fetch import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
 from runtime.session import PROVIDER_NAMES
 from training import metrics
-from training.evaluate import MISSED, BadInput, KeypointRecords, json_safe, open_data, read_samples
+from training.evaluation.data import EvalData, open_data, read_samples
+from training.evaluation.errors import BadInput
+from training.evaluation.full_pipeline import MATCH_IOU, MAX_HANDS, found_score, record_process, record_still
+from training.evaluation.landmarks import KeypointRecords, scored_hands
+from training.evaluation.report import json_safe, write_json
 
 PEER_PASSES = ("palm_region", "tracked_region")
 PASSES = {"fasthand": ("pipeline", "true_box"), **{name: PEER_PASSES for name in PEER_NAMES}}
@@ -110,46 +115,10 @@ def model_entry(name: str, pipeline, folder: Path) -> dict:
     return entry
 
 
-def matched_landmarks(hands, found, min_iou: float) -> list[np.ndarray | None]:
-    """For each labelled hand, the (21, 2) landmarks of the found hand greedy_match gives it, or None."""
-    boxes = np.array([h.box for h in found], dtype=np.float64).reshape(-1, 4)
-    matches = metrics.greedy_match([h.box for h in hands], boxes, min_iou)
-    return [None if m is None else found[m].landmarks[:, :2].astype(np.float64) for m in matches]
-
-
-def record_found(records: KeypointRecords, hands, found, image_size: tuple[int, int], min_iou: float) -> None:
-    """Add each labelled hand to records with its matched landmarks (MISSED everywhere when unmatched).
-
-    hands: HandAnnotation list; found: runtime Hand list (box (4,), landmarks (21, 3));
-    image_size: (width, height).
-    """
-    for hand, pred in zip(hands, matched_landmarks(hands, found, min_iou)):
-        records.add(np.full((21, 2), MISSED) if pred is None else pred, hand, image_size)
-
-
-def score(records: KeypointRecords) -> dict:
-    """Headline metrics of one pass; missed hands count as wrong in the PCK and AUC figures."""
-    if not records.pred:
-        return {"hands": 0, "hands_found": 0, "recall": None, f"{PCK}_box": None, f"paper_{PCK}": None,
-                f"auc_pck_0_{metrics.AUC_MAX_PX:g}px": None, "epe_px_found_hands": None}
-    pred, gt, visible, boxes, sizes = records.arrays()
-    found = np.all(pred < MISSED, axis=(1, 2))
-    return {
-        "hands": int(len(pred)),
-        "hands_found": int(found.sum()),
-        "recall": float(found.mean()),
-        f"{PCK}_box": metrics.box_pck(pred, gt, visible, boxes),
-        f"paper_{PCK}": metrics.paper_pck(pred, gt, visible, sizes),
-        f"auc_pck_0_{metrics.AUC_MAX_PX:g}px": metrics.pck_auc(pred, gt, visible),
-        "epe_px_found_hands": metrics.epe_px(pred[found], gt[found], visible[found]) if found.any() else None,
-    }
-
-
 def run_fasthand(pipeline, image: np.ndarray, hands, records: dict, min_iou: float) -> None:
     """Both FastHand passes on one still: the full pipeline, then the landmark network on the labelled boxes."""
     size = image.shape[1], image.shape[0]
-    pipeline.reset()
-    record_found(records["pipeline"], hands, pipeline.process(image).hands, size, min_iou)
+    record_still(pipeline, image, hands, records["pipeline"], min_iou)
     if hands:
         pipeline.reset()
         result = pipeline.process_with_boxes(image, np.stack([h.box for h in hands]))
@@ -159,28 +128,27 @@ def run_fasthand(pipeline, image: np.ndarray, hands, records: dict, min_iou: flo
 
 def run_peer(pipeline, image: np.ndarray, hands, records: dict, min_iou: float) -> None:
     """Both peer passes on one still: palm region, then the region tracked from the first pass."""
-    size = image.shape[1], image.shape[0]
-    pipeline.reset()
-    for name in PEER_PASSES:
-        record_found(records[name], hands, pipeline.process(image).hands, size, min_iou)
+    first, second = PEER_PASSES
+    record_still(pipeline, image, hands, records[first], min_iou)
+    record_process(pipeline, image, hands, records[second], min_iou)
 
 
 RUNNERS = {"fasthand": run_fasthand, **{name: run_peer for name in PEER_NAMES}}
 
 
-def evaluate_labelled(pipelines: dict, datasets: list, min_iou: float) -> dict:
-    """{spec: {"samples", model: {"headline", pass: score}}} over open_data's (spec, dataset, count) list."""
+def evaluate_labelled(pipelines: dict, datasets: list[EvalData], min_iou: float) -> dict:
+    """{spec: {"samples", model: {"headline", pass: found_score}}} over the datasets."""
     report = {}
-    with tqdm(total=sum(n for _, _, n in datasets), desc="labelled", unit="image") as bar:
-        for spec, dataset, count in datasets:
+    with tqdm(total=sum(d.count for d in datasets), desc="labelled", unit="image") as bar:
+        for data in datasets:
             records = {m: {p: KeypointRecords() for p in PASSES[m]} for m in pipelines}
-            for sample in read_samples(spec, dataset, count):
-                hands = [hand for hand in sample.hands if hand.visible.any()]
+            for sample in read_samples(data):
+                hands = scored_hands(sample)
                 for name, pipeline in pipelines.items():
                     RUNNERS[name](pipeline, sample.image, hands, records[name], min_iou)
                 bar.update()
-            report[spec] = {"samples": count, **{
-                m: {"headline": HEADLINE[m], **{p: score(r) for p, r in records[m].items()}}
+            report[data.spec] = {"samples": data.count, **{
+                m: {"headline": HEADLINE[m], **{p: found_score(r) for p, r in records[m].items()}}
                 for m in pipelines}}
     return report
 
@@ -383,8 +351,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--fasthand-threshold", type=float, default=None,
                         help="least FastHand detector score (default: the calibrated value in the detector "
                              "file (0.5 when it has none))")
-    parser.add_argument("--max-hands", type=int, default=2, help="most hands per image (default 2)")
-    parser.add_argument("--match-iou", type=float, default=0.3, help="least box IoU of a match (default 0.3)")
+    parser.add_argument("--max-hands", type=int, default=MAX_HANDS, help=f"most hands per image (default {MAX_HANDS})")
+    parser.add_argument("--match-iou", type=float, default=MATCH_IOU,
+                        help=f"least box IoU of a match (default {MATCH_IOU:g})")
     parser.add_argument("--limit", type=int, default=0, help="first N samples of each dataset (0 = all)")
     parser.add_argument("--video-step", type=int, default=15, help="every Nth video frame is a still (default 15)")
     parser.add_argument("--limit-per-source", type=int, default=200,
@@ -407,10 +376,9 @@ def main(argv: list[str] | None = None) -> int:
         print("\n".join(unlabelled_table(report["unlabelled"])))
     if args.json:
         try:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(report, indent=2) + "\n")
-        except OSError as exc:
-            print(f"error: cannot write --json {args.json}: {exc.strerror or exc}", file=sys.stderr)
+            write_json(args.json, report, f"--json {args.json}")
+        except BadInput as exc:
+            print(f"error: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         print(f"wrote {args.json}", file=sys.stderr)
     return 0

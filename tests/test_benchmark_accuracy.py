@@ -1,4 +1,5 @@
-"""benchmarks/accuracy.py and benchmarks/stills.py: scoring, agreement, the unlabelled walker, the CLI."""
+"""benchmarks/accuracy.py and benchmarks/stills.py: agreement, the unlabelled walker, the CLI
+(the scoring of labelled stills is the library's: tests/test_evaluation.py)."""
 
 import json
 import subprocess
@@ -11,48 +12,12 @@ import pytest
 
 from benchmarks import accuracy
 from benchmarks.stills import plan_stills, read_stills
-from training.media import evenly_spaced
-from runtime.pipeline import Hand
-from training.evaluate import KeypointRecords
+from tests.test_evaluation import found_hand, labelled_hand
 from training.labels_json import write_labels
-from training.sample import HandAnnotation
+from training.media import evenly_spaced
 
 REPO = Path(__file__).resolve().parent.parent
 REAL_VAL = REPO.parent / "shared" / "data" / "real_val"
-
-
-def labelled_hand(offset: float = 0.0) -> HandAnnotation:
-    rng = np.random.default_rng(3)
-    keypoints = rng.uniform(40, 100, (21, 2)) + offset
-    return HandAnnotation(keypoints, np.ones(21, bool), [*keypoints.min(0) - 5, *keypoints.max(0) + 5])
-
-
-def found_hand(keypoints: np.ndarray, box) -> Hand:
-    landmarks = np.column_stack([keypoints, np.ones(21)]).astype(np.float32)
-    return Hand(np.asarray(box, np.float32), 0.9, 1, landmarks)
-
-
-def test_perfect_predictions_score_one():
-    hands = [labelled_hand(), labelled_hand(200.0)]
-    records = KeypointRecords()
-    accuracy.record_found(records, hands, [found_hand(h.keypoints, h.box) for h in reversed(hands)], (400, 400), 0.3)
-    report = accuracy.score(records)
-    assert report["hands"] == report["hands_found"] == 2 and report["recall"] == 1.0
-    assert report["pck@0.2_box"] == report["paper_pck@0.2"] == report["auc_pck_0_30px"] == 1.0
-    assert report["epe_px_found_hands"] == 0.0
-
-
-def test_nothing_found_scores_zero_and_far_boxes_do_not_match():
-    hands = [labelled_hand(), labelled_hand(200.0)]
-    records = KeypointRecords()
-    accuracy.record_found(records, hands[:1], [], (400, 400), 0.3)
-    far = hands[0].box + 150.0  # right keypoints, but a box that does not overlap the labelled one
-    accuracy.record_found(records, hands[1:], [found_hand(hands[1].keypoints, far)], (400, 400), 0.3)
-    report = accuracy.score(records)
-    assert report["hands"] == 2 and report["hands_found"] == 0 and report["recall"] == 0.0
-    assert report["pck@0.2_box"] == report["paper_pck@0.2"] == report["auc_pck_0_30px"] == 0.0
-    assert report["epe_px_found_hands"] is None
-    assert accuracy.score(KeypointRecords())["recall"] is None
 
 
 def test_agreement_takes_the_peer_as_reference():

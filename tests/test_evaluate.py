@@ -1,4 +1,5 @@
-"""End-to-end evaluation CLI on a tiny labelled dataset with the exported (random-weight) models."""
+"""``python -m training.evaluate`` end to end on a tiny labelled dataset with the exported
+(random-weight) models: flags, report.json keys, exit codes."""
 
 import json
 
@@ -6,8 +7,8 @@ import cv2
 import numpy as np
 import pytest
 
-from runtime.detector import Detection
-from training.evaluate import main, matched_boxes
+from benchmarks import accuracy
+from training.evaluate import main
 from training.labels_json import write_labels
 from training.sample import HandAnnotation, Sample
 
@@ -43,7 +44,9 @@ def test_evaluate_landmarks_and_detector_end_to_end(exported_models, tiny_labels
     det = report["detector"]
     assert det["frames"] == 3 and det["gt_boxes"] == 3
     assert det["ap@0.5"] is None or 0.0 <= det["ap@0.5"] <= 1.0
-    assert report["pipeline"]["hands"] == 3 and 0 <= report["pipeline"]["hands_found"] <= 3
+    pipeline = report["pipeline"]
+    assert pipeline["hands"] == 3 and 0 <= pipeline["hands_found"] <= 3 and pipeline["match_iou"] == 0.3
+    assert pipeline["detection_threshold"] == 0.5  # the value the exported detector file carries
     assert {m["kind"] for m in report["models"]} == {"landmarks", "detector"}
     assert all(m["weights_warning"] for m in report["models"])  # the fixture's weights are random
     png = cv2.imread(str(out / "pck_curve.png"))
@@ -86,17 +89,15 @@ def test_evaluate_checkpoint_is_exported_first(tiny_labels, tmp_path):
     assert model["kind"] == "landmarks" and model["weights"] == "trained" and not model["weights_warning"]
 
 
-def test_each_hand_takes_its_best_unused_detection_above_the_score():
-    def hand(box):
-        return HandAnnotation(np.zeros((21, 2)), np.ones(21, bool), box)
-
-    hands = [hand([0, 0, 10, 10]), hand([0, 0, 10, 10]), hand([20, 20, 30, 30])]
-    found = [Detection(np.array([0, 0, 10, 9.0]), 0.9), Detection(np.array([1, 0, 11, 10.0]), 0.8),
-             Detection(np.array([20, 20, 30, 30.0]), 0.3)]
-    first, second, third = matched_boxes(hands, found, score_threshold=0.5)
-    np.testing.assert_array_equal(first, [0, 0, 10, 9])  # IoU 0.9 beats 0.82
-    np.testing.assert_array_equal(second, [1, 0, 11, 10])  # same box, best detection taken: the next (IoU 0.82)
-    assert third is None  # its only overlapping detection scores below 0.5
+def test_pipeline_figure_is_the_accuracy_benchmarks_fasthand_figure(exported_models, tiny_labels, tmp_path):
+    out = tmp_path / "report"
+    assert main(["--models", str(exported_models), "--data", tiny_labels, "--out", str(out),
+                 "--score-threshold", "0.9"]) == 0
+    pipeline = json.loads((out / "report.json").read_text())["pipeline"]
+    assert accuracy.main(["--models", "fasthand", "--exports", str(exported_models), "--data", tiny_labels,
+                          "--json", str(tmp_path / "accuracy.json")]) == 0
+    benchmark = json.loads((tmp_path / "accuracy.json").read_text())["labelled"][tiny_labels]["fasthand"]["pipeline"]
+    assert benchmark == {key: pipeline[key] for key in benchmark}
 
 
 def test_detector_flag_takes_a_checkpoint_and_a_file_of_the_wrong_kind_is_refused(exported_models, tiny_labels,

@@ -4,7 +4,8 @@
     python -m training.calibrate --models exports --data SPEC \\
         --write-weights models/weights/detector-X.pt models/weights/landmarks-Y.pt
 
-Both models run through the runtime (onnxruntime), as in training/evaluate.py. Two thresholds:
+Both models run through the runtime (onnxruntime), opened by the evaluation library
+(training/evaluation/). Two thresholds:
 
 * score_threshold (detector): every frame's detections scoring >= DETECTION_FLOOR are
   matched to the labelled boxes at IoU 0.5 (training/metrics.py); the threshold kept is
@@ -25,7 +26,6 @@ Exit codes: 0 done, 1 a threshold could not be calibrated (nothing written), 2 b
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,9 +37,13 @@ from runtime.pipeline import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE
 from runtime.session import PROVIDER_NAMES
 from runtime.tracking import TRACKING_CONFIDENCE
 from training import metrics
-from training.evaluate import (DETECTION_FLOOR, BadInput, EvalConfig, Models, detection_rows, json_safe,
-                               labelled_boxes, open_data, open_models, read_samples, resolve_models,
-                               spec_parser)
+from training.evaluation.data import EvalData, data_entries, open_data, read_samples, spec_parser
+from training.evaluation.detections import DETECTION_FLOOR, DetectionRecords, labelled_boxes
+from training.evaluation.errors import BadInput
+from training.evaluation.landmarks import scored_hands
+from training.evaluation.model_files import ModelNames, Models, open_models, resolve_models
+from training.evaluation.report import json_safe, write_json
+from training.sample import Sample
 
 DETECTION_IOU = 0.5
 """Least IoU of a detection with a labelled box to be a true positive."""
@@ -51,7 +55,7 @@ NEGATIVE_MAX_IOU = 0.1
 """A negative box must overlap every labelled hand's box by less than this IoU."""
 PERCENTILES = (5, 50, 95)
 MAX_DETECTIONS = 10
-"""Detections kept per frame (as training/evaluate.py)."""
+"""Detections kept per frame (as training.evaluation.run.EvalConfig's default)."""
 WEIGHT_KINDS = ("detector", "landmarks")
 
 
@@ -60,15 +64,29 @@ class NotCalibrated(Exception):
 
 
 @dataclass
+class CalibrateConfig:
+    """What to calibrate on: models (folder with both exported files), data (dataset specs),
+    limit (first N samples of each dataset, 0 = all), provider (onnxruntime provider),
+    write_weights (weights files the models were exported from, to store the thresholds in)
+    and json (where to write the report too, or None)."""
+
+    models: Path
+    data: list[str]
+    limit: int = 0
+    provider: str = "cpu"
+    write_weights: list[Path] = field(default_factory=list)
+    json: Path | None = None
+
+
+@dataclass
 class Gathered:
     """What the models gave on the data.
 
-    detections: per frame (D, 5) [x1, y1, x2, y2, score]; truths: per frame (G, 4) boxes;
-    positives / negatives: mean landmark confidence on each hand's box / each negative box.
+    frames: the detector's detections and the labelled boxes per frame; positives /
+    negatives: mean landmark confidence on each hand's box / each negative box.
     """
 
-    detections: list = field(default_factory=list)
-    truths: list = field(default_factory=list)
+    frames: DetectionRecords = field(default_factory=DetectionRecords)
     positives: list = field(default_factory=list)
     negatives: list = field(default_factory=list)
 
@@ -178,26 +196,23 @@ def mean_confidence(models: Models, image: np.ndarray, box) -> float:
     return float(models.estimator.estimate(image, box)[:, 2].mean())
 
 
-def gather_sample(sample, models: Models, gathered: Gathered) -> None:
+def gather_sample(sample: Sample, models: Models, gathered: Gathered) -> None:
     """Run both models on one sample and add what they gave."""
     image = sample.image
     size = image.shape[1], image.shape[0]
     truths = labelled_boxes(sample)
-    gathered.detections.append(detection_rows(models.detector.detect(image)[:MAX_DETECTIONS]))
-    gathered.truths.append(truths)
-    for hand in sample.hands:
-        if not hand.visible.any():
-            continue
+    gathered.frames.add(models.detector.detect(image)[:MAX_DETECTIONS], sample)
+    for hand in scored_hands(sample):
         gathered.positives.append(mean_confidence(models, image, hand.box))
         gathered.negatives.extend(mean_confidence(models, image, box) for box in negative_boxes(hand.box, size, truths))
 
 
-def gather(models: Models, datasets: list) -> Gathered:
-    """Gathered over open_data's [(spec, dataset, count)]; BadInput for an unreadable sample."""
+def gather(models: Models, datasets: list[EvalData]) -> Gathered:
+    """Gathered over the datasets; BadInput for an unreadable sample."""
     gathered = Gathered()
-    with tqdm(total=sum(n for _, _, n in datasets), desc="calibrate", unit="sample") as bar:
-        for spec, dataset, count in datasets:
-            for sample in read_samples(spec, dataset, count):
+    with tqdm(total=sum(d.count for d in datasets), desc="calibrate", unit="sample") as bar:
+        for data in datasets:
+            for sample in read_samples(data):
                 gather_sample(sample, models, gathered)
                 bar.update()
     return gathered
@@ -205,11 +220,12 @@ def gather(models: Models, datasets: list) -> Gathered:
 
 def score_section(gathered: Gathered, current: float | None) -> dict:
     """The detector's calibration (chosen threshold, figures there, at 0.5 and at the file's value)."""
-    scores, hits, total = metrics.match_detections(gathered.detections, gathered.truths, DETECTION_IOU)
-    section = {"frames": len(gathered.truths), "gt_boxes": total, "detections": int(len(scores)),
+    frames = gathered.frames
+    scores, hits, total = metrics.match_detections(frames.detections, frames.truths, DETECTION_IOU)
+    section = {"frames": len(frames.truths), "gt_boxes": total, "detections": int(len(scores)),
                "iou": DETECTION_IOU, "score_floor": DETECTION_FLOOR,
                "at_default": detection_figures(scores, hits, total, DETECTION_THRESHOLD),
-               "ap@0.5": metrics.average_precision(gathered.detections, gathered.truths, DETECTION_IOU)}
+               "ap@0.5": metrics.average_precision(frames.detections, frames.truths, DETECTION_IOU)}
     if current is not None:
         section["at_model_file_value"] = detection_figures(scores, hits, total, current)
     try:
@@ -304,14 +320,14 @@ def write_operating_points(planned: dict[str, Path], points: dict[str, dict]) ->
     return written
 
 
-def calibrate(models: Models, datasets: list) -> dict:
+def calibrate(models: Models, datasets: list[EvalData]) -> dict:
     """Run the models over the data; returns the report (see the module docstring)."""
     gathered = gather(models, datasets)
     return json_safe({
         "models": {s.info.kind: {"path": s.info.path, "checkpoint": s.info.training.get("checkpoint"),
                                  "weights": s.info.training.get("weights")} for s in models.sessions},
-        "data": [{"spec": spec, "samples": count, "dataset_size": len(ds)} for spec, ds, count in datasets],
-        "samples": len(gathered.truths),
+        "data": data_entries(datasets),
+        "samples": len(gathered.frames.truths),
         "score_threshold": score_section(gathered, models.detector.session.info.score_threshold),
         "tracking_confidence": tracking_section(gathered, models.estimator.session.info.tracking_confidence),
     })
@@ -354,34 +370,30 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def run(args: argparse.Namespace) -> tuple[dict, dict[str, Path]]:
-    """Check the inputs, calibrate and write --json: (report, kind -> weights file to write).
+def run(config: CalibrateConfig) -> tuple[dict, dict[str, Path]]:
+    """Check the inputs, calibrate and write config.json: (report, kind -> weights file to write).
 
     Raises BadInput.
     """
-    if args.limit < 0:
+    if config.limit < 0:
         raise BadInput("--limit must be >= 0")
-    plan_writes(args.write_weights)  # bad weights files fail before the long run
-    datasets = open_data(args.data, args.limit)
-    names = argparse.Namespace(model=None, landmarks=None, detector=None, models=args.models)
-    landmarks, detector = resolve_models(names, scratch=Path("."))
-    models = open_models(EvalConfig(landmarks=landmarks, detector=detector, provider=args.provider,
-                                    max_detections=MAX_DETECTIONS))
-    planned = plan_writes(args.write_weights, models)
+    plan_writes(config.write_weights)  # bad weights files fail before the long run
+    datasets = open_data(config.data, config.limit)
+    files = resolve_models(ModelNames(models=config.models), scratch=Path("."))  # a folder of ONNX files: no export
+    models = open_models(files, config.provider, DETECTION_FLOOR, MAX_DETECTIONS)
+    planned = plan_writes(config.write_weights, models)
     report = calibrate(models, datasets)
-    if args.json:
-        try:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(report, indent=2) + "\n")
-        except OSError as exc:
-            raise BadInput(f"cannot write --json {args.json}: {exc.strerror or exc}") from None
+    if config.json:
+        write_json(config.json, report, f"--json {config.json}")
     return report, planned
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     try:
-        report, planned = run(args)
+        report, planned = run(CalibrateConfig(models=args.models, data=args.data, limit=args.limit,
+                                              provider=args.provider, write_weights=args.write_weights,
+                                              json=args.json))
         print("\n".join(summary_lines(report)))
         if args.json:
             print(f"wrote {args.json}", file=sys.stderr)

@@ -1,0 +1,64 @@
+"""Keypoint records gathered over a dataset, and their report (training/metrics.py)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from runtime.keypoints import KEYPOINT_NAMES
+from training import metrics
+from training.sample import HandAnnotation, Sample
+
+
+def scored_hands(sample: Sample) -> list[HandAnnotation]:
+    """The labelled hands of a sample with at least one visible keypoint (those the metrics score)."""
+    return [hand for hand in sample.hands if hand.visible.any()]
+
+
+@dataclass
+class KeypointRecords:
+    """Per-hand arrays gathered over a dataset: pred/gt (H, 21, 2), visible (H, 21), boxes (H, 4), sizes (H, 2)."""
+
+    pred: list = field(default_factory=list)
+    gt: list = field(default_factory=list)
+    visible: list = field(default_factory=list)
+    boxes: list = field(default_factory=list)
+    sizes: list = field(default_factory=list)
+
+    def add(self, pred: np.ndarray, hand: HandAnnotation, image_size: tuple[int, int]) -> None:
+        """Append one hand: pred (21, 2) pixels, its HandAnnotation, the image's (width, height)."""
+        self.pred.append(pred)
+        self.gt.append(hand.keypoints)
+        self.visible.append(hand.visible)
+        self.boxes.append(hand.box)
+        self.sizes.append(image_size)
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """(pred, gt, visible, boxes, sizes) as arrays (float64; visible bool)."""
+        return tuple(np.asarray(getattr(self, name), dtype=np.float64 if name != "visible" else bool)
+                     for name in ("pred", "gt", "visible", "boxes", "sizes"))
+
+
+def landmark_report(records: KeypointRecords, threshold: float) -> dict:
+    """Keypoint metrics of the gathered hands: counts, the paper's SSE / EPE / PCK, PCK of the
+    box at ``threshold``, AUC, EPE in pixels, per-keypoint PCK and the PCK curve over pixels."""
+    pred, gt, visible, boxes, sizes = records.arrays()
+    thresholds = metrics.auc_thresholds()
+    per_keypoint = metrics.per_keypoint_pck(pred, gt, visible, threshold, metrics.box_scale(boxes))
+    return {
+        "hands": int(len(pred)),
+        "visible_keypoints": int(visible.sum()),
+        "paper": {
+            "sse": metrics.paper_sse(pred, gt, visible, sizes),
+            "epe_root_relative": metrics.paper_epe(pred, gt, visible, sizes),
+            f"pck@{threshold:g}": metrics.paper_pck(pred, gt, visible, sizes, threshold),
+            "normalised_by": "max(image width, image height)",
+        },
+        f"pck@{threshold:g}_box": metrics.box_pck(pred, gt, visible, boxes, threshold),
+        f"auc_pck_0_{metrics.AUC_MAX_PX:g}px": metrics.pck_auc(pred, gt, visible),
+        "epe_px": metrics.epe_px(pred, gt, visible),
+        f"per_keypoint_pck@{threshold:g}_box": dict(zip(KEYPOINT_NAMES, per_keypoint.tolist())),
+        "pck_curve_px": {"thresholds": thresholds.tolist(),
+                         "pck": metrics.pck_curve(pred, gt, visible, thresholds).tolist()},
+    }
