@@ -122,6 +122,7 @@ class HandPipeline(TwoStagePipeline):
             weights={role: "random" if s.info.weights_are_random else "trained" for role, s in sessions.items()},
             thresholds={"detection_threshold": self.detection_threshold,
                         "tracking_confidence": self.tracking_confidence},
+            checkpoints={role: s.info.training.get("checkpoint") for role, s in sessions.items()},
             engines={role: s.engine for role, s in sessions.items()}, warnings=tuple(self.weights_warnings))
 
     def reset(self) -> None:

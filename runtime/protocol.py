@@ -34,7 +34,8 @@ class PipelineDescription:
     "trained", "random" or "pretrained (MODEL SET)"; thresholds: the operating point in use,
     {name: value} (FastHand: detection_threshold and tracking_confidence, the calibrated
     values of its files unless given; the peers: detection_threshold and
-    presence_threshold); engines: {"detector", "landmarks"} {"runtime", "providers",
+    presence_threshold); checkpoints: {"detector", "landmarks"} the weights file each
+    model was exported from (None where unknown, e.g. the peers); engines: {"detector", "landmarks"} {"runtime", "providers",
     "threads"} of each model's session; warnings: one line per untrained model.
     """
 
@@ -46,6 +47,7 @@ class PipelineDescription:
     files: dict[str, str]
     weights: dict[str, str]
     thresholds: dict[str, float]
+    checkpoints: dict[str, str | None] = field(default_factory=dict)
     engines: dict[str, dict] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
 

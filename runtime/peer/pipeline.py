@@ -88,7 +88,7 @@ class PeerPipeline(TwoStagePipeline):
             weights=dict.fromkeys(sessions, weights),
             thresholds={"detection_threshold": self.detection_threshold,
                         "presence_threshold": self.presence_threshold},
-            engines={role: s.engine for role, s in sessions.items()})
+            checkpoints=dict.fromkeys(sessions), engines={role: s.engine for role, s in sessions.items()})
 
     def crop(self, frame: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
         return self.landmark_model.crop(frame, region)
