@@ -1,14 +1,44 @@
-"""Errors the runtime raises for bad input; each message says what was wrong and what to do.
+"""The project's errors, and the one place that turns them into exit codes (run_cli).
 
-Every class derives from ``FastHandError`` so a CLI can catch them all, print the
-message and exit with code 2 instead of showing a traceback.
+Every error says what was wrong and what to do. FastHandError and its subclasses are
+input the user has to fix (exit code 2); WorkFailed is work that could not be done right
+although the input was good, e.g. an export that is not faithful (exit code 1). Training,
+export and benchmark errors derive from these too, so every command line maps them the
+same way:
+
+    @run_cli
+    def main(argv: list[str] | None = None) -> int: ...
+
+    if __name__ == "__main__":
+        sys.exit(main())
 """
 
 from __future__ import annotations
 
+import functools
+import sys
+from collections.abc import Callable
+
+EXIT_INTERRUPTED = 130
+"""Exit code of a command stopped by Ctrl-C before it could finish cleanly (128 + SIGINT)."""
+
 
 class FastHandError(Exception):
-    """Base class of the runtime's user-facing errors."""
+    """Base of every user-facing error: bad input the user has to fix (exit code 2)."""
+
+    exit_code = 2
+    label = "error"
+
+
+class InputError(FastHandError):
+    """A command-line value, path or file the user has to change."""
+
+
+class WorkFailed(FastHandError):
+    """The inputs were usable but the work failed (exit code 1), e.g. an unfaithful export."""
+
+    exit_code = 1
+    label = "failed"
 
 
 class ModelFileError(FastHandError):
@@ -28,4 +58,22 @@ class SourceError(FastHandError):
 
 
 class OutputError(FastHandError):
-    """An output file (video, JSON Lines) cannot be written."""
+    """An output file (video, JSON Lines, report) cannot be written."""
+
+
+def run_cli(main: Callable[[list[str] | None], int]) -> Callable[[list[str] | None], int]:
+    """Wrap a command's main(argv) -> exit code: a FastHandError becomes one line on stderr
+    ("error: ..." or "failed: ...") and its exit_code; Ctrl-C gives EXIT_INTERRUPTED."""
+
+    @functools.wraps(main)
+    def command(argv: list[str] | None = None) -> int:
+        try:
+            return main(argv)
+        except FastHandError as exc:
+            print(f"{exc.label}: {exc}", file=sys.stderr)
+            return exc.exit_code
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+
+    return command
