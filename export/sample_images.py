@@ -15,11 +15,10 @@ import cv2
 import numpy as np
 
 from models import config
+from runtime.sources import IMAGE_SUFFIXES
 
 DEFAULT_PHOTO_DIR = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "real_unlabelled"
 """The shared real photos (../shared/data/real_unlabelled from the repository root)."""
-
-PHOTO_SUFFIXES = (".jpg", ".jpeg", ".png")
 
 
 def photo_paths(folder: Path, count: int, half: int = 0) -> list[Path]:
@@ -30,7 +29,7 @@ def photo_paths(folder: Path, count: int, half: int = 0) -> list[Path]:
     """
     if not folder.is_dir():
         return []
-    paths = sorted(p for p in folder.rglob("*") if p.suffix.lower() in PHOTO_SUFFIXES)[half::2]
+    paths = sorted(p for p in folder.rglob("*") if p.suffix.lower() in IMAGE_SUFFIXES)[half::2]
     if not paths:
         return []
     picks = np.linspace(0, len(paths) - 1, num=min(count, len(paths))).round().astype(int)

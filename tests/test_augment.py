@@ -6,9 +6,10 @@ import pytest
 
 from runtime.landmarks import crop_hand
 from runtime.letterbox import Letterboxer, normalized_boxes_to_frame
-from training.augment import (CropAugment, DetectorExample, FrameAugment, camera_effects,
-                              color_jitter, detector_example, landmark_example, mosaic_example,
-                              split_boxes, transform_boxes, warp_antialiased)
+from training.augment import (DetectorExample, camera_effects, color_jitter, detector_example,
+                              landmark_example, mosaic_example, split_boxes, transform_boxes,
+                              warp_antialiased)
+from training.config import CropAugment, FrameAugment
 from training.synth.degrade import low_light
 from training.sample import HandAnnotation, Sample
 
@@ -52,8 +53,8 @@ def test_flip_swaps_handedness_and_mirrors_keypoints():
     point = (120.0, 100.0)
     image = dot_image(240, 200, point)
     hand = hand_around(point, handedness="left")
-    plain = landmark_example(image, hand, np.random.default_rng(1), CropAugment(0, 0, 0, 0.0, 0, 0))
-    flipped = landmark_example(image, hand, np.random.default_rng(1), CropAugment(0, 0, 0, 1.0, 0, 0))
+    plain = landmark_example(image, hand, np.random.default_rng(1), CropAugment(scale=0, rotation=0, shift=0, flip=0.0, color=0, blur=0))
+    flipped = landmark_example(image, hand, np.random.default_rng(1), CropAugment(scale=0, rotation=0, shift=0, flip=1.0, color=0, blur=0))
     assert plain.handedness == "left" and flipped.handedness == "right"
     np.testing.assert_allclose(flipped.keypoints[:, 0], 255.0 - plain.keypoints[:, 0], atol=1e-4)
     np.testing.assert_allclose(flipped.keypoints[:, 1], plain.keypoints[:, 1], atol=1e-4)
@@ -145,7 +146,7 @@ def test_cut_boxes_become_ignore_regions_not_background():
 def test_close_up_window_makes_the_hand_fill_most_of_the_input(seed):
     image = np.zeros((480, 640, 3), np.uint8)
     hand = hand_around((400.0, 200.0), side=50.0)
-    aug = FrameAugment(plain_prob=0.0, zoom_prob=1.0, zoom_fill=(0.6, 1.0), flip=0.0, color=0.0,
+    aug = FrameAugment(plain_prob=0.0, zoom_prob=1.0, zoom_fill_min=0.6, zoom_fill_max=1.0, flip=0.0, color=0.0,
                        blur=0.0, min_visible=0.4)
     example = detector_example(Sample(image, [hand]), np.random.default_rng(seed), aug)
     regions = np.concatenate([example.boxes, example.ignore])

@@ -1,11 +1,10 @@
 """TrainConfig: the paper's defaults, one explained option per setting, the lr schedule."""
 
-from dataclasses import fields
-
 import pytest
 import torch
 
-from training.config import ConfigError, TrainConfig, build_parser, parse_config
+from training.config import (ConfigError, CropAugment, FrameAugment, TrainConfig, build_parser,
+                             flat_fields, parse_config)
 from training.loops import tasks
 from training.loops.tasks import LandmarkTask, autocast
 from training.train import lr_factor
@@ -19,10 +18,10 @@ def test_defaults_are_the_papers_recipe():
 
 def test_every_setting_has_an_explained_command_line_option():
     text = build_parser().format_help()
-    for f in fields(TrainConfig):
-        assert len(f.metadata["help"]) > 15, f.name
-        if f.name != "task":
-            assert "--" + f.name.replace("_", "-") in text
+    for name, (_, f) in flat_fields().items():
+        assert len(f.metadata["help"]) > 15, name
+        if name != "task":
+            assert "--" + name.replace("_", "-") in text
 
 
 def test_repeated_data_options_accumulate_and_json_arch_parses():
@@ -37,9 +36,30 @@ def test_repeated_data_options_accumulate_and_json_arch_parses():
     ({"cls_loss": "hinge"}, "--cls-loss"), ({"det_crop_min": 2.0}, "--det-crop-min"),
 ])
 def test_invalid_settings_name_the_option(changes, message):
-    config = TrainConfig(**{"data": ["synth-crops:1"], **changes})
+    config = TrainConfig.from_dict({"data": ["synth-crops:1"], **changes})
     with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
         config.validate()
+
+
+def test_augmentation_options_fill_the_nested_augmentations_and_save_flat():
+    config = parse_config(["detector", "--data", "x", "--aug-flip", "0.1", "--aug-scale", "0.5",
+                           "--det-zoom-fill-max", "0.9", "--det-mosaic-prob", "0.2"])
+    assert config.crop_augment == CropAugment(flip=0.1, scale=0.5)
+    assert config.frame_augment == FrameAugment(flip=0.1, zoom_fill_max=0.9, mosaic_prob=0.2)
+    saved = config.to_dict()
+    assert (saved["aug_flip"], saved["aug_scale"], saved["det_zoom_fill_max"]) == (0.1, 0.5, 0.9)
+    assert TrainConfig.from_dict(saved) == config
+
+
+def test_shared_augmentation_settings_are_saved_from_the_runs_own_network():
+    config = TrainConfig(task="landmarks", crop_augment=CropAugment(color=0.0),
+                         frame_augment=FrameAugment(color=0.7))
+    assert config.augment is config.crop_augment and config.to_dict()["aug_color"] == 0.0
+
+
+def test_an_unknown_saved_setting_is_named():
+    with pytest.raises(ConfigError, match="unknown setting.*aug_warp"):
+        TrainConfig.from_dict({"aug_warp": 1.0})
 
 
 def test_learning_rate_is_constant_for_three_epochs_then_decays_exponentially():

@@ -33,6 +33,7 @@ from models.config import INPUT_SIZE
 from runtime.framing import (CROP_SCALE, CropRegion, apply_affine, frame_to_crop_matrix,
                              invert_affine, region_from_box)
 from runtime.letterbox import Letterbox, Letterboxer
+from training.config import CropAugment, FrameAugment
 from training.sample import HandAnnotation, Sample
 from training.synth.degrade import DegradeConfig, degrade
 
@@ -45,36 +46,6 @@ CAMERA_EFFECTS = DegradeConfig(exposure_probability=0.6, motion_blur_probability
                                defocus_probability=0.15, noise_probability=0.5,
                                jpeg_probability=0.4, low_light_probability=0.25)
 """Camera effects of the augmentation (applied with probability ``camera`` of an input)."""
-
-
-@dataclass(frozen=True)
-class CropAugment:
-    """Random changes of a landmark crop (see TrainConfig for the meaning of each)."""
-
-    scale: float = 0.25
-    rotation: float = 30.0
-    shift: float = 0.1
-    flip: float = 0.5
-    color: float = 0.3
-    blur: float = 0.2
-    camera: float = 0.0
-
-
-@dataclass(frozen=True)
-class FrameAugment:
-    """Random changes of a detector input (see TrainConfig for the meaning of each)."""
-
-    crop_min: float = 0.3
-    crop_max: float = 1.2
-    plain_prob: float = 0.25
-    min_visible: float = 0.4
-    flip: float = 0.5
-    color: float = 0.3
-    blur: float = 0.2
-    camera: float = 0.0
-    zoom_prob: float = 0.0
-    zoom_fill: tuple[float, float] = (0.6, 1.0)
-    mosaic_prob: float = 0.0
 
 
 @dataclass
@@ -256,11 +227,11 @@ def random_window(width: int, height: int, hands: list[HandAnnotation],
 def zoom_window(hands: list[HandAnnotation], rng: np.random.Generator,
                 aug: FrameAugment) -> tuple[float, float, float]:
     """A square window (edge coordinates, see window_matrix) in which one random hand's
-    box, its longer side, fills a fraction in aug.zoom_fill of the side; the hand's
+    box, its longer side, fills a fraction in [aug.zoom_fill_min, aug.zoom_fill_max] of the side; the hand's
     centre lies within the middle third, so it may be cut by the window edge."""
     hand = hands[int(rng.integers(len(hands)))]
     x1, y1, x2, y2 = (float(v) for v in hand.box)
-    side = max(x2 - x1, y2 - y1, 2.0) / float(rng.uniform(*aug.zoom_fill))
+    side = max(x2 - x1, y2 - y1, 2.0) / float(rng.uniform(aug.zoom_fill_min, aug.zoom_fill_max))
     cx, cy = (x1 + x2) / 2.0 + 0.5, (y1 + y2) / 2.0 + 0.5
     dx, dy = rng.uniform(-side / 6.0, side / 6.0, size=2)
     return cx + float(dx), cy + float(dy), side

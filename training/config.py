@@ -3,14 +3,18 @@
 Defaults are the paper's recipe for the landmark network (Adam, learning rate 1e-2,
 batch 64, 50 epochs, exponential decay after the first 3 epochs). Each field carries
 its explanation in ``help``; ``python -m training.train landmarks --help`` prints them.
-Fields map one-to-one onto ``--kebab-case`` options.
+Each setting maps onto one ``--kebab-case`` option: TrainConfig's own fields, and those
+of its nested augmentations (crop_augment: CropAugment, --aug-NAME; frame_augment:
+FrameAugment, --det-NAME; the SharedAugment ones --aug-NAME for both). Saved configs
+(config.json, checkpoints) are the flat dict of those names (to_dict / from_dict).
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
-from dataclasses import MISSING, asdict, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 
 TASKS = ("landmarks", "detector")
 
@@ -24,6 +28,78 @@ def setting(default, help: str):
     if isinstance(default, (list, dict)):
         return field(default_factory=lambda: type(default)(default), metadata={"help": help})
     return field(default=default, metadata={"help": help})
+
+
+@dataclass(frozen=True, kw_only=True)
+class SharedAugment:
+    """Random changes both networks' inputs get (options --aug-NAME)."""
+
+    flip: float = setting(0.5, "probability of a horizontal flip, both networks (a "
+                               "flipped hand's handedness is swapped)")
+    color: float = setting(0.3, "strength of brightness / contrast / saturation jitter, "
+                                "both networks (0: none)")
+    blur: float = setting(0.2, "probability of a Gaussian blur, sigma up to 1.5 px, both "
+                               "networks")
+    camera: float = setting(0.0, "probability of camera effects, both networks: exposure "
+                                 "and colour casts, low light, motion blur, sensor noise, "
+                                 "JPEG artefacts (training/augment.py CAMERA_EFFECTS)")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CropAugment(SharedAugment):
+    """Random changes of a landmark crop around the hand box (options --aug-NAME)."""
+
+    scale: float = setting(0.25, "crop side multiplied by a factor in [1/(1+s), 1+s] "
+                                 "(log-uniform)")
+    rotation: float = setting(30.0, "crop rotated by an angle uniform in +-this, degrees")
+    shift: float = setting(0.1, "crop centre moved by up to this fraction of its side")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrameAugment(SharedAugment):
+    """Random changes of a detector input: the window of the frame it sees (options
+    --det-NAME; the shared ones --aug-NAME)."""
+
+    crop_min: float = setting(0.3, "detector crops: smallest square window side as a "
+                                   "fraction of the frame's larger side")
+    crop_max: float = setting(1.2, "detector crops: largest window side (above 1 zooms "
+                                   "out, padding with 0)")
+    plain_prob: float = setting(0.25, "probability of the plain letterboxed frame instead "
+                                      "of a random window")
+    min_visible: float = setting(0.4, "a box cut by the crop is kept when at least this "
+                                      "fraction of its area remains; below it the cut hand "
+                                      "is an ignore region (neither hand nor background)")
+    zoom_prob: float = setting(0.0, "detector crops: probability of a close-up window in "
+                                    "which one hand fills --det-zoom-fill-min..max of the side")
+    zoom_fill_min: float = setting(0.6, "close-up windows: smallest share of the window side "
+                                        "the hand's longer side fills")
+    zoom_fill_max: float = setting(1.0, "close-up windows: largest share (above 1 cuts the hand)")
+    mosaic_prob: float = setting(0.0, "probability of a 2x2 mosaic of four augmented frames "
+                                      "(small hands, mixed backgrounds)")
+
+
+AUGMENT_PREFIXES = {"crop_augment": "aug_", "frame_augment": "det_"}
+"""TrainConfig's nested augmentation fields and the prefix of their own settings' names;
+the settings of SharedAugment are named aug_NAME in both."""
+SHARED_AUGMENT = tuple(f.name for f in fields(SharedAugment))
+
+
+def setting_name(group: str, name: str) -> str:
+    """The flat name (and --option) of field ``name`` of the nested augmentation ``group``."""
+    return ("aug_" if name in SHARED_AUGMENT else AUGMENT_PREFIXES[group]) + name
+
+
+def flat_fields() -> dict:
+    """Flat setting name -> (nested group or None, its dataclass Field), in TrainConfig
+    order: one entry per command-line option (a shared augmentation setting once)."""
+    flat = {}
+    for f in fields(TrainConfig):
+        if f.name in AUGMENT_PREFIXES:
+            for inner in fields(f.default_factory):
+                flat.setdefault(setting_name(f.name, inner.name), (f.name, inner))
+        else:
+            flat[f.name] = (None, f)
+    return flat
 
 
 @dataclass
@@ -78,38 +154,13 @@ class TrainConfig:
     pck_threshold: float = setting(0.2, "validation PCK threshold, fraction of max(w, h) of "
                                         "the ground-truth hand box")
 
-    # --- landmark augmentation (crop around the hand box) ---------------------------
-    aug_scale: float = setting(0.25, "crop side multiplied by a factor in [1/(1+s), 1+s] "
-                                     "(log-uniform)")
-    aug_rotation: float = setting(30.0, "crop rotated by an angle uniform in +-this, degrees")
-    aug_shift: float = setting(0.1, "crop centre moved by up to this fraction of its side")
-    aug_flip: float = setting(0.5, "probability of a horizontal flip, both networks (a "
-                                   "flipped hand's handedness is swapped)")
-    aug_color: float = setting(0.3, "strength of brightness / contrast / saturation jitter, "
-                                    "both networks (0: none)")
-    aug_blur: float = setting(0.2, "probability of a Gaussian blur, sigma up to 1.5 px, both "
-                                   "networks")
-    aug_camera: float = setting(0.0, "probability of camera effects, both networks: exposure "
-                                     "and colour casts, low light, motion blur, sensor noise, "
-                                     "JPEG artefacts (training/augment.py CAMERA_EFFECTS)")
+    # --- augmentation (--aug-* and --det-* options, see CropAugment / FrameAugment) ---
+    crop_augment: CropAugment = field(default_factory=CropAugment,
+                                      metadata={"help": "random changes of a landmark crop"})
+    frame_augment: FrameAugment = field(default_factory=FrameAugment,
+                                        metadata={"help": "random changes of a detector input"})
 
-    # --- detector -------------------------------------------------------------------
-    det_crop_min: float = setting(0.3, "detector crops: smallest square window side as a "
-                                       "fraction of the frame's larger side")
-    det_crop_max: float = setting(1.2, "detector crops: largest window side (above 1 zooms "
-                                       "out, padding with 0)")
-    det_plain_prob: float = setting(0.25, "probability of the plain letterboxed frame instead "
-                                          "of a random window")
-    det_min_visible: float = setting(0.4, "a box cut by the crop is kept when at least this "
-                                          "fraction of its area remains; below it the cut hand "
-                                          "is an ignore region (neither hand nor background)")
-    det_zoom_prob: float = setting(0.0, "detector crops: probability of a close-up window in "
-                                        "which one hand fills --det-zoom-fill-min..max of the side")
-    det_zoom_fill_min: float = setting(0.6, "close-up windows: smallest share of the window side "
-                                            "the hand's longer side fills")
-    det_zoom_fill_max: float = setting(1.0, "close-up windows: largest share (above 1 cuts the hand)")
-    det_mosaic_prob: float = setting(0.0, "probability of a 2x2 mosaic of four augmented frames "
-                                          "(small hands, mixed backgrounds)")
+    # --- detector loss --------------------------------------------------------------
     iou_positive: float = setting(0.5, "anchors with IoU >= this to a hand box are positives "
                                        "(the best anchor of every box is positive too)")
     cls_loss: str = setting("hnm", "detector classification loss: 'hnm' (cross-entropy with "
@@ -140,6 +191,7 @@ class TrainConfig:
 
     def validate(self) -> None:
         """Raise ConfigError naming the first setting that cannot work."""
+        values = self.to_dict()
         if self.task not in TASKS:
             raise ConfigError(f"unknown task {self.task!r}: use one of {', '.join(TASKS)}")
         if not self.data:
@@ -147,21 +199,21 @@ class TrainConfig:
         positive = ("epochs", "batch_size", "lr", "lr_decay", "heatmap_sigma", "pck_threshold",
                     "det_crop_min", "det_crop_max", "neg_pos_ratio")
         for name in positive:
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
+            if not values[name] > 0:
+                raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {values[name]}")
         non_negative = ("lr_decay_after", "warmup_steps", "weight_decay", "grad_clip", "epoch_size", "val_size",
                         "max_steps", "invisible_weight", "heatmap_foreground_weight", "aug_scale", "aug_rotation", "aug_shift",
                         "aug_color", "threads", "checkpoint_every", "box_weight", "focal_gamma")
         for name in non_negative:
-            if getattr(self, name) < 0:
-                raise ConfigError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(self, name)}")
+            if values[name] < 0:
+                raise ConfigError(f"--{name.replace('_', '-')} must be >= 0, got {values[name]}")
         for name in ("aug_flip", "aug_blur", "aug_camera", "det_plain_prob", "det_min_visible",
                      "det_zoom_prob", "det_mosaic_prob", "iou_positive", "focal_alpha"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ConfigError(f"--{name.replace('_', '-')} must be in [0, 1], got {getattr(self, name)}")
-        if self.det_crop_min > self.det_crop_max:
+            if not 0.0 <= values[name] <= 1.0:
+                raise ConfigError(f"--{name.replace('_', '-')} must be in [0, 1], got {values[name]}")
+        if self.frame_augment.crop_min > self.frame_augment.crop_max:
             raise ConfigError("--det-crop-min must not exceed --det-crop-max")
-        if not 0 < self.det_zoom_fill_min <= self.det_zoom_fill_max:
+        if not 0 < self.frame_augment.zoom_fill_min <= self.frame_augment.zoom_fill_max:
             raise ConfigError("--det-zoom-fill-min must be > 0 and not exceed --det-zoom-fill-max")
         if self.cls_loss not in ("hnm", "focal"):
             raise ConfigError(f"--cls-loss must be 'hnm' or 'focal', got {self.cls_loss!r}")
@@ -172,9 +224,40 @@ class TrainConfig:
         if self.log_every < 1:
             raise ConfigError(f"--log-every must be >= 1, got {self.log_every}")
 
+    @property
+    def augment(self) -> CropAugment | FrameAugment:
+        """The augmentation of this run's network (crop_augment or frame_augment)."""
+        return self.crop_augment if self.task == "landmarks" else self.frame_augment
+
     def to_dict(self) -> dict:
-        """Plain JSON-serialisable copy of every setting."""
-        return asdict(self)
+        """Plain JSON-serialisable copy of every setting, flat, keyed by option name
+        (aug_scale, det_crop_min, ...; the format of config.json and checkpoints). The
+        shared augmentation settings are those of this run's network (``augment``)."""
+        flat = {}
+        for name, (group, f) in flat_fields().items():
+            holder = self if group is None else getattr(self, group)
+            if group is not None and f.name in SHARED_AUGMENT:
+                holder = self.augment
+            flat[name] = copy.deepcopy(getattr(holder, f.name))
+        return flat
+
+    @classmethod
+    def from_dict(cls, settings: dict) -> TrainConfig:
+        """The config of a flat dict like to_dict's (missing settings keep their defaults;
+        an aug_NAME shared setting goes to both augmentations). ConfigError on an unknown
+        name."""
+        known = flat_fields()
+        unknown = sorted(set(settings) - set(known))
+        if unknown:
+            raise ConfigError(f"unknown setting(s) {', '.join(unknown)}: see "
+                              "python -m training.train landmarks --help")
+        top = {name: value for name, value in settings.items() if known[name][0] is None}
+        for f in fields(cls):
+            if f.name in AUGMENT_PREFIXES:
+                names = {inner.name: setting_name(f.name, inner.name) for inner in fields(f.default_factory)}
+                top[f.name] = f.default_factory(**{inner: settings[name] for inner, name in names.items()
+                                                   if name in settings})
+        return cls(**top)
 
 
 RESUME_MAY_CHANGE = ("resume", "overwrite", "epochs", "max_steps", "progress", "workers", "threads",
@@ -193,7 +276,7 @@ def _json_object(text: str) -> dict:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """argparse parser with one option per TrainConfig field (task is positional)."""
+    """argparse parser with one option per flat setting (flat_fields; task is positional)."""
     parser = argparse.ArgumentParser(
         prog="python -m training.train",
         description="Train the FastHand landmark network or hand detector. Runs on CPU, one "
@@ -201,10 +284,10 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument("task", choices=TASKS, help="which network to train")
-    for f in fields(TrainConfig):
-        if f.name == "task":
+    for name, (_, f) in flat_fields().items():
+        if name == "task":
             continue
-        option = "--" + f.name.replace("_", "-")
+        option = "--" + name.replace("_", "-")
         default = f.default if f.default is not MISSING else f.default_factory()
         helptext = f.metadata["help"]
         if f.type == "bool":
@@ -227,9 +310,9 @@ def parse_config(argv: list[str] | None = None) -> TrainConfig:
     Bad syntax exits with code 2 through argparse; bad values raise ConfigError.
     """
     args = vars(build_parser().parse_args(argv))
-    for f in fields(TrainConfig):
-        if f.type == "list" and args[f.name] is None:
-            args[f.name] = []
-    config = TrainConfig(**args)
+    for name, (_, f) in flat_fields().items():
+        if f.type == "list" and args[name] is None:
+            args[name] = []
+    config = TrainConfig.from_dict(args)
     config.validate()
     return config

@@ -14,8 +14,8 @@ from torch.utils.data import Dataset
 
 from models.config import HEATMAP_SIZE
 from runtime.framing import crop_to_heatmap, invert_affine
-from training.augment import (CROP_SIZE, CropAugment, FrameAugment, detector_example,
-                              landmark_example, mosaic_example)
+from training.augment import CROP_SIZE, detector_example, landmark_example, mosaic_example
+from training.config import CropAugment, FrameAugment
 from training.sample import Sample
 
 MAX_HANDLESS_SKIP = 32

@@ -30,7 +30,6 @@ from runtime.heatmaps import decode_heatmaps
 from runtime.letterbox import fit_letterbox
 from training import metrics
 from training.anchors_match import match_batch
-from training.augment import CropAugment, FrameAugment
 from training.config import TrainConfig
 from training.loops.examples import DetectorExamples, LandmarkExamples, collate_detector
 from training.losses import (box_regression_loss, focal_loss, hard_negative_mining_loss,
@@ -121,11 +120,7 @@ class LandmarkTask:
         self.collate = None
 
     def train_dataset(self, source) -> Dataset:
-        c = self.config
-        augment = CropAugment(scale=c.aug_scale, rotation=c.aug_rotation, shift=c.aug_shift,
-                              flip=c.aug_flip, color=c.aug_color, blur=c.aug_blur,
-                              camera=c.aug_camera)
-        return LandmarkExamples(source, c.seed, augment)
+        return LandmarkExamples(source, self.config.seed, self.config.crop_augment)
 
     def val_dataset(self, source) -> Dataset:
         return LandmarkExamples(source, self.config.seed, None)
@@ -184,14 +179,7 @@ class DetectorTask:
         self.collate = collate_detector
 
     def train_dataset(self, source) -> Dataset:
-        c = self.config
-        augment = FrameAugment(crop_min=c.det_crop_min, crop_max=c.det_crop_max,
-                               plain_prob=c.det_plain_prob, min_visible=c.det_min_visible,
-                               flip=c.aug_flip, color=c.aug_color, blur=c.aug_blur,
-                               camera=c.aug_camera, zoom_prob=c.det_zoom_prob,
-                               zoom_fill=(c.det_zoom_fill_min, c.det_zoom_fill_max),
-                               mosaic_prob=c.det_mosaic_prob)
-        return DetectorExamples(source, c.seed, augment)
+        return DetectorExamples(source, self.config.seed, self.config.frame_augment)
 
     def val_dataset(self, source) -> Dataset:
         return DetectorExamples(source, self.config.seed, None)

@@ -12,9 +12,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from runtime.sources import IMAGE_SUFFIXES
 from training.synth.appearance import sample_skin
-
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp")
 
 
 def _colour(rng: np.random.Generator) -> tuple[int, int, int]:
