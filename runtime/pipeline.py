@@ -4,7 +4,7 @@
     result = pipeline.process(frame)          # frame: HxWx3 uint8 BGR
     for hand in result.hands:
         hand.box, hand.score, hand.track_id, hand.landmarks   # (4,), float, int, (21, 3)
-    result.to_json()                          # one JSON Lines record (DESIGN.md)
+    result.to_json()                          # one JSON Lines record (docs/design.md)
 
 Two modes. Tracking (the default, for video): a hand's box in the next frame comes from
 its landmarks (runtime/tracking.py), and the detector runs only while fewer than
@@ -74,7 +74,7 @@ class Hand:
     handedness: Handedness | None = None
 
     def to_json(self) -> dict:
-        """The hand as a JSON-ready dict (DESIGN.md format; "handedness" only where known)."""
+        """The hand as a JSON-ready dict (docs/design.md format; "handedness" only where known)."""
         record = {
             "box": [round(float(v), 2) for v in self.box],
             "score": round(float(self.score), 4),
@@ -96,7 +96,7 @@ class FrameResult:
     notes: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict:
-        """One JSON Lines record: {"frame", "time_ms", "hands"} (DESIGN.md format)."""
+        """One JSON Lines record: {"frame", "time_ms", "hands"} (docs/design.md format)."""
         return {
             "frame": int(self.frame_index),
             "time_ms": {k: round(float(v), 3) for k, v in self.time_ms.items()},
