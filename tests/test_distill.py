@@ -172,3 +172,12 @@ def test_official_teacher_labels_real_photos_with_handedness(peer_dir, tmp_path)
             width, height = hand.box[2] - hand.box[0], hand.box[3] - hand.box[1]
             assert hand.visible.sum() >= 17 and min(width, height) > 20
             assert hand.handedness in ("left", "right")
+
+
+def test_command_line_defaults_are_the_config_defaults():
+    config = cli.parse_args(["--source", "clips", "--out", "data/mine"])
+    assert config == cli.DistillConfig(sources=["clips"], out=Path("data/mine"))
+    changed = cli.parse_args(["--source", "a", "--source", "b", "--out", "o", "--frame-step", "5",
+                              "--max-side", "0", "--overwrite", "--max-drift", "0.2"])
+    assert (changed.sources, changed.frame_step, changed.max_side, changed.overwrite) == (["a", "b"], 5, 0, True)
+    assert changed.confidence.max_drift == 0.2
