@@ -79,14 +79,15 @@ class FrameAugment(SharedAugment):
 
 
 AUGMENT_PREFIXES = {"crop_augment": "aug_", "frame_augment": "det_"}
-"""TrainConfig's nested augmentation fields and the prefix of their own settings' names;
-the settings of SharedAugment are named aug_NAME in both."""
+"""TrainConfig's nested augmentation fields and the prefix of their own settings' names."""
+SHARED_PREFIX = "aug_"
+"""Prefix of the SharedAugment settings' names, in both nested augmentations."""
 SHARED_AUGMENT = tuple(f.name for f in fields(SharedAugment))
 
 
 def setting_name(group: str, name: str) -> str:
     """The flat name (and --option) of field ``name`` of the nested augmentation ``group``."""
-    return ("aug_" if name in SHARED_AUGMENT else AUGMENT_PREFIXES[group]) + name
+    return (SHARED_PREFIX if name in SHARED_AUGMENT else AUGMENT_PREFIXES[group]) + name
 
 
 def flat_fields() -> dict:
@@ -160,7 +161,7 @@ class TrainConfig:
     frame_augment: FrameAugment = field(default_factory=FrameAugment,
                                         metadata={"help": "random changes of a detector input"})
 
-    # --- detector loss --------------------------------------------------------------
+    # --- detector: anchor matching and losses ---------------------------------------
     iou_positive: float = setting(0.5, "anchors with IoU >= this to a hand box are positives "
                                        "(the best anchor of every box is positive too)")
     cls_loss: str = setting("hnm", "detector classification loss: 'hnm' (cross-entropy with "
