@@ -42,14 +42,14 @@ peer-models: $(STAMP)
 	$(PY) -m runtime.peer.fetch --out peer_models
 
 demo: export
-	$(PY) -m runtime.camera --source demo --models $(EXPORT_DIR) --headless \
+	$(PY) -m runtime.camera --source demo --exports $(EXPORT_DIR) --headless \
 		--output $(OUT_DIR)/demo.mp4 --json $(OUT_DIR)/demo.jsonl
 
 bench: export
-	$(PY) benchmarks/fps.py --provider $(PROVIDER) --models $(EXPORT_DIR)
+	$(PY) benchmarks/fps.py --provider $(PROVIDER) --exports $(EXPORT_DIR)
 
 eval: export
-	$(PY) -m training.evaluate --models $(EXPORT_DIR) --data $(EVAL_DATA) --out $(OUT_DIR)/eval --provider $(PROVIDER)
+	$(PY) -m training.evaluate --exports $(EXPORT_DIR) --data $(EVAL_DATA) --out $(OUT_DIR)/eval --provider $(PROVIDER)
 
 # Both pipelines on real_val and synthetic frames, and their agreement on real_unlabelled.
 accuracy: export peer-models
@@ -88,7 +88,7 @@ train-detector: $(STAMP)
 # export again (the thresholds go into the ONNX metadata):
 #   python -m training.ship runs/lm_ft/landmarks-best.pt --out models/weights/NAME.pt --trained-on "..."
 #   make export  (after moving the older file of each kind out of models/weights)
-#   python -m training.calibrate --models exports --data labels:$(DISTILLED)/val --write-weights DET.pt LM.pt
+#   python -m training.calibrate --exports exports --data labels:$(DISTILLED)/val --write-weights DET.pt LM.pt
 #   make export
 LANDMARKS_INIT ?= $(firstword $(shell ls -t models/weights/landmarks-*.pt 2>/dev/null))
 DETECTOR_INIT  ?= $(firstword $(shell ls -t models/weights/detector-*.pt 2>/dev/null))

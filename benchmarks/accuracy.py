@@ -49,15 +49,14 @@ import numpy as np
 from tqdm import tqdm
 
 from benchmarks.stills import Unreadable, plan_stills, read_stills
+from runtime import options
 from runtime.backends import LABELS, MODEL_NAMES, make_pipeline
-from runtime.errors import FastHandError
-from runtime.peer.fetch import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES
+from runtime.errors import FastHandError, InputError, run_cli
+from runtime.peer.fetch import DEFAULT_PEER, PEER_NAMES
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
-from runtime.session import PROVIDER_NAMES
 from training import metrics
 from training.evaluation.data import EvalData, open_data, read_samples
-from training.evaluation.errors import BadInput
-from training.evaluation.full_pipeline import MATCH_IOU, MAX_HANDS, found_score, record_process, record_still
+from training.evaluation.full_pipeline import MATCH_IOU, found_score, record_process, record_still
 from training.evaluation.landmarks import KeypointRecords, scored_hands
 from training.evaluation.report import json_safe, write_json
 
@@ -68,20 +67,7 @@ REFERENCE = DEFAULT_PEER
 """The model whose hands are the reference of the agreement on unlabelled stills."""
 PEER_THRESHOLD = 0.5
 """Least palm score of the peer (PeerPipeline's default)."""
-EXIT_BAD_INPUT = 2
 PCK = f"pck@{metrics.PAPER_SIGMA:g}"
-
-
-def parse_models(text: str) -> list[str]:
-    """"fasthand,mediapipe" -> ["fasthand", "mediapipe"]; BadInput for unknown or repeated names."""
-    names = [name.strip() for name in text.split(",") if name.strip()]
-    unknown = [name for name in names if name not in MODEL_NAMES]
-    if not names or unknown:
-        raise BadInput(f"--models {text!r}: unknown model {', '.join(unknown) or '(none given)'}; "
-                       f"use a comma-separated list of {', '.join(MODEL_NAMES)}")
-    if len(set(names)) != len(names):
-        raise BadInput(f"--models {text!r}: a model is named twice")
-    return names
 
 
 def model_folder(name: str, args: argparse.Namespace) -> Path:
@@ -90,19 +76,19 @@ def model_folder(name: str, args: argparse.Namespace) -> Path:
 
 
 def open_pipeline(name: str, args: argparse.Namespace):
-    """HandPipeline (exports) or PeerPipeline (peer models); BadInput naming the make target when files are missing."""
+    """HandPipeline (exports) or PeerPipeline (peer models); InputError naming the make target when files are missing."""
     folder = model_folder(name, args)
     if name == "fasthand":
         missing = [f for f in (DETECTOR_FILE, LANDMARKS_FILE) if not (folder / f).is_file()]
         if missing:
-            raise BadInput(f"FastHand exports not found ({', '.join(str(folder / f) for f in missing)} missing): "
+            raise InputError(f"FastHand exports not found ({', '.join(str(folder / f) for f in missing)} missing): "
                            "run `make export` (python -m export --out exports) or pass --exports DIR")
     try:
-        threshold = args.fasthand_threshold if name == "fasthand" else PEER_THRESHOLD
+        threshold = args.detection_threshold if name == "fasthand" else PEER_THRESHOLD
         return make_pipeline(name, str(folder), provider=args.provider, max_hands=args.max_hands,
                              detection_threshold=threshold)
     except FastHandError as exc:
-        raise BadInput(f"{LABELS[name]}: {exc}") from None
+        raise InputError(f"{LABELS[name]}: {exc}") from None
 
 
 def model_entry(name: str, pipeline, folder: Path) -> dict:
@@ -226,7 +212,7 @@ def evaluate_unlabelled(pipelines: dict, args: argparse.Namespace) -> dict:
     try:
         refs = plan_stills(args.unlabelled, args.video_step, args.limit_per_source, unreadable)
     except ValueError as exc:
-        raise BadInput(f"--unlabelled: {exc}") from None
+        raise InputError(f"--unlabelled: {exc}") from None
     tallies: dict[str, SourceTally] = {}
     for still in tqdm(read_stills(refs, unreadable), total=len(refs), desc="unlabelled", unit="still"):
         found = {}
@@ -297,21 +283,19 @@ def unlabelled_table(report: dict) -> list[str]:
 
 
 def check_args(args: argparse.Namespace) -> list[str]:
-    """The model names; BadInput for arguments that cannot work."""
-    models = parse_models(args.models)
+    """The model names; InputError for arguments that cannot work."""
+    models = args.models
     if not args.data and args.unlabelled is None:
-        raise BadInput("nothing to measure: pass --data SPEC (e.g. labels:../shared/data/real_val) "
+        raise InputError("nothing to measure: pass --data SPEC (e.g. labels:../shared/data/real_val) "
                        "and/or --unlabelled DIR")
     if not 0.0 < args.match_iou <= 1.0:
-        raise BadInput(f"--match-iou must be in (0, 1], got {args.match_iou}")
-    if args.fasthand_threshold is not None and not 0.0 <= args.fasthand_threshold <= 1.0:
-        raise BadInput(f"--fasthand-threshold must be in [0, 1], got {args.fasthand_threshold}")
+        raise InputError(f"--match-iou must be in (0, 1], got {args.match_iou}")
     for flag, value, least in (("--limit", args.limit, 0), ("--limit-per-source", args.limit_per_source, 0),
-                               ("--video-step", args.video_step, 1), ("--max-hands", args.max_hands, 1)):
+                               ("--video-step", args.video_step, 1)):
         if value < least:
-            raise BadInput(f"{flag} must be at least {least}, got {value}")
+            raise InputError(f"{flag} must be at least {least}, got {value}")
     if args.unlabelled is not None and not args.unlabelled.is_dir():
-        raise BadInput(f"--unlabelled {args.unlabelled}: no such folder (give a folder of images and videos)")
+        raise InputError(f"--unlabelled {args.unlabelled}: no such folder (give a folder of images and videos)")
     return models
 
 
@@ -335,20 +319,14 @@ def evaluate(args: argparse.Namespace) -> dict:
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="benchmarks/accuracy.py", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--models", default=f"fasthand,{DEFAULT_PEER}",
-                        help=f"comma-separated pipelines to measure, of {','.join(MODEL_NAMES)} "
-                             f"(default fasthand,{DEFAULT_PEER})")
+    options.add_models(parser, f"fasthand,{DEFAULT_PEER}")
     parser.add_argument("--data", action="append", default=[], metavar="SPEC",
                         help="labelled dataset spec (repeatable), e.g. labels:../shared/data/real_val")
     parser.add_argument("--unlabelled", type=Path, default=None, metavar="DIR",
                         help="folder tree of unlabelled images and videos (agreement between the models)")
-    parser.add_argument("--exports", default="exports", help="folder with FastHand's ONNX files (default exports)")
-    parser.add_argument("--peer-models", default=PEER_MODELS_DIR, help="folder with the peers' model files")
-    parser.add_argument("--provider", default="cpu", choices=PROVIDER_NAMES, help="onnxruntime provider")
-    parser.add_argument("--fasthand-threshold", type=float, default=None,
-                        help="least FastHand detector score (default: the calibrated value in the detector "
-                             "file (0.5 when it has none))")
-    parser.add_argument("--max-hands", type=int, default=MAX_HANDS, help=f"most hands per image (default {MAX_HANDS})")
+    options.add_folders(parser)
+    options.add_provider(parser, fallback=False, fp16=False)
+    options.add_detection(parser, tracking=False)
     parser.add_argument("--match-iou", type=float, default=MATCH_IOU,
                         help=f"least box IoU of a match (default {MATCH_IOU:g})")
     parser.add_argument("--limit", type=int, default=0, help="first N samples of each dataset (0 = all)")
@@ -359,24 +337,17 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    try:
-        report = evaluate(args)
-    except BadInput as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    report = evaluate(args)
     print("detection threshold: " + ", ".join(f"{LABELS[m]} {t:g}" for m, t in report["detection_threshold"].items()))
     if "labelled" in report:
         print("\n".join(labelled_table(report["labelled"])))
     if "unlabelled" in report:
         print("\n".join(unlabelled_table(report["unlabelled"])))
     if args.json:
-        try:
-            write_json(args.json, report, f"--json {args.json}")
-        except BadInput as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
+        write_json(args.json, report, f"--json {args.json}")
         print(f"wrote {args.json}", file=sys.stderr)
     return 0
 

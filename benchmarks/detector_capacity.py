@@ -30,6 +30,7 @@ from export.onnx_export import save_single_file, to_onnx_proto  # noqa: E402
 from models import config  # noqa: E402
 from models.complexity import count_macs, count_parameters  # noqa: E402
 from models.detector import HandDetector  # noqa: E402
+from runtime.errors import InputError, run_cli
 
 BUDGET_MS = 4.0
 TRAIN_BATCH = 16
@@ -63,17 +64,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     try:
         widths = [float(w) for w in args.widths.split(",") if w.strip()]
     except ValueError:
-        print(f"error: --widths must be comma-separated numbers, got {args.widths!r}", file=sys.stderr)
-        return 2
+        raise InputError(f"--widths must be comma-separated numbers, got {args.widths!r}") from None
     if not widths or min(widths) <= 0 or args.runs < 1 or args.threads < 1 or args.train_steps < 0:
-        print("error: --widths must be positive, --runs and --threads at least 1, --train-steps >= 0",
-              file=sys.stderr)
-        return 2
+        raise InputError("--widths must be positive, --runs and --threads at least 1, --train-steps >= 0")
     rows = []
     with tempfile.TemporaryDirectory(prefix="fasthand_capacity_") as scratch:
         for width in widths:

@@ -24,12 +24,14 @@ from pathlib import Path
 import numpy as np
 import onnxruntime as ort
 
+from runtime.errors import InputError, run_cli
+
 MODEL_FILES = ("fasthand_landmarks.onnx", "fasthand_detector.onnx")
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--models", type=Path, default=Path("exports"), help="folder of the .onnx files (default: exports)")
+    parser.add_argument("--exports", type=Path, default=Path("exports"), help="folder of the .onnx files (default: exports)")
     parser.add_argument("--threads", type=int, default=2, help="onnxruntime intra-op threads (default: 2)")
     parser.add_argument("--runs", type=int, default=200, help="timed runs per model (default: 200)")
     parser.add_argument("--warmup", type=int, default=20, help="untimed runs first (default: 20)")
@@ -69,20 +71,19 @@ def time_model(path: Path, threads: int, runs: int, warmup: int, spin: bool = Tr
             "cpu_median_ms": float(np.median(cpu) * 1e3)}
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.threads < 1 or args.runs < 1 or args.warmup < 0:
-        print("error: --threads and --runs must be at least 1, --warmup at least 0", file=sys.stderr)
-        return 2
+        raise InputError("--threads and --runs must be at least 1, --warmup at least 0")
     names = list(MODEL_FILES)
     if args.int8:
         names += [name.replace(".onnx", "_int8.onnx") for name in MODEL_FILES]
-    paths = [args.models / name for name in names]
+    paths = [args.exports / name for name in names]
     missing = [str(p) for p in paths if not p.is_file()]
     if missing:
         hint = "python -m export --int8" if args.int8 else "make export"
-        print(f"error: missing {', '.join(missing)}; run `{hint}` (or pass --models DIR)", file=sys.stderr)
-        return 2
+        raise InputError(f"missing {', '.join(missing)}; run `{hint}` (or pass --exports DIR)")
     results = [time_model(p, args.threads, args.runs, args.warmup, spin=not args.no_spin) for p in paths]
     for r in results:
         spin = "" if r["spin"] else " no-spin"

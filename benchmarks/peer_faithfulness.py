@@ -48,7 +48,7 @@ from tqdm import tqdm
 
 from runtime.backends import make_pipeline
 from runtime.boxes import box_iou
-from runtime.errors import FastHandError
+from runtime.errors import FastHandError, InputError, run_cli
 from runtime.peer.fetch import PEER_MODELS_DIR
 from runtime.peer.pipeline import landmark_box
 from runtime.sources import DemoSource, VideoSource
@@ -64,7 +64,6 @@ TARGET_SAME_HANDS, TARGET_DISTANCE = 0.98, 0.01
 GOLDEN_FRAMES = (0, 60, 120)
 """Demo-source frames (seed 0) the golden fixture records."""
 SWAP = {"Left": "Right", "Right": "Left"}
-EXIT_BAD_INPUT = 2
 
 
 @dataclass
@@ -252,6 +251,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     python, why = official_python(args.official_python)
@@ -260,20 +260,15 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     with tempfile.TemporaryDirectory(prefix="faithfulness-") as scratch:
         work = Path(scratch)
-        try:
-            if args.golden is not None:
-                record_golden(python, args.golden, args.model, work)
-                print(f"wrote {args.golden}")
-                return 0
-            if not args.data.is_dir():
-                print(f"error: --data {args.data}: no such folder", file=sys.stderr)
-                return EXIT_BAD_INPUT
-            sequences = plan_sequences(args.data, work, args)
-            official = run_official(python, sequences, args.model, args.max_hands, work)
-            ours = run_ours(sequences, args.model, args.peer_models, args.max_hands)
-        except FastHandError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
+        if args.golden is not None:
+            record_golden(python, args.golden, args.model, work)
+            print(f"wrote {args.golden}")
+            return 0
+        if not args.data.is_dir():
+            raise InputError(f"--data {args.data}: no such folder")
+        sequences = plan_sequences(args.data, work, args)
+        official = run_official(python, sequences, args.model, args.max_hands, work)
+        ours = run_ours(sequences, args.model, args.peer_models, args.max_hands)
     figures = compare(sequences, official, ours)
     print(table(figures))
     print(f"targets: same hands >= {TARGET_SAME_HANDS:.0%} of frames, mean distance <= {TARGET_DISTANCE} box sizes")

@@ -27,6 +27,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from runtime.errors import InputError, run_cli
 from training.synth.sequence import render_sequence  # noqa: E402
 from training.synth.source import SynthSource  # noqa: E402
 
@@ -47,6 +48,7 @@ def time_kind(kind: str, count: int, start: int) -> tuple[float, float]:
     return time.perf_counter() - t0, time.process_time() - c0
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--count", type=int, default=200, help="images per repeat")
@@ -56,9 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     kinds = [k for k in args.kinds.split(",") if k]
     bad = [k for k in kinds if k not in KINDS]
     if bad or args.count < 1 or args.repeats < 1:
-        print(f"error: kinds must be among {KINDS} and count, repeats >= 1 "
-              f"(got {args.kinds}, {args.count}, {args.repeats})", file=sys.stderr)
-        return 2
+        raise InputError(f"kinds must be among {KINDS} and count, repeats >= 1 "
+                         f"(got {args.kinds}, {args.count}, {args.repeats})")
     cv2.setNumThreads(1)
     results = {}
     for kind in kinds:

@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from models.detector import HandDetector  # noqa: E402
 from models.landmark_net import LandmarkNet  # noqa: E402
+from runtime.errors import run_cli
 from training.config import TrainConfig  # noqa: E402
 from training.loops.tasks import autocast  # noqa: E402
 
@@ -65,6 +66,7 @@ def step_seconds(model: torch.nn.Module, batch: torch.Tensor, bf16: bool, steps:
     return times
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -88,4 +90,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(main())

@@ -14,15 +14,10 @@ import tempfile
 from pathlib import Path
 
 from export.exporter import ExportSettings, export_all, report_table, reports_as_dicts
-from export.onnx_export import ConversionError
-from export.parity import ParityError
 from export.sample_images import DEFAULT_PHOTO_DIR
-from models.checkpoint import WEIGHTS_DIR, CheckpointError
+from models.checkpoint import WEIGHTS_DIR
 from models.registry import KINDS
-
-
-class BadInput(Exception):
-    """A command-line input the user has to fix (exit code 2)."""
+from runtime.errors import InputError, OutputError, run_cli
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -42,25 +37,25 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 
 def check_writable(folder: Path) -> None:
-    """Raise BadInput unless ``folder`` can be created and written to."""
+    """Raise InputError unless ``folder`` can be created and written to."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
             pass
     except OSError as exc:
-        raise BadInput(f"cannot write to output folder {folder} ({exc.strerror or exc}); "
+        raise InputError(f"cannot write to output folder {folder} ({exc.strerror or exc}); "
                        f"choose another --out") from exc
 
 
 def settings_from(args: argparse.Namespace) -> ExportSettings:
-    """ExportSettings from parsed arguments; raises BadInput for unusable paths."""
+    """ExportSettings from parsed arguments; raises InputError for unusable paths."""
     check_writable(args.out)
     if args.parity_images is not None and not args.parity_images.is_dir():
-        raise BadInput(f"--parity-images {args.parity_images} is not a folder")
+        raise InputError(f"--parity-images {args.parity_images} is not a folder")
     if args.weights_dir != WEIGHTS_DIR and not args.weights_dir.is_dir():
-        raise BadInput(f"--weights-dir {args.weights_dir} is not a folder")
+        raise InputError(f"--weights-dir {args.weights_dir} is not a folder")
     if args.parity_count < 1:
-        raise BadInput("--parity-count must be at least 1")
+        raise InputError("--parity-count must be at least 1")
     weights = {}
     for kind, path in (("landmarks", args.landmarks_weights), ("detector", args.detector_weights)):
         if path is not None:
@@ -70,25 +65,18 @@ def settings_from(args: argparse.Namespace) -> ExportSettings:
                           parity_count=args.parity_count, int8=args.int8)
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    try:
-        settings = settings_from(args)
-        kinds = (args.only,) if args.only else ("detector", "landmarks")
-        reports = export_all(settings, kinds)
-    except (BadInput, CheckpointError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except (ParityError, ConversionError) as exc:
-        print(f"export failed: {exc}", file=sys.stderr)
-        return 1
+    settings = settings_from(args)
+    kinds = (args.only,) if args.only else ("detector", "landmarks")
+    reports = export_all(settings, kinds)
     print(report_table(reports))
     if args.json:
         try:
             args.json.write_text(json.dumps(reports_as_dicts(reports), indent=2) + os.linesep)
         except OSError as exc:
-            print(f"error: cannot write {args.json} ({exc.strerror or exc})", file=sys.stderr)
-            return 2
+            raise OutputError(f"cannot write {args.json} ({exc.strerror or exc})") from None
     return 0
 
 

@@ -19,6 +19,7 @@ from torch import nn
 
 from models import config
 from models.atomic_file import write_atomically
+from runtime.errors import WorkFailed
 
 OPSET = 18
 """ONNX opset of the exported files (the contract asks for 17 or newer)."""
@@ -42,7 +43,7 @@ def quiet_loggers(level: int = logging.ERROR):
             logger.setLevel(old)
 
 
-class ConversionError(RuntimeError):
+class ConversionError(WorkFailed, RuntimeError):
     """torch.onnx could not convert the network."""
 
 

@@ -9,11 +9,13 @@ import onnxruntime as ort
 import torch
 from torch import nn
 
+from runtime.errors import WorkFailed
+
 PARITY_TOLERANCE = 1e-4
 """Largest allowed absolute difference between PyTorch and onnxruntime outputs."""
 
 
-class ParityError(RuntimeError):
+class ParityError(WorkFailed, RuntimeError):
     """The exported graph's outputs differ from PyTorch's by more than the tolerance."""
 
 

@@ -23,13 +23,14 @@ from torch import nn
 
 from models.atomic_file import write_atomically
 from models.registry import KINDS, MODEL_CLASSES, build_model
+from runtime.errors import InputError
 
 FORMAT = "fasthand-weights-v1"
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
 """Default folder of shipped weights (models/weights/)."""
 
 
-class CheckpointError(RuntimeError):
+class CheckpointError(InputError, RuntimeError):
     """A weights file is missing, unreadable, or does not match what was asked for."""
 
 

@@ -36,12 +36,12 @@ from runtime.errors import run_cli
 from runtime.frames import as_bgr_frame
 from runtime.outputs import JsonLinesOutput, VideoOutput
 from runtime.sources import DEMO_FRAMES, open_source
+from runtime.stop_signals import StopSignals
 
 WINDOW = "FastHand"
 HEADLESS_VIDEO = "out/camera.mp4"
 HEADLESS_JSON = "out/camera.jsonl"
 PROGRESS_EVERY = 100
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def gui_available() -> bool:
@@ -85,27 +85,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-@dataclass
-class StopFlag:
-    """Set by SIGINT or SIGTERM; the frame loop checks it between frames."""
-
-    stop: bool = False
-
-    def install(self) -> dict:
-        """Catch SIGINT and SIGTERM (a second SIGINT interrupts at once); returns the previous handlers."""
-        def handler(signum, frame):
-            self.stop = True
-            signal.signal(signal.SIGINT, signal.default_int_handler)
-
-        return {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
-
-
-def restore_handlers(previous: dict) -> None:
-    """Put back the handlers StopFlag.install replaced."""
-    for sig, handler in previous.items():
-        signal.signal(sig, handler)
-
-
 def _say(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
@@ -141,7 +120,7 @@ def show_frame(canvas: np.ndarray, outputs: Outputs) -> bool:
         return False
 
 
-def frame_loop(source, pipeline, outputs: Outputs, max_frames: int | None, flag: StopFlag,
+def frame_loop(source, pipeline, outputs: Outputs, max_frames: int | None, stop: StopSignals,
                totals: list[float]) -> None:
     """Run a HandPipeline or PeerPipeline until the source ends, max_frames, q/Esc or a stop signal.
 
@@ -167,7 +146,7 @@ def frame_loop(source, pipeline, outputs: Outputs, max_frames: int | None, flag:
                 break
         if len(totals) % PROGRESS_EVERY == 0:
             _say(f"frame {len(totals)}: {fps:.1f} FPS")
-        if flag.stop or (max_frames and len(totals) >= max_frames):
+        if stop.stopped or (max_frames and len(totals) >= max_frames):
             break
 
 
@@ -191,19 +170,19 @@ def run(args: argparse.Namespace) -> int:
          f"(requested {args.provider})")
     banner = "RANDOM WEIGHTS: untrained models, results are meaningless" if described.warnings else None
     spec = args.source if args.source is not None else (args.device if args.device is not None else 0)
-    flag, totals = StopFlag(), []
+    stop, totals = StopSignals(), []
     with contextlib.ExitStack() as stack:
         source = stack.enter_context(open_source(spec, demo_frames=args.max_frames or DEMO_FRAMES))
         _say(f"source: {source.name}")
         outputs = Outputs(VideoOutput(args.output, source.fps) if args.output else None, None, show, banner)
         stack.callback(outputs.close)
         outputs.jsonl = JsonLinesOutput(args.json) if args.json else None
-        stack.callback(restore_handlers, flag.install())
+        stack.enter_context(stop)
         try:
-            frame_loop(source, pipeline, outputs, args.max_frames, flag, totals)
+            frame_loop(source, pipeline, outputs, args.max_frames, stop, totals)
         except KeyboardInterrupt:
-            flag.stop = True
-    if flag.stop:
+            stop.signum = signal.SIGINT
+    if stop.stopped:
         _say("interrupted: stopped cleanly, outputs closed")
     median = float(np.median(totals)) if totals else float("nan")
     _say(f"{len(totals)} frames, median {median:.2f} ms per frame in the pipeline, provider {pipeline.provider}")

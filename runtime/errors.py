@@ -61,17 +61,28 @@ class OutputError(FastHandError):
     """An output file (video, JSON Lines, report) cannot be written."""
 
 
+def last_line(exc: BaseException) -> str:
+    """The message of exc; its last line when it carries a traceback (errors raised in
+    DataLoader workers do)."""
+    text = str(exc)
+    return text.strip().splitlines()[-1] if "Traceback" in text else text
+
+
 def run_cli(main: Callable[[list[str] | None], int]) -> Callable[[list[str] | None], int]:
     """Wrap a command's main(argv) -> exit code: a FastHandError becomes one line on stderr
-    ("error: ..." or "failed: ...") and its exit_code; Ctrl-C gives EXIT_INTERRUPTED."""
+    ("error: ..." or "failed: ...") and its exit_code; an OSError (a path that cannot be
+    read or written, a full disk) exit code 2; Ctrl-C gives EXIT_INTERRUPTED."""
 
     @functools.wraps(main)
     def command(argv: list[str] | None = None) -> int:
         try:
             return main(argv)
         except FastHandError as exc:
-            print(f"{exc.label}: {exc}", file=sys.stderr)
+            print(f"{exc.label}: {last_line(exc)}", file=sys.stderr)
             return exc.exit_code
+        except OSError as exc:
+            print(f"error: {last_line(exc)}", file=sys.stderr)
+            return InputError.exit_code
         except KeyboardInterrupt:
             print("interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED

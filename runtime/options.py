@@ -85,12 +85,13 @@ def add_folders(parser: argparse.ArgumentParser) -> None:
                         help=f"folder with the peers' model files, `make peer-models` (default {PEER_MODELS_DIR})")
 
 
-def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True) -> None:
-    """--provider, --fp16 and (fallback=True) --allow-fallback."""
+def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16: bool = True) -> None:
+    """--provider and, where the command supports them, --allow-fallback and --fp16."""
     parser.add_argument("--provider", choices=PROVIDER_NAMES, default="cpu", help="onnxruntime provider (default cpu)")
     if fallback:
         parser.add_argument("--allow-fallback", action="store_true", help="run on CPU if the GPU provider cannot load")
-    parser.add_argument("--fp16", action="store_true", help="TensorRT half precision (--provider tensorrt)")
+    if fp16:
+        parser.add_argument("--fp16", action="store_true", help="TensorRT half precision (--provider tensorrt)")
 
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:

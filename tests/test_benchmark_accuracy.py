@@ -102,7 +102,7 @@ def labelled_hands(folder: Path) -> int:
 def test_fasthand_on_labelled_data(exported_models, labels_dir, tmp_path, capsys):
     out = tmp_path / "r.json"
     code = accuracy.main(["--models", "fasthand", "--exports", str(exported_models), "--data",
-                          f"labels:{labels_dir}", "--fasthand-threshold", "1.0", "--json", str(out)])
+                          f"labels:{labels_dir}", "--detection-threshold", "1.0", "--json", str(out)])
     assert code == 0
     entry = json.loads(out.read_text())["labelled"][f"labels:{labels_dir}"]
     hands = labelled_hands(labels_dir)
@@ -128,7 +128,6 @@ def test_fasthand_on_unlabelled_data_warns_of_corrupt_files(exported_models, med
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--models", "fasthand,openpose", "--data", "synth-frames:1"], "unknown model openpose"),
     (["--models", "fasthand", "--data", "nosuchkind:1"], "--data nosuchkind:1"),
     (["--models", "fasthand"], "nothing to measure"),
     (["--models", "fasthand", "--data", "synth-frames:1", "--exports", "{empty}"], "make export"),
@@ -138,8 +137,14 @@ def test_fasthand_on_unlabelled_data_warns_of_corrupt_files(exported_models, med
 ])
 def test_bad_input_exits_2(args, message, tmp_path, capsys):
     args = [a.replace("{empty}", str(tmp_path)) for a in args]
-    assert accuracy.main(args) == accuracy.EXIT_BAD_INPUT
+    assert accuracy.main(args) == 2
     assert message in capsys.readouterr().err
+
+
+def test_unknown_models_are_an_argument_error(capsys):
+    with pytest.raises(SystemExit) as stop:
+        accuracy.main(["--models", "fasthand,openpose", "--data", "synth-frames:1"])
+    assert stop.value.code == 2 and "fasthand,openpose" in capsys.readouterr().err
 
 
 def test_both_models_labelled_and_agreement(peer_dir, exported_models, labels_dir, tmp_path):

@@ -180,7 +180,7 @@ def run_cli(capsys, *args):
 def test_cli_refuses_two_files_of_one_kind(tmp_path, exported_models, capsys):
     paths = tiny_weights(tmp_path)
     other = shutil.copy(paths["detector"], tmp_path / "detector-copy.pt")
-    code, err = run_cli(capsys, "--models", exported_models, "--data", "synth-frames:1:1",
+    code, err = run_cli(capsys, "--exports", exported_models, "--data", "synth-frames:1:1",
                         "--write-weights", paths["detector"], other)
     assert code == 2 and "both hold detector weights" in err
 
@@ -188,16 +188,16 @@ def test_cli_refuses_two_files_of_one_kind(tmp_path, exported_models, capsys):
 def test_cli_refuses_a_model_file_of_the_wrong_kind(tmp_path, exported_models, capsys):
     shutil.copy(exported_models / FILE_NAMES["landmarks"], tmp_path / FILE_NAMES["detector"])
     shutil.copy(exported_models / FILE_NAMES["landmarks"], tmp_path / FILE_NAMES["landmarks"])
-    code, err = run_cli(capsys, "--models", tmp_path, "--data", "synth-frames:1:1")
+    code, err = run_cli(capsys, "--exports", tmp_path, "--data", "synth-frames:1:1")
     assert code == 2 and "a detector model is needed" in err
 
 
 def test_cli_refuses_missing_models_and_bad_weights_files(tmp_path, capsys):
-    code, err = run_cli(capsys, "--models", tmp_path / "absent", "--data", "synth-frames:1:1")
+    code, err = run_cli(capsys, "--exports", tmp_path / "absent", "--data", "synth-frames:1:1")
     assert code == 2 and "is not a folder" in err
-    code, err = run_cli(capsys, "--models", tmp_path, "--data", "synth-frames:1:1")
+    code, err = run_cli(capsys, "--exports", tmp_path, "--data", "synth-frames:1:1")
     assert code == 2 and "does not exist" in err
-    code, err = run_cli(capsys, "--models", tmp_path, "--data", "synth-frames:1:1",
+    code, err = run_cli(capsys, "--exports", tmp_path, "--data", "synth-frames:1:1",
                         "--write-weights", tmp_path / "none.pt")
     assert code == 2 and "none.pt" in err
 
@@ -206,7 +206,7 @@ def test_cli_with_a_detector_that_finds_no_hand_reports_and_writes_nothing(tmp_p
     paths = tiny_weights(tmp_path)
     before = {kind: path.read_bytes() for kind, path in paths.items()}
     out = tmp_path / "calibration.json"
-    code, err = run_cli(capsys, "--models", exported_models, "--data", "synth-frames:2:7", "--json", out,
+    code, err = run_cli(capsys, "--exports", exported_models, "--data", "synth-frames:2:7", "--json", out,
                         "--write-weights", paths["detector"], paths["landmarks"])
     assert code == 1 and "no true positive" in err and "no weights file was written" in err
     assert all(path.read_bytes() == before[kind] for kind, path in paths.items())

@@ -14,7 +14,8 @@ from models.checkpoint import newest_weights, read_checkpoint, save_weights
 from models.registry import build_model
 from test_train_support import TINY_DETECTOR, TINY_LANDMARKS
 from training.campaign.card import CAMPAIGN_HEADING, append_row
-from training.campaign.cli import BadInput, main, run_campaign
+from runtime.errors import InputError
+from training.campaign.cli import main, run_campaign
 from training.campaign.jobs import TrainingJob, run_until, training_figures
 from training.campaign.recipe import CampaignConfig, train_command
 from training.datasets import open_dataset
@@ -140,6 +141,6 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
     assert result["report"]["test"]["pipeline"]["hands"] >= 1
     assert json.loads((config.run_dir / "campaign.json").read_text())["shipped"] == result["shipped"]
     assert CAMPAIGN_HEADING in card.read_text() and "detector-campaign-" in card.read_text()
-    with pytest.raises(BadInput, match="no shipped"):
+    with pytest.raises(InputError, match="no shipped"):
         run_campaign(CampaignConfig(weights_dir=tmp_path / "empty", distilled=distilled, backgrounds=backgrounds,
                                     run_dir=tmp_path / "run2"), say=lambda *_: None)

@@ -49,7 +49,7 @@ def write_video(path, frames=5, size=(160, 120)):
 
 def test_image_source(exported_models, tmp_path, capsys):
     cv2.imwrite(str(tmp_path / "hand.jpg"), np.full((90, 120, 3), 128, np.uint8))
-    code = camera.main(["--source", str(tmp_path / "hand.jpg"), "--models", str(exported_models), "--headless",
+    code = camera.main(["--source", str(tmp_path / "hand.jpg"), "--exports", str(exported_models), "--headless",
                         "--output", str(tmp_path / "o.mp4"), "--json", str(tmp_path / "o.jsonl")])
     assert code == 0
     records = json_lines(tmp_path / "o.jsonl")
@@ -60,8 +60,8 @@ def test_image_source(exported_models, tmp_path, capsys):
 
 def test_video_source_with_max_frames(exported_models, tmp_path):
     clip = write_video(tmp_path / "clip.mp4", frames=6)
-    code = camera.main(["--source", str(clip), "--models", str(exported_models), "--headless", "--max-frames", "4",
-                        "--max-hands", "1", "--threshold", "0", "--output", str(tmp_path / "o.avi"),
+    code = camera.main(["--source", str(clip), "--exports", str(exported_models), "--headless", "--max-frames", "4",
+                        "--max-hands", "1", "--detection-threshold", "0", "--output", str(tmp_path / "o.avi"),
                         "--json", str(tmp_path / "o.jsonl")])
     assert code == 0
     records = json_lines(tmp_path / "o.jsonl")
@@ -72,7 +72,7 @@ def test_video_source_with_max_frames(exported_models, tmp_path):
 
 def test_demo_source_without_gui_writes_files(exported_models, tmp_path):
     pytest.importorskip("training.synth.sequence")
-    result = cli("--source", "demo", "--models", exported_models, "--max-frames", "3", cwd=tmp_path)
+    result = cli("--source", "demo", "--exports", exported_models, "--max-frames", "3", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "no window" in result.stderr and "RANDOM" in result.stderr.upper()
     assert len(json_lines(tmp_path / "out" / "camera.jsonl")) == 3
@@ -87,7 +87,7 @@ def test_demo_source_without_gui_writes_files(exported_models, tmp_path):
 ])
 def test_bad_sources_exit_2(exported_models, tmp_path, capsys, make_source, fragment):
     source = make_source(tmp_path)
-    assert camera.main(["--source", str(source), "--models", str(exported_models), "--headless"]) == 2
+    assert camera.main(["--source", str(source), "--exports", str(exported_models), "--headless"]) == 2
     assert fragment in capsys.readouterr().err
 
 
@@ -106,9 +106,9 @@ def test_camera_source_refuses_a_negative_index():
 
 
 def test_closed_camera_and_missing_models_exit_2_without_traceback(exported_models, tmp_path):
-    result = cli("--device", "97", "--models", exported_models, "--headless")
+    result = cli("--device", "97", "--exports", exported_models, "--headless")
     assert result.returncode == 2 and "camera 97 did not open" in result.stderr
-    result = cli("--source", "demo", "--models", tmp_path / "nowhere", "--headless")
+    result = cli("--source", "demo", "--exports", tmp_path / "nowhere", "--headless")
     assert result.returncode == 2 and "make export" in result.stderr
     assert "Traceback" not in result.stderr
 
@@ -130,7 +130,7 @@ def test_bad_frames_exit_2(exported_models, tmp_path, monkeypatch, capsys, frame
             pass
 
     monkeypatch.setattr(camera, "open_source", lambda spec, demo_frames: BadSource())
-    code = camera.main(["--source", "x", "--models", str(exported_models), "--headless",
+    code = camera.main(["--source", "x", "--exports", str(exported_models), "--headless",
                         "--json", str(tmp_path / "o.jsonl")])
     assert code == 2 and fragment in capsys.readouterr().err
     assert len(json_lines(tmp_path / "o.jsonl")) == 1, "results before the bad frame are kept"
@@ -141,7 +141,7 @@ def test_sigint_leaves_readable_outputs(exported_models, tmp_path, stop_signal):
     pytest.importorskip("training.synth.sequence")
     env = dict(os.environ, PYTHONPATH=str(REPO))
     out_video, out_json = tmp_path / "run.mp4", tmp_path / "run.jsonl"
-    process = subprocess.Popen([sys.executable, "-m", "runtime.camera", "--source", "demo", "--models",
+    process = subprocess.Popen([sys.executable, "-m", "runtime.camera", "--source", "demo", "--exports",
                                 str(exported_models), "--headless", "--max-frames", "100000",
                                 "--output", str(out_video), "--json", str(out_json)],
                                cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -166,7 +166,7 @@ def test_sigint_leaves_readable_outputs(exported_models, tmp_path, stop_signal):
 
 def test_unwritable_outputs_exit_2(exported_models, tmp_path, capsys):
     cv2.imwrite(str(tmp_path / "f.png"), np.zeros((20, 20, 3), np.uint8))
-    args = ["--source", str(tmp_path / "f.png"), "--models", str(exported_models), "--headless"]
+    args = ["--source", str(tmp_path / "f.png"), "--exports", str(exported_models), "--headless"]
     assert camera.main(args + ["--output", str(tmp_path / "o.gif")]) == 2
     assert "unsupported video type" in capsys.readouterr().err
     (tmp_path / "file").write_text("x")
@@ -188,7 +188,7 @@ def test_folder_images_are_not_tracked_across(exported_models, tmp_path):
     frames.mkdir()
     for i in range(3):
         cv2.imwrite(str(frames / f"{i}.png"), np.full((120, 160, 3), 90, np.uint8))
-    code = camera.main(["--source", str(frames), "--models", str(exported_models), "--headless", "--threshold", "0",
+    code = camera.main(["--source", str(frames), "--exports", str(exported_models), "--headless", "--detection-threshold", "0",
                         "--max-hands", "1", "--json", str(tmp_path / "o.jsonl")])
     assert code == 0
     ids = [r["hands"][0]["track_id"] for r in json_lines(tmp_path / "o.jsonl")]
@@ -196,7 +196,7 @@ def test_folder_images_are_not_tracked_across(exported_models, tmp_path):
 
 
 def test_thresholds_default_to_the_model_files_and_can_be_given(exported_models, tmp_path, capsys):
-    args = ["--source", "demo", "--models", str(exported_models), "--headless", "--max-frames", "1",
+    args = ["--source", "demo", "--exports", str(exported_models), "--headless", "--max-frames", "1",
             "--json", str(tmp_path / "o.jsonl")]
     assert camera.main(args) == 0
     assert "detection threshold 0.5, tracking confidence 0.38" in capsys.readouterr().err

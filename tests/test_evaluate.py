@@ -31,7 +31,7 @@ def tiny_labels(tmp_path):
 
 def test_evaluate_landmarks_and_detector_end_to_end(exported_models, tiny_labels, tmp_path, capsys):
     out = tmp_path / "report"
-    assert main(["--models", str(exported_models), "--data", tiny_labels, "--out", str(out)]) == 0
+    assert main(["--exports", str(exported_models), "--data", tiny_labels, "--out", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["samples"] == 3
     lm = report["landmarks"]
@@ -55,19 +55,19 @@ def test_evaluate_landmarks_and_detector_end_to_end(exported_models, tiny_labels
 
 def test_evaluate_single_landmark_file(exported_models, tiny_labels, tmp_path):
     out = tmp_path / "lm"
-    assert main(["--model", str(exported_models / "fasthand_landmarks.onnx"), "--data", tiny_labels,
+    assert main(["--model-file", str(exported_models / "fasthand_landmarks.onnx"), "--data", tiny_labels,
                  "--out", str(out), "--limit", "2"]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["samples"] == 2 and report["landmarks"]["hands"] == 2 and "detector" not in report
 
 
 def test_evaluate_bad_inputs_exit_2(exported_models, tiny_labels, tmp_path, capsys):
-    assert main(["--model", str(tmp_path / "missing.onnx"), "--data", tiny_labels, "--out", str(tmp_path)]) == 2
+    assert main(["--model-file", str(tmp_path / "missing.onnx"), "--data", tiny_labels, "--out", str(tmp_path)]) == 2
     assert "does not exist" in capsys.readouterr().err
     (tmp_path / "labels.json").write_text("[]")
-    assert main(["--models", str(exported_models), "--data", f"labels:{tmp_path}", "--out", str(tmp_path)]) == 2
+    assert main(["--exports", str(exported_models), "--data", f"labels:{tmp_path}", "--out", str(tmp_path)]) == 2
     assert "holds no samples" in capsys.readouterr().err
-    assert main(["--models", str(exported_models), "--data", "nonsense", "--out", str(tmp_path)]) == 2
+    assert main(["--exports", str(exported_models), "--data", "nonsense", "--out", str(tmp_path)]) == 2
     assert "cannot parse dataset spec" in capsys.readouterr().err
     assert main(["--data", tiny_labels, "--out", str(tmp_path)]) == 2
     assert "no model given" in capsys.readouterr().err
@@ -82,7 +82,7 @@ def test_evaluate_checkpoint_is_exported_first(tiny_labels, tmp_path):
     torch.manual_seed(0)
     checkpoint = save_weights(tmp_path / "lm.pt", build_model("landmarks").eval(), "landmarks", {"steps": 0})
     out = tmp_path / "ckpt"
-    assert main(["--model", str(checkpoint), "--data", tiny_labels, "--out", str(out), "--limit", "1"]) == 0
+    assert main(["--model-file", str(checkpoint), "--data", tiny_labels, "--out", str(out), "--limit", "1"]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["landmarks"]["hands"] == 1
     (model,) = report["models"]
@@ -91,10 +91,10 @@ def test_evaluate_checkpoint_is_exported_first(tiny_labels, tmp_path):
 
 def test_pipeline_figure_is_the_accuracy_benchmarks_fasthand_figure(exported_models, tiny_labels, tmp_path):
     out = tmp_path / "report"
-    assert main(["--models", str(exported_models), "--data", tiny_labels, "--out", str(out),
-                 "--score-threshold", "0.9"]) == 0
+    assert main(["--exports", str(exported_models), "--data", tiny_labels, "--out", str(out),
+                 "--detection-threshold", "0.9"]) == 0
     pipeline = json.loads((out / "report.json").read_text())["pipeline"]
-    assert accuracy.main(["--models", "fasthand", "--exports", str(exported_models), "--data", tiny_labels,
+    assert accuracy.main(["--exports", "fasthand", "--exports", str(exported_models), "--data", tiny_labels,
                           "--json", str(tmp_path / "accuracy.json")]) == 0
     benchmark = json.loads((tmp_path / "accuracy.json").read_text())["labelled"][tiny_labels]["fasthand"]["pipeline"]
     assert benchmark == {key: pipeline[key] for key in benchmark}
@@ -114,5 +114,5 @@ def test_detector_flag_takes_a_checkpoint_and_a_file_of_the_wrong_kind_is_refuse
     assert main(["--landmarks", str(exported_models / "fasthand_detector.onnx"), "--data", tiny_labels,
                  "--out", str(out)]) == 2
     assert "detector model, but a landmarks model is needed here" in capsys.readouterr().err
-    assert main(["--model", str(weights), "--detector", str(weights), "--data", tiny_labels, "--out", str(out)]) == 2
+    assert main(["--model-file", str(weights), "--detector", str(weights), "--data", tiny_labels, "--out", str(out)]) == 2
     assert "both name the detector model" in capsys.readouterr().err

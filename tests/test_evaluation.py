@@ -9,7 +9,7 @@ import pytest
 from runtime.pipeline import LANDMARKS_FILE
 from runtime.results import FrameResult, Hand
 from training.evaluation.data import open_data, read_samples
-from training.evaluation.errors import BadInput
+from runtime.errors import InputError
 from training.evaluation.full_pipeline import MISSED, found_score, record_found, record_process, record_still
 from training.evaluation.landmarks import KeypointRecords, scored_hands
 from training.evaluation.model_files import ModelFiles, ModelNames, resolve_models
@@ -90,9 +90,9 @@ def test_flags_take_precedence_over_the_folder_and_may_not_clash(exported_models
     other.write_bytes((exported_models / LANDMARKS_FILE).read_bytes())
     files = resolve_models(ModelNames(landmarks=other, models=exported_models), tmp_path)
     assert files.landmarks == other and files.detector.parent == exported_models
-    with pytest.raises(BadInput, match="both name the landmarks model"):
+    with pytest.raises(InputError, match="both name the landmarks model"):
         resolve_models(ModelNames(model=other, landmarks=other), tmp_path)
-    with pytest.raises(BadInput, match="no model given"):
+    with pytest.raises(InputError, match="no model given"):
         resolve_models(ModelNames(), tmp_path)
 
 
@@ -100,7 +100,7 @@ def test_open_data_limits_each_dataset_and_needs_one():
     (data,) = open_data(["synth-crops:3:1"], limit=2)
     assert (data.spec, data.count, len(data.dataset)) == ("synth-crops:3:1", 2, 3)
     assert len(list(read_samples(data))) == 2
-    with pytest.raises(BadInput, match="no dataset given"):
+    with pytest.raises(InputError, match="no dataset given"):
         open_data([], 0)
 
 
@@ -109,7 +109,7 @@ def test_reports_are_strict_json_and_unwritable_paths_are_bad_input(tmp_path):
     write_json(tmp_path / "deep" / "r.json", {"x": 1}, "the report")
     assert json.loads((tmp_path / "deep" / "r.json").read_text()) == {"x": 1}
     (tmp_path / "file").write_text("")
-    with pytest.raises(BadInput, match="cannot write the report"):
+    with pytest.raises(InputError, match="cannot write the report"):
         write_json(tmp_path / "file" / "r.json", {}, "the report")
 
 

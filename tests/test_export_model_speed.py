@@ -15,7 +15,7 @@ def model_speed(*args):
 
 def test_reports_median_and_p90_of_both_models(exported_models, tmp_path):
     out = tmp_path / "speed.json"
-    result = model_speed("--models", exported_models, "--runs", "5", "--warmup", "1", "--threads", "1",
+    result = model_speed("--exports", exported_models, "--runs", "5", "--warmup", "1", "--threads", "1",
                          "--json", out)
     assert result.returncode == 0, result.stderr
     figures = json.loads(out.read_text())
@@ -27,5 +27,5 @@ def test_reports_median_and_p90_of_both_models(exported_models, tmp_path):
 
 
 def test_missing_models_exit_2(tmp_path):
-    result = model_speed("--models", tmp_path)
+    result = model_speed("--exports", tmp_path)
     assert result.returncode == 2 and "make export" in result.stderr and "Traceback" not in result.stderr

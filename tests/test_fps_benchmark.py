@@ -31,7 +31,7 @@ def check_report(report):
 
 def test_demo_with_ground_truth_boxes(exported_models, tmp_path):
     pytest.importorskip("training.synth.sequence")
-    result = fps("--models", exported_models, "--frames", "6", "--warmup", "2", "--json", tmp_path / "r.json")
+    result = fps("--exports", exported_models, "--frames", "6", "--warmup", "2", "--json", tmp_path / "r.json")
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "r.json").read_text())
     check_report(report)
@@ -46,7 +46,7 @@ def test_video_source_with_detector_boxes(exported_models, tmp_path):
     for i in range(4):
         writer.write(np.full((96, 128, 3), 40 * i, np.uint8))
     writer.release()
-    result = fps("--models", exported_models, "--source", tmp_path / "clip.mp4", "--frames", "8", "--warmup", "1",
+    result = fps("--exports", exported_models, "--source", tmp_path / "clip.mp4", "--frames", "8", "--warmup", "1",
                  "--json", tmp_path / "r.json")
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "r.json").read_text())
@@ -56,14 +56,14 @@ def test_video_source_with_detector_boxes(exported_models, tmp_path):
 
 @pytest.mark.skipif("CUDAExecutionProvider" in ort.get_available_providers(), reason="onnxruntime-gpu present")
 def test_unavailable_provider_is_an_error(exported_models):
-    result = fps("--models", exported_models, "--provider", "tensorrt", "--frames", "2")
+    result = fps("--exports", exported_models, "--provider", "tensorrt", "--frames", "2")
     assert result.returncode == 2 and "onnxruntime-gpu is not installed" in result.stderr
     assert "Traceback" not in result.stderr
 
 
 def test_labels_need_the_demo_source(exported_models, tmp_path):
     cv2.imwrite(str(tmp_path / "f.png"), np.zeros((20, 20, 3), np.uint8))
-    result = fps("--models", exported_models, "--source", tmp_path / "f.png", "--boxes-from-labels", "--frames", "2")
+    result = fps("--exports", exported_models, "--source", tmp_path / "f.png", "--boxes-from-labels", "--frames", "2")
     assert result.returncode == 2 and "needs the demo source" in result.stderr
 
 
@@ -72,8 +72,8 @@ def test_tracking_is_the_default_and_detect_every_frame_turns_it_off(exported_mo
     for i in range(3):
         writer.write(np.full((96, 128, 3), 50 * i, np.uint8))
     writer.release()
-    for extra, mode in (((), "tracking"), (("--detect-every-frame",), "detect-every-frame")):
-        result = fps("--models", exported_models, "--source", tmp_path / "clip.mp4", "--frames", "3", "--warmup", "0",
+    for extra, mode in (((), "tracking"), (("--no-tracking",), "detect-every-frame")):
+        result = fps("--exports", exported_models, "--source", tmp_path / "clip.mp4", "--frames", "3", "--warmup", "0",
                      "--json", tmp_path / "r.json", *extra)
         assert result.returncode == 0, result.stderr
         report = json.loads((tmp_path / "r.json").read_text())

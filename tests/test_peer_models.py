@@ -149,7 +149,7 @@ def test_detect_every_frame_and_lost_hands(model_set, thumb_up):
 
 
 def test_camera_cli_without_peer_models_names_the_fetch_command(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "runtime.camera", "--model", "mediapipe", "--models",
+    done = subprocess.run([sys.executable, "-m", "runtime.camera", "--model", "mediapipe", "--peer-models",
                            str(tmp_path), "--source", str(tmp_path), "--headless", "--json",
                            str(tmp_path / "out.jsonl")], cwd=REPO, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
@@ -158,8 +158,8 @@ def test_camera_cli_without_peer_models_names_the_fetch_command(tmp_path):
 
 def test_compare_benchmark(peer_dir, exported_models, thumb_up, tmp_path):
     report_path = tmp_path / "compare.json"
-    done = subprocess.run([sys.executable, str(REPO / "benchmarks" / "fps.py"), "--compare", "fasthand,mediapipe",
-                           "--models", str(exported_models), "--peer-models", str(peer_dir), "--source",
+    done = subprocess.run([sys.executable, str(REPO / "benchmarks" / "fps.py"), "--models", "fasthand,mediapipe",
+                           "--exports", str(exported_models), "--peer-models", str(peer_dir), "--source",
                            str(THUMB_UP), "--frames", "3", "--warmup", "1", "--json", str(report_path)],
                           cwd=REPO, capture_output=True, text=True, timeout=180)
     assert done.returncode == 0, done.stderr
@@ -175,9 +175,10 @@ def test_compare_benchmark(peer_dir, exported_models, thumb_up, tmp_path):
 
 
 def test_compare_needs_two_known_models(tmp_path):
-    done = subprocess.run([sys.executable, str(REPO / "benchmarks" / "fps.py"), "--compare", "fasthand,openpose"],
-                          cwd=REPO, capture_output=True, text=True, timeout=60)
-    assert done.returncode == 2 and "--compare" in done.stderr
+    for models, message in (("fasthand,openpose", "fasthand,openpose"), ("fasthand", "give two pipelines")):
+        done = subprocess.run([sys.executable, str(REPO / "benchmarks" / "fps.py"), "--models", models],
+                              cwd=REPO, capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2 and message in done.stderr
 
 
 def test_fetch_skips_the_download_when_the_files_are_there(peer_dir, monkeypatch, capsys):

@@ -33,7 +33,7 @@ SCRIPT = textwrap.dedent("""
 
     from runtime import camera
     source = "demo" if importlib.util.find_spec("training.synth.sequence") else sys.argv[2]
-    assert camera.main(["--source", source, "--models", sys.argv[1], "--headless", "--max-frames", "2",
+    assert camera.main(["--source", source, "--exports", sys.argv[1], "--headless", "--max-frames", "2",
                         "--json", sys.argv[3]]) == 0
     assert "torch" not in sys.modules, "torch was imported"
     print("ok without torch, source", source)

@@ -45,7 +45,7 @@ def test_a_full_disk_keeps_the_whole_lines_and_says_so(tmp_path):
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full (Linux)")
 def test_camera_cli_on_dev_full_is_one_line_and_exit_2(exported_models):
     done = subprocess.run([sys.executable, "-m", "runtime.camera", "--source", "demo", "--headless", "--max-frames",
-                           "3", "--models", str(exported_models), "--json", "/dev/full"], capture_output=True,
+                           "3", "--exports", str(exported_models), "--json", "/dev/full"], capture_output=True,
                           text=True, timeout=120, cwd=Path(__file__).resolve().parent.parent)
     assert done.returncode == 2
     assert "No space left on device" in done.stderr and "Traceback" not in done.stderr

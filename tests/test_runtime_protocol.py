@@ -43,3 +43,4 @@ def test_a_peer_describes_itself_the_same_way(name):
 def test_thresholds_text_names_each_threshold():
     assert thresholds_text({"detection_threshold": 0.283, "tracking_confidence": 0.5}) == \
         "detection threshold 0.283, tracking confidence 0.5"
+

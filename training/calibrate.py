@@ -1,7 +1,7 @@
 """Calibrate the operating points of exported FastHand models: ``python -m training.calibrate``.
 
-    python -m training.calibrate --models exports --data labels:data/distilled/val --json out/calibration.json
-    python -m training.calibrate --models exports --data SPEC \\
+    python -m training.calibrate --exports exports --data labels:data/distilled/val --json out/calibration.json
+    python -m training.calibrate --exports exports --data SPEC \\
         --write-weights models/weights/detector-X.pt models/weights/landmarks-Y.pt
 
 Both models run through the runtime (onnxruntime), opened by the evaluation library
@@ -33,13 +33,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from runtime import options
+from runtime.errors import InputError, WorkFailed, run_cli
 from runtime.pipeline import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE
-from runtime.session import PROVIDER_NAMES
 from runtime.tracking import TRACKING_CONFIDENCE
 from training import metrics
 from training.evaluation.data import EvalData, data_entries, open_data, read_samples, spec_parser
 from training.evaluation.detections import DETECTION_FLOOR, DetectionRecords, labelled_boxes
-from training.evaluation.errors import BadInput
 from training.evaluation.landmarks import scored_hands
 from training.evaluation.model_files import ModelNames, Models, open_models, resolve_models
 from training.evaluation.report import json_safe, write_json
@@ -59,7 +59,7 @@ MAX_DETECTIONS = 10
 WEIGHT_KINDS = ("detector", "landmarks")
 
 
-class NotCalibrated(Exception):
+class NotCalibrated(WorkFailed):
     """The data cannot calibrate a threshold (exit code 1, nothing written)."""
 
 
@@ -208,7 +208,7 @@ def gather_sample(sample: Sample, models: Models, gathered: Gathered) -> None:
 
 
 def gather(models: Models, datasets: list[EvalData]) -> Gathered:
-    """Gathered over the datasets; BadInput for an unreadable sample."""
+    """Gathered over the datasets; InputError for an unreadable sample."""
     gathered = Gathered()
     with tqdm(total=sum(d.count for d in datasets), desc="calibrate", unit="sample") as bar:
         for data in datasets:
@@ -272,7 +272,7 @@ def operating_points(report: dict) -> dict[str, dict]:
 
 
 def plan_writes(paths: list[Path], models: Models | None = None) -> dict[str, Path]:
-    """kind -> weights file from --write-weights; BadInput for unusable files or two of one kind.
+    """kind -> weights file from --write-weights; InputError for unusable files or two of one kind.
 
     With models, warns when a file is not the checkpoint the ONNX file names in its metadata.
     """
@@ -283,12 +283,12 @@ def plan_writes(paths: list[Path], models: Models | None = None) -> dict[str, Pa
         try:
             kind = read_checkpoint(path, mmap=True)["kind"]
         except CheckpointError as exc:
-            raise BadInput(f"--write-weights: {exc}") from None
+            raise InputError(f"--write-weights: {exc}") from None
         if kind not in WEIGHT_KINDS:
-            raise BadInput(f"--write-weights {path}: holds {kind!r} weights; give detector and/or landmarks files")
+            raise InputError(f"--write-weights {path}: holds {kind!r} weights; give detector and/or landmarks files")
         if kind in planned:
-            raise BadInput(f"--write-weights: {planned[kind]} and {path} both hold {kind} weights; give at most "
-                           f"one detector and one landmarks file (those the --models files were exported from)")
+            raise InputError(f"--write-weights: {planned[kind]} and {path} both hold {kind} weights; give at most "
+                           f"one detector and one landmarks file (those the --exports files were exported from)")
         planned[kind] = Path(path)
     if models is not None:
         for session in models.sessions:
@@ -312,7 +312,7 @@ def write_operating_points(planned: dict[str, Path], points: dict[str, dict]) ->
         try:
             loaded[kind] = load_weights(path, expected_kind=kind)
         except CheckpointError as exc:
-            raise BadInput(f"--write-weights: {exc}") from None
+            raise InputError(f"--write-weights: {exc}") from None
     written = []
     for kind, (model, meta) in loaded.items():
         meta["operating_point"] = points[kind]
@@ -360,23 +360,23 @@ def summary_lines(report: dict) -> list[str]:
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = spec_parser("python -m training.calibrate", __doc__.splitlines()[0])
-    parser.add_argument("--models", type=Path, required=True, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
+    parser.add_argument("--exports", type=Path, required=True, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
     parser.add_argument("--data", action="append", default=[], metavar="SPEC", help="labelled dataset spec (repeatable)")
     parser.add_argument("--write-weights", type=Path, nargs="+", default=[], metavar="PT",
-                        help="weights files the --models files were exported from: store the thresholds in their meta")
+                        help="weights files the --exports files were exported from: store the thresholds in their meta")
     parser.add_argument("--json", type=Path, default=None, help="also write the report here")
     parser.add_argument("--limit", type=int, default=0, help="first N samples of each dataset (0 = all)")
-    parser.add_argument("--provider", default="cpu", choices=PROVIDER_NAMES, help="onnxruntime provider")
+    options.add_provider(parser, fallback=False, fp16=False)
     return parser.parse_args(argv)
 
 
 def run(config: CalibrateConfig) -> tuple[dict, dict[str, Path]]:
     """Check the inputs, calibrate and write config.json: (report, kind -> weights file to write).
 
-    Raises BadInput.
+    Raises InputError.
     """
     if config.limit < 0:
-        raise BadInput("--limit must be >= 0")
+        raise InputError("--limit must be >= 0")
     plan_writes(config.write_weights)  # bad weights files fail before the long run
     datasets = open_data(config.data, config.limit)
     files = resolve_models(ModelNames(models=config.models), scratch=Path("."))  # a folder of ONNX files: no export
@@ -388,24 +388,20 @@ def run(config: CalibrateConfig) -> tuple[dict, dict[str, Path]]:
     return report, planned
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    report, planned = run(CalibrateConfig(models=args.exports, data=args.data, limit=args.limit,
+                                          provider=args.provider, write_weights=args.write_weights, json=args.json))
+    print("\n".join(summary_lines(report)))
+    if args.json:
+        print(f"wrote {args.json}", file=sys.stderr)
     try:
-        report, planned = run(CalibrateConfig(models=args.models, data=args.data, limit=args.limit,
-                                              provider=args.provider, write_weights=args.write_weights,
-                                              json=args.json))
-        print("\n".join(summary_lines(report)))
-        if args.json:
-            print(f"wrote {args.json}", file=sys.stderr)
         points = operating_points(report)
-        for path in write_operating_points(planned, points):
-            print(f"wrote the operating point into {path}", file=sys.stderr)
-    except BadInput as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
     except NotCalibrated as exc:
-        print(f"error: {exc}" + ("; no weights file was written" if args.write_weights else ""), file=sys.stderr)
-        return 1
+        raise NotCalibrated(f"{exc}" + ("; no weights file was written" if args.write_weights else "")) from None
+    for path in write_operating_points(planned, points):
+        print(f"wrote the operating point into {path}", file=sys.stderr)
     return 0
 
 

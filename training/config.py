@@ -16,10 +16,12 @@ import copy
 import json
 from dataclasses import MISSING, dataclass, field, fields
 
+from runtime.errors import InputError
+
 TASKS = ("landmarks", "detector")
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError, ValueError):
     """A setting is invalid; the message says which and what to do."""
 
 

@@ -1,19 +1,19 @@
 """Measure exported FastHand models on labelled data: ``python -m training.evaluate``.
 
-    python -m training.evaluate --model exports/fasthand_landmarks.onnx --data labels:../shared/data/real_val
-    python -m training.evaluate --models exports --data rhd:/data/RHD_published_v2:evaluation --out eval/rhd
-    python -m training.evaluate --model runs/lm/landmarks.pt --data SPEC   (exported to a temp ONNX first)
+    python -m training.evaluate --model-file exports/fasthand_landmarks.onnx --data labels:../shared/data/real_val
+    python -m training.evaluate --exports exports --data rhd:/data/RHD_published_v2:evaluation --out eval/rhd
+    python -m training.evaluate --model-file runs/lm/landmarks.pt --data SPEC   (exported to a temp ONNX first)
 
 Models run through the runtime (onnxruntime), so the ONNX file is what is measured. A
-landmark model runs on each labelled hand's ground-truth box; a detector (``--model`` of
-kind detector, ``--detector``, or ``--models DIR`` with both files) also runs on every
+landmark model runs on each labelled hand's ground-truth box; a detector (``--model-file`` of
+kind detector, ``--detector``, or ``--exports DIR`` with both files) also runs on every
 frame; with both, FastHand's runtime pipeline runs on every frame too, at the calibrated
 thresholds in its files (training/evaluation/full_pipeline.py). ``--data`` takes dataset
 specs (training/datasets/registry.py); several are concatenated, each sample counted once.
 
 Writes OUT/report.json (the paper's SSE, root-relative EPE and PCK@0.2 normalised by the
 image size; PCK@0.2 normalised by the ground-truth box; AUC of PCK over 0..30 px; EPE in
-pixels; per-keypoint PCK; detector AP@0.5, recall and false positives at --score-threshold;
+pixels; per-keypoint PCK; detector AP@0.5, recall and false positives at --detection-threshold;
 the full pipeline's hands found and PCK, misses counted as wrong; sample counts) and
 OUT/pck_curve.png. The library is training/evaluation/.
 Exit codes: 0 done, 1 a checkpoint failed to export, 2 bad input (missing model, unknown or
@@ -28,10 +28,10 @@ import sys
 import tempfile
 from pathlib import Path
 
+from runtime import options
+from runtime.errors import InputError, run_cli
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
-from runtime.session import PROVIDER_NAMES
 from training.evaluation.data import spec_parser
-from training.evaluation.errors import BadInput, ExportFailed
 from training.evaluation.model_files import ModelNames, resolve_models
 from training.evaluation.report import REPORT_NAME
 from training.evaluation.run import EvalConfig, evaluate
@@ -51,36 +51,31 @@ def summary(report: dict) -> dict:
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = spec_parser("python -m training.evaluate", __doc__.splitlines()[0])
-    parser.add_argument("--model", type=Path, help="an exported .onnx file (landmarks or detector) or a .pt checkpoint")
+    parser.add_argument("--model-file", type=Path,
+                        help="an exported .onnx file (landmarks or detector) or a .pt checkpoint")
     parser.add_argument("--landmarks", type=Path, help="landmark model: exported .onnx file or .pt checkpoint")
     parser.add_argument("--detector", type=Path, help="detector model: exported .onnx file or .pt checkpoint")
-    parser.add_argument("--models", type=Path, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
+    parser.add_argument("--exports", type=Path, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
     parser.add_argument("--data", action="append", default=[], metavar="SPEC", help="dataset spec (repeatable)")
     parser.add_argument("--out", type=Path, default=Path("eval"), help="report folder (default: eval)")
-    parser.add_argument("--provider", default="cpu", choices=PROVIDER_NAMES, help="onnxruntime provider")
+    options.add_provider(parser, fallback=False, fp16=False)
     parser.add_argument("--limit", type=int, default=0, help="evaluate the first N samples of each dataset (0 = all)")
-    parser.add_argument("--score-threshold", type=float, default=0.5,
-                        help="detector score for the recall and false-positive figures (the pipeline keeps "
-                             "the calibrated threshold of its detector file)")
+    parser.add_argument("--detection-threshold", "--score-threshold", type=options.unit_interval, default=0.5,
+                        help="detector score for the recall and false-positive figures (default 0.5; the "
+                             "pipeline figure keeps the calibrated threshold of its detector file)")
     return parser.parse_args(argv)
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    names = ModelNames(model=args.model, landmarks=args.landmarks, detector=args.detector, models=args.models)
-    try:
-        if args.limit < 0:
-            raise BadInput("--limit must be >= 0")
-        with tempfile.TemporaryDirectory(prefix="fasthand_eval_") as scratch:
-            config = EvalConfig(models=resolve_models(names, Path(scratch)), data=args.data, out=args.out,
-                                provider=args.provider, limit=args.limit, score_threshold=args.score_threshold)
-            report = evaluate(config)
-    except BadInput as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except ExportFailed as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    names = ModelNames(model=args.model_file, landmarks=args.landmarks, detector=args.detector, models=args.exports)
+    if args.limit < 0:
+        raise InputError("--limit must be >= 0")
+    with tempfile.TemporaryDirectory(prefix="fasthand_eval_") as scratch:
+        config = EvalConfig(models=resolve_models(names, Path(scratch)), data=args.data, out=args.out,
+                            provider=args.provider, limit=args.limit, score_threshold=args.detection_threshold)
+        report = evaluate(config)
     print(json.dumps(summary(report), indent=2))
     print(f"wrote {args.out / REPORT_NAME}", file=sys.stderr)
     return 0

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from runtime.errors import InputError
 from runtime.sources import IMAGE_SUFFIXES, VIDEO_SUFFIXES
 
 IMAGE, VIDEO = "image", "video"
@@ -49,10 +50,10 @@ def find_media(source: str | Path, limit_per_group: int = 0) -> list[MediaFile]:
     video or a folder holds none."""
     root = Path(source)
     if not root.exists():
-        raise FileNotFoundError(f"source {root} does not exist; give a folder of images/videos or one such file")
+        raise InputError(f"source {root} does not exist; give a folder of images/videos or one such file")
     if root.is_file():
         if media_kind(root) is None:
-            raise ValueError(f"source {root} is neither an image ({', '.join(IMAGE_SUFFIXES)}) "
+            raise InputError(f"source {root} is neither an image ({', '.join(IMAGE_SUFFIXES)}) "
                              f"nor a video ({', '.join(VIDEO_SUFFIXES)})")
         return [MediaFile(root, media_kind(root), root.stem, root.name)]
     groups: dict[str, list[MediaFile]] = {}
@@ -61,5 +62,5 @@ def find_media(source: str | Path, limit_per_group: int = 0) -> list[MediaFile]:
         group = relative.parts[0] if len(relative.parts) > 1 else root.name
         groups.setdefault(group, []).append(MediaFile(path, media_kind(path), group, str(Path(root.name) / relative)))
     if not groups:
-        raise ValueError(f"source folder {root} holds no images or videos")
+        raise InputError(f"source folder {root} holds no images or videos")
     return [media for members in groups.values() for media in evenly_spaced(members, limit_per_group)]

@@ -22,10 +22,10 @@ import numpy as np
 import torch
 
 from models.config import HEATMAP_SIZE, INPUT_SIZE
+from runtime.errors import InputError, OutputError, run_cli
 from runtime.framing import heatmap_to_crop
 from training.config import ConfigError, TrainConfig, parse_config
 from training.datasets.base import keypoint_box
-from training.loops.examples import DataError
 from training.loops.sources import split_sources
 from training.loops.tasks import make_task
 from training.sample import HandAnnotation, Sample
@@ -73,26 +73,23 @@ def training_sheet(config: TrainConfig, count: int = 24, seed: int = 0) -> np.nd
 def write_sheet(config: TrainConfig, path: Path, count: int = 24) -> Path:
     """Write training_sheet(config) as a PNG file at path (folders made); returns path."""
     if path.suffix.lower() != ".png":
-        raise ValueError(f"--sheet must name a .png file, got {path}")
+        raise InputError(f"--sheet must name a .png file, got {path}")
     path.parent.mkdir(parents=True, exist_ok=True)
     if not cv2.imwrite(str(path), training_sheet(config, count)):
-        raise OSError(f"could not write {path}")
+        raise OutputError(f"could not write {path}")
     return path
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     own = argparse.ArgumentParser(prog="python -m training.sheets", add_help=False)
     own.add_argument("--sheet", type=Path, required=True, help="PNG file to write")
     own.add_argument("--count", type=int, default=24, help="training items on the sheet")
     args, training_argv = own.parse_known_args(argv)
-    try:
-        config = parse_config(training_argv)
-        if args.count < 1:
-            raise ConfigError("--count must be at least 1")
-        print(f"wrote {write_sheet(config, args.sheet, args.count)}")
-    except (ConfigError, DataError, ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    config = parse_config(training_argv)
+    if args.count < 1:
+        raise ConfigError("--count must be at least 1")
+    print(f"wrote {write_sheet(config, args.sheet, args.count)}")
     return 0
 
 

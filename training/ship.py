@@ -23,12 +23,13 @@ from pathlib import Path
 
 from models.checkpoint import CheckpointError, load_weights, read_checkpoint, save_weights
 from models.registry import MODEL_CLASSES
+from runtime.errors import InputError, run_cli
 
 MAX_STAGES = 50
 """Longest --init-weights chain followed (a longer one is a loop of files)."""
 
 
-class ShipError(Exception):
+class ShipError(InputError):
     """A weights file in the chain cannot be shipped; the message says which and why."""
 
 
@@ -90,20 +91,16 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.out.exists() and not args.overwrite:
-        print(f"error: {args.out} exists; pass --overwrite to replace it", file=sys.stderr)
-        return 2
-    try:
-        meta = ship(args.weights, args.out, args.trained_on, args.card)
-    except ShipError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        raise InputError(f"{args.out} exists; pass --overwrite to replace it")
+    meta = ship(args.weights, args.out, args.trained_on, args.card)
     print(f"wrote {args.out}: {len(meta['stages'])} stages, {meta['steps']} steps; "
           f"now run python -m training.calibrate --write-weights {args.out}")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(main())

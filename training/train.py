@@ -20,7 +20,6 @@ import math
 import os
 import signal
 import sys
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,16 +31,14 @@ from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from models.checkpoint import CheckpointError, load_weights, save_weights
+from runtime.errors import run_cli
+from runtime.stop_signals import StopSignals
 from training.config import ConfigError, TrainConfig, parse_config
-from training.datasets import AnnotationError
 from training.loops.csv_log import CsvLog
-from training.loops.distributed import (DistEnv, barrier, cleanup, load_on_rank0,
-                                        mean_over_processes, setup_distributed)
-from training.loops.examples import DataError
+from training.loops.distributed import DistEnv, barrier, cleanup, load_on_rank0, mean_over_processes, setup_distributed
 from training.loops.sampler import EpochSampler
 from training.loops.sources import split_sources
-from training.loops.state import (CHECKPOINT_NAME, ResumeError, check_same_settings,
-                                  load_checkpoint, restore_rng, rng_state, save_atomic)
+from training.loops.state import CHECKPOINT_NAME, ResumeError, check_same_settings, load_checkpoint, restore_rng, rng_state, save_atomic
 from training.loops.tasks import make_task
 from training.plots import plot_training_curves
 
@@ -79,31 +76,6 @@ def lr_factor(config: TrainConfig, steps_per_epoch: int):
         warmup = min(1.0, (step + 1) / config.warmup_steps) if config.warmup_steps else 1.0
         return warmup * config.lr_decay ** max(0.0, step / steps_per_epoch - config.lr_decay_after)
     return factor
-
-
-class StopFlag:
-    """While entered (single process, main thread), SIGINT / SIGTERM only set ``signum``:
-    the loop then stops after the current step and writes a checkpoint. A second signal
-    gets the previous behaviour (kill / KeyboardInterrupt). Handlers are restored on exit."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled and threading.current_thread() is threading.main_thread()
-        self.signum: int | None = None
-        self._previous: dict = {}
-
-    def __enter__(self) -> "StopFlag":
-        if self.enabled:
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self._previous[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
-
-    def _handle(self, signum, frame) -> None:
-        self.signum = signum
-        signal.signal(signum, self._previous[signum])
 
 
 @dataclass
@@ -326,7 +298,7 @@ class Trainer:
         env = self.env
         if env.is_main:
             print(self.describe(), file=sys.stderr)
-        with StopFlag(enabled=not env.distributed) as stop:
+        with StopSignals(enabled=not env.distributed) as stop:
             self.run_epochs(stop)
         if stop.signum is None and self.validated_at != self.step:
             self.validate()
@@ -339,7 +311,7 @@ class Trainer:
             return TrainResult(self.metrics, self.step, stop.signum)
         return TrainResult(self.metrics, self.step)
 
-    def run_epochs(self, stop: StopFlag) -> None:
+    def run_epochs(self, stop: StopSignals) -> None:
         """The training loop proper: epochs of steps, each epoch ending in validation and
         a checkpoint; returns at config.epochs, config.max_steps or a stop signal."""
         c, env = self.config, self.env
@@ -419,27 +391,13 @@ def train(config: TrainConfig, train_source=None, val_source=None, command: str 
         cleanup(env)
 
 
-def error_message(err: Exception) -> str:
-    """The useful line of an error; DataLoader workers wrap theirs in a traceback text."""
-    text = str(err)
-    return text.strip().splitlines()[-1] if "Traceback" in text else text
-
-
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     """CLI entry point; returns the exit status: 0 done, 2 unusable input, 128 + signal
     number when SIGINT / SIGTERM stopped the run (its checkpoint is written)."""
     argv = sys.argv[1:] if argv is None else argv
-    try:
-        config = parse_config(argv)
-        result = train(config, command="python -m training.train " + " ".join(argv))
-    except (ConfigError, DataError, ResumeError, AnnotationError, FileNotFoundError) as err:
-        print(f"error: {error_message(err)}", file=sys.stderr)
-        return 2
-    except RuntimeError as err:
-        if "--device" not in str(err):
-            raise
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    config = parse_config(argv)
+    result = train(config, command="python -m training.train " + " ".join(argv))
     return 128 + result.stopped_by_signal if result.stopped_by_signal else 0
 
 

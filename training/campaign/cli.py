@@ -12,16 +12,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from dataclasses import asdict, fields
 from pathlib import Path
 
-from models.checkpoint import CheckpointError, newest_weights, read_checkpoint
+from models.checkpoint import newest_weights, read_checkpoint
+from runtime.errors import InputError, run_cli
 from runtime.pipeline import DETECTION_THRESHOLD
 from training.calibrate import write_operating_points
-from training.config import ConfigError, parse_config
-from training.loops.examples import DataError
+from training.config import parse_config
 from training.sheets import write_sheet
 from training.campaign.card import append_row
 from training.campaign.jobs import StepFailed, TrainingJob, run_step, run_until, training_figures
@@ -31,16 +30,12 @@ from training.campaign.report import measure, selection_score
 SUMMARY_FILE = "campaign.json"
 
 
-class BadInput(Exception):
-    """Something the user has to fix before a campaign can run (exit code 2)."""
-
-
 def shipped_weights(config: CampaignConfig) -> dict[str, Path]:
-    """kind -> the newest shipped weights file of every network; BadInput when one is missing."""
+    """kind -> the newest shipped weights file of every network; InputError when one is missing."""
     found = {kind: newest_weights(kind, config.weights_dir) for kind in NETWORKS}
     missing = [kind for kind, path in found.items() if path is None]
     if missing:
-        raise BadInput(f"no shipped {' or '.join(missing)} weights in {config.weights_dir}: train them first "
+        raise InputError(f"no shipped {' or '.join(missing)} weights in {config.weights_dir}: train them first "
                        "(make train-landmarks / make train-detector) and ship them with python -m training.ship")
     return found
 
@@ -79,7 +74,7 @@ def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, 
     weights files and export again. When the data cannot calibrate them (exit code 1,
     nothing written) the thresholds the files already hold stay. Returns
     {"calibrated": bool, "score_threshold": float or None}."""
-    command = [config.python, "-m", "training.calibrate", "--models", str(config.exports),
+    command = [config.python, "-m", "training.calibrate", "--exports", str(config.exports),
                "--json", str(config.run_dir / "calibration.json"),
                "--write-weights", str(weights["detector"]), str(weights["landmarks"])]
     for spec in config.selection_specs():
@@ -110,7 +105,7 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
     also written to RUN_DIR/campaign.json and appended to the model card."""
     problems = missing_inputs(config)
     if problems:
-        raise BadInput("; ".join(problems))
+        raise InputError("; ".join(problems))
     start_weights = shipped_weights(config)
     config.run_dir.mkdir(parents=True, exist_ok=True)
     log = config.run_dir / "steps.log"
@@ -198,21 +193,14 @@ def campaign_config(args: argparse.Namespace) -> CampaignConfig:
     return CampaignConfig(**{k: v for k, v in values.items() if k in known})
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     config, sheets = campaign_config(args), args.sheets
     if config.minutes <= 0 and not config.skip_training:
-        print("error: --minutes must be > 0 (or pass --skip-training)", file=sys.stderr)
-        return 2
-    try:
-        if sheets is not None:
-            write_sheets(config, sheets)
-        else:
-            run_campaign(config)
-    except (BadInput, CheckpointError, ConfigError, DataError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except StepFailed as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+        raise InputError("--minutes must be > 0 (or pass --skip-training)")
+    if sheets is not None:
+        write_sheets(config, sheets)
+    else:
+        run_campaign(config)
     return 0

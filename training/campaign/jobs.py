@@ -11,12 +11,14 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from runtime.errors import WorkFailed
+
 STOP_GRACE_S = 600
 """After SIGTERM a trainer finishes its step, validates and writes its checkpoint; this long at most."""
 POLL_S = 5.0
 
 
-class StepFailed(RuntimeError):
+class StepFailed(WorkFailed, RuntimeError):
     """A campaign step exited non-zero; the message names it and its log."""
 
 

@@ -74,7 +74,7 @@ def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path
     specs = config.report_specs()
     landmarks = ["--landmarks", str(config.exports / "fasthand_landmarks.onnx")]
     detector = ["--detector", str(config.exports / "fasthand_detector.onnx")]
-    both = ["--models", str(config.exports)]
+    both = ["--exports", str(config.exports)]
     figures: dict[str, dict] = {}
     for name, spec in specs.items():
         flags = {"synthetic_crops": landmarks, "synthetic_frames": detector, "backgrounds_test": detector}.get(name, both)

@@ -15,13 +15,14 @@ from tqdm import tqdm
 
 from models.config import BOX_MARGIN
 from runtime.boxes import hand_box
+from runtime.errors import InputError
 from training.sample import Sample
 
 PROGRESS_MIN = 5000
 """Annotation lists at least this long show a progress bar while they are parsed."""
 
 
-class AnnotationError(ValueError):
+class AnnotationError(InputError, ValueError):
     """A malformed annotation: names the file and the record that is wrong."""
 
     def __init__(self, path, record, problem: str) -> None:

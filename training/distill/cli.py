@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from runtime.errors import FastHandError, SourceError
+from runtime.errors import InputError, OutputError, SourceError, run_cli
 from runtime.peer.fetch import PEER_MODELS_DIR, sha256
 from runtime.sources import VideoSource, read_image
 from training.datasets.base import keypoint_box
@@ -36,7 +36,6 @@ from training.labels_json import LABELS_FILE, write_labels
 from training.sample import HandAnnotation, Sample
 from training.synth.writer import prepare_folder
 
-EXIT_BAD_INPUT = 2
 JPEG_QUALITY = 95
 PROVENANCE_FILES = ("SOURCES.md", "licenses")
 
@@ -135,7 +134,7 @@ class DatasetWriter:
         else:
             relative = stem + ".jpg"
             if not cv2.imwrite(str(self.root / relative), scaled, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY]):
-                raise OSError(f"could not write {self.root / relative}; is the disk full?")
+                raise OutputError(f"could not write {self.root / relative}; is the disk full?")
         where = media.name if frame_index is None else f"{media.name}#frame{frame_index}"
         shape_only = np.broadcast_to(np.zeros((1, 1, 3), np.uint8), scaled.shape)
         labels = [annotation(hand, width, height, factor) for hand in hands]
@@ -201,9 +200,9 @@ def distill(config: DistillConfig) -> dict:
     Raises FileNotFoundError / ValueError for bad sources, FileExistsError for an existing
     dataset without overwrite, runtime.errors.ModelFileError when the teacher's models are missing."""
     if config.frame_step < 1:
-        raise ValueError(f"--frame-step must be at least 1, got {config.frame_step}")
+        raise InputError(f"--frame-step must be at least 1, got {config.frame_step}")
     if (config.out / LABELS_FILE).exists() and not config.overwrite:
-        raise FileExistsError(f"{config.out} already holds a dataset; pass --overwrite to replace it "
+        raise InputError(f"{config.out} already holds a dataset; pass --overwrite to replace it "
                               "or choose another --out")
     files = [media for source in config.sources for media in find_media(source, config.limit_per_group)]
     teacher = open_teacher(config.teacher, config.peer_models, config.provider, config.max_hands)
@@ -254,13 +253,10 @@ def parse_args(argv: list[str] | None) -> DistillConfig:
                          overwrite=args.overwrite, confidence=confidence)
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     config = parse_args(argv)
-    try:
-        info = distill(config)
-    except (FastHandError, FileNotFoundError, FileExistsError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    info = distill(config)
     for message in info["unreadable"]:
         print(f"warning: skipped {message}", file=sys.stderr)
     for group, counts in info["sources"].items():

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from runtime.boxes import overlaps_any
+from runtime.errors import InputError
 from runtime.peer.fetch import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES, model_set, peer_model_paths
 from runtime.peer.pipeline import PeerPipeline, landmark_box
 from runtime.peer.roi import SAME_HAND_IOU, HandRegion, region_from_landmarks, region_from_palm
@@ -105,5 +106,5 @@ class PeerTeacher:
 def open_teacher(name: str, models_dir=PEER_MODELS_DIR, provider: str = "cpu", max_hands: int = 2) -> PeerTeacher:
     """The teacher called name (one of TEACHERS); ValueError for another name."""
     if name not in TEACHERS:
-        raise ValueError(f"unknown teacher {name!r}; choose one of {', '.join(TEACHERS)}")
+        raise InputError(f"unknown teacher {name!r}; choose one of {', '.join(TEACHERS)}")
     return PeerTeacher(models_dir, name, provider, max_hands)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from training.datasets import KINDS, open_dataset
 from training.datasets.base import HandDataset
-from training.evaluation.errors import BadInput
+from runtime.errors import InputError
 from training.sample import Sample
 
 
@@ -24,28 +24,28 @@ class EvalData:
 
 def open_data(specs: list[str], limit: int) -> list[EvalData]:
     """The datasets of the specs, each limited to its first ``limit`` samples (0 = all);
-    BadInput for unknown, missing or empty data."""
+    InputError for unknown, missing or empty data."""
     if not specs:
-        raise BadInput("no dataset given: pass --data SPEC (e.g. labels:../shared/data/real_val)")
+        raise InputError("no dataset given: pass --data SPEC (e.g. labels:../shared/data/real_val)")
     opened = []
     for spec in specs:
         try:
             dataset = open_dataset(spec)
         except (ValueError, OSError) as exc:
-            raise BadInput(f"--data {spec}: {exc}") from None
+            raise InputError(f"--data {spec}: {exc}") from None
         if len(dataset) == 0:
-            raise BadInput(f"--data {spec}: the dataset holds no samples; check the path and split")
+            raise InputError(f"--data {spec}: the dataset holds no samples; check the path and split")
         opened.append(EvalData(spec, dataset, min(len(dataset), limit) if limit else len(dataset)))
     return opened
 
 
 def read_samples(data: EvalData) -> Iterator[Sample]:
-    """Samples 0 .. data.count - 1; BadInput naming the spec and the index when one cannot be read."""
+    """Samples 0 .. data.count - 1; InputError naming the spec and the index when one cannot be read."""
     for i in range(data.count):
         try:
             sample = data.dataset[i]
         except (ValueError, OSError) as exc:
-            raise BadInput(f"--data {data.spec}: sample {i}: {exc}") from None
+            raise InputError(f"--data {data.spec}: sample {i}: {exc}") from None
         yield sample
 
 

@@ -13,11 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from runtime.errors import FastHandError
+from runtime.errors import FastHandError, InputError
 from runtime.pipeline import HandPipeline
 from runtime.results import Hand
 from training import metrics
-from training.evaluation.errors import BadInput
 from training.evaluation.landmarks import KeypointRecords
 from training.evaluation.model_files import ModelFiles
 from training.sample import HandAnnotation
@@ -83,12 +82,12 @@ def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA
 
 
 def open_hand_pipeline(files: ModelFiles, provider: str, max_hands: int = MAX_HANDS) -> HandPipeline:
-    """FastHand's runtime pipeline on the two files, at the operating point they carry; BadInput when unusable."""
+    """FastHand's runtime pipeline on the two files, at the operating point they carry; InputError when unusable."""
     try:
         return HandPipeline(detector_path=files.detector, landmarks_path=files.landmarks, provider=provider,
                             max_hands=max_hands)
     except FastHandError as exc:
-        raise BadInput(str(exc)) from None
+        raise InputError(str(exc)) from None
 
 
 def pipeline_section(records: KeypointRecords, pipeline: HandPipeline, min_iou: float,

@@ -11,11 +11,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from runtime.detector import HandDetector
-from runtime.errors import FastHandError
+from runtime.errors import FastHandError, InputError, WorkFailed
 from runtime.landmarks import LandmarkEstimator
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
 from runtime.session import ModelSession, SessionConfig
-from training.evaluation.errors import BadInput, ExportFailed
 
 
 @dataclass(frozen=True)
@@ -58,39 +57,39 @@ def export_checkpoint(path: Path, folder: Path) -> Path:
     try:
         kind = read_checkpoint(path)["kind"]
         if kind not in FILE_NAMES:
-            raise BadInput(f"{path} holds weights of unknown kind {kind!r}")
+            raise InputError(f"{path} holds weights of unknown kind {kind!r}")
         (report,) = export_all(ExportSettings(out=folder, weights={kind: path}, parity_count=1), kinds=(kind,))
     except CheckpointError as exc:
-        raise BadInput(str(exc)) from None
+        raise InputError(str(exc)) from None
     except ParityError as exc:
-        raise ExportFailed(f"exporting {path} to ONNX failed: {exc}") from None
+        raise WorkFailed(f"exporting {path} to ONNX failed: {exc}") from None
     return Path(report.path)
 
 
 def onnx_kind(path: Path) -> str:
-    """The fasthand.kind of an ONNX file (BadInput when missing or not a FastHand model)."""
+    """The fasthand.kind of an ONNX file (InputError when missing or not a FastHand model)."""
     try:
         return ModelSession(path).info.kind
     except FastHandError as exc:
-        raise BadInput(str(exc)) from None
+        raise InputError(str(exc)) from None
 
 
 def onnx_path(flag: str, path: Path, scratch: Path) -> Path:
     """The ONNX file for ``--flag path``: the file itself, or a .pt/.pth checkpoint exported
-    into ``scratch``; BadInput when it is missing or of another type."""
+    into ``scratch``; InputError when it is missing or of another type."""
     path = Path(path)
     if not path.is_file():
-        raise BadInput(f"--{flag} {path} does not exist: run `make export`, pass a .pt checkpoint "
+        raise InputError(f"--{flag} {path} does not exist: run `make export`, pass a .pt checkpoint "
                        "or fix the path")
     if path.suffix not in (".onnx", ".pt", ".pth"):
-        raise BadInput(f"--{flag} {path}: expected an exported .onnx file or a .pt checkpoint")
+        raise InputError(f"--{flag} {path}: expected an exported .onnx file or a .pt checkpoint")
     return path if path.suffix == ".onnx" else export_checkpoint(path, scratch / flag)
 
 
 def resolve_models(names: ModelNames, scratch: Path) -> ModelFiles:
     """The ONNX files named by model, landmarks / detector and models (in that order of
     precedence: the folder fills only the kinds still missing); checkpoints are exported
-    into ``scratch``. BadInput for missing, clashing or unusable names."""
+    into ``scratch``. InputError for missing, clashing or unusable names."""
     found = {}
     if names.model is not None:
         model = onnx_path("model", names.model, scratch)
@@ -100,29 +99,29 @@ def resolve_models(names: ModelNames, scratch: Path) -> ModelFiles:
         if path is None:
             continue
         if flag in found:
-            raise BadInput(f"--model {names.model} and --{flag} {path} both name the {flag} model: pass one")
+            raise InputError(f"--model-file {names.model} and --{flag} {path} both name the {flag} model: pass one")
         found[flag] = onnx_path(flag, path, scratch)
     if names.models is not None:
         folder = Path(names.models)
         if not folder.is_dir():
-            raise BadInput(f"--models {folder} is not a folder: run `make export` or pass the export folder")
+            raise InputError(f"--exports {folder} is not a folder: run `make export` or pass the export folder")
         for flag, name in (("landmarks", LANDMARKS_FILE), ("detector", DETECTOR_FILE)):
             if flag not in found:
                 found[flag] = onnx_path("models", folder / name, scratch)
     if not found:
-        raise BadInput("no model given: pass --model FILE, --landmarks/--detector FILE or --models DIR")
+        raise InputError("no model given: pass --model-file FILE, --landmarks/--detector FILE or --exports DIR")
     return ModelFiles(found.get("landmarks"), found.get("detector"))
 
 
 def open_models(files: ModelFiles, provider: str, detection_floor: float, max_detections: int) -> Models:
     """Runtime stages for the files (the detector keeps up to max_detections boxes scoring
-    >= detection_floor); BadInput when a file is unusable. Warns of random weights."""
+    >= detection_floor); InputError when a file is unusable. Warns of random weights."""
     session_config = SessionConfig(provider=provider)
     try:
         lm_session = ModelSession(files.landmarks, session_config, "landmarks") if files.landmarks else None
         det_session = ModelSession(files.detector, session_config, "detector") if files.detector else None
     except FastHandError as exc:
-        raise BadInput(str(exc)) from None
+        raise InputError(str(exc)) from None
     models = Models(LandmarkEstimator(lm_session) if lm_session else None,
                     HandDetector(det_session, detection_floor, max_detections=max_detections)
                     if det_session else None)

@@ -6,7 +6,7 @@ import json
 import math
 from pathlib import Path
 
-from training.evaluation.errors import BadInput
+from runtime.errors import InputError
 
 REPORT_NAME = "report.json"
 CURVE_NAME = "pck_curve.png"
@@ -24,13 +24,13 @@ def json_safe(value):
 
 
 def write_json(path: Path, report: dict, name: str) -> None:
-    """Write report (JSON-safe) as indented JSON to path, creating its folder; BadInput
+    """Write report (JSON-safe) as indented JSON to path, creating its folder; InputError
     "cannot write NAME: reason" when the file cannot be written."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(report, indent=2) + "\n")
     except OSError as exc:
-        raise BadInput(f"cannot write {name}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot write {name}: {exc.strerror or exc}") from None
 
 
 def plot_pck_curve(curve: dict, title: str, path: Path) -> None:

@@ -17,7 +17,7 @@ from runtime.pipeline import HandPipeline
 from training import metrics
 from training.evaluation.data import data_entries, open_data, read_samples
 from training.evaluation.detections import DETECTION_FLOOR, DetectionRecords, detector_report
-from training.evaluation.errors import BadInput
+from runtime.errors import InputError
 from training.evaluation.full_pipeline import MATCH_IOU, open_hand_pipeline, pipeline_section, record_still
 from training.evaluation.landmarks import KeypointRecords, landmark_report, scored_hands
 from training.evaluation.model_files import ModelFiles, Models, model_entry, open_models
@@ -72,11 +72,11 @@ def evaluate_sample(sample: Sample, models: Models, pipeline: HandPipeline | Non
 
 
 def prepare_out(folder: Path) -> None:
-    """Create the report folder; BadInput when it cannot be created."""
+    """Create the report folder; InputError when it cannot be created."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise BadInput(f"cannot create report folder {folder}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot create report folder {folder}: {exc.strerror or exc}") from None
 
 
 def evaluate(config: EvalConfig) -> dict:
@@ -96,7 +96,7 @@ def evaluate(config: EvalConfig) -> dict:
     report = {"models": [model_entry(s) for s in models.sessions], "data": data_entries(datasets), "samples": total}
     if models.estimator is not None:
         if not records.keypoints.pred:
-            raise BadInput(f"{', '.join(config.data)}: no labelled hand to run the landmark model on")
+            raise InputError(f"{', '.join(config.data)}: no labelled hand to run the landmark model on")
         report["landmarks"] = landmark_report(records.keypoints, config.pck_threshold)
         untrained = " [RANDOM WEIGHTS]" if models.estimator.session.info.weights_are_random else ""
         plot_pck_curve(report["landmarks"]["pck_curve_px"],

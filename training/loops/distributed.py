@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import torch
 import torch.distributed as dist
 
+from training.config import ConfigError
+
 
 @dataclass(frozen=True)
 class DistEnv:
@@ -40,7 +42,7 @@ def choose_device(preference: str, local_rank: int) -> torch.device:
     Raises RuntimeError when 'cuda' is asked for and none is available.
     """
     if preference == "cuda" and not torch.cuda.is_available():
-        raise RuntimeError("--device cuda was asked for but no CUDA GPU is available to torch; "
+        raise ConfigError("--device cuda was asked for but no CUDA GPU is available to torch; "
                            "use --device cpu or auto")
     if preference in ("cuda", "auto") and torch.cuda.is_available():
         return torch.device("cuda", local_rank % torch.cuda.device_count())

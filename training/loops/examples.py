@@ -13,6 +13,7 @@ import torch
 from torch.utils.data import Dataset
 
 from models.config import HEATMAP_SIZE
+from runtime.errors import InputError
 from runtime.framing import crop_to_heatmap, invert_affine
 from training.augment import CROP_SIZE, detector_example, landmark_example, mosaic_example
 from training.config import CropAugment, FrameAugment
@@ -22,7 +23,7 @@ MAX_HANDLESS_SKIP = 32
 """A landmark item whose sample has no hand moves on to the next sample, this many times at most."""
 
 
-class DataError(ValueError):
+class DataError(InputError, ValueError):
     """A data source cannot be used for training; the message says why."""
 
 

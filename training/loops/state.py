@@ -16,12 +16,13 @@ import numpy as np
 import torch
 
 from models.atomic_file import write_atomically
+from runtime.errors import InputError
 from training.config import RESUME_MAY_CHANGE, TrainConfig
 
 CHECKPOINT_NAME = "checkpoint.pt"
 
 
-class ResumeError(ValueError):
+class ResumeError(InputError, ValueError):
     """The checkpoint to resume from is missing, unreadable or from different settings."""
 
 

@@ -10,13 +10,13 @@ and optionally a contact sheet of the first images. Exit code 2 for bad argument
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
 import cv2
 
+from runtime.errors import OutputError, run_cli
 from training.synth.config import SynthConfig
 from training.synth.sequence import render_sequence
 from training.synth.sheet import contact_sheet
@@ -62,6 +62,7 @@ def _samples(args, config: SynthConfig) -> Iterator:
     return (source[i] for i in range(len(source)))
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 2 bad input)."""
     parser = build_parser()
@@ -79,32 +80,28 @@ def main(argv: list[str] | None = None) -> int:
     config = SynthConfig(crop_size=args.crop_size)
     if args.size is not None:
         config = replace(config, frame_size=args.size)
-    try:
-        prepare_folder(args.out)
-        if args.sheet is not None:
-            try:
-                args.sheet.parent.mkdir(parents=True, exist_ok=True)
-            except OSError as err:
-                raise OSError(f"cannot create the folder of --sheet {args.sheet} ({err.strerror or err})") from None
-        samples = _samples(args, config)
-        kept: list = []
+    prepare_folder(args.out)
+    if args.sheet is not None:
+        try:
+            args.sheet.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise OutputError(f"cannot create the folder of --sheet {args.sheet} ({err.strerror or err})") from None
+    samples = _samples(args, config)
+    kept: list = []
 
-        def remember(stream):
-            for s in stream:
-                if args.sheet is not None and len(kept) < SHEET_MAX:
-                    kept.append(s)
-                yield s
+    def remember(stream):
+        for s in stream:
+            if args.sheet is not None and len(kept) < SHEET_MAX:
+                kept.append(s)
+            yield s
 
-        info = {"generator": "training.synth", "kind": args.kind, "seed": args.seed, "count": args.count,
-                "config": config.to_dict(), "background_dir": str(args.background_dir) if args.background_dir else None}
-        labels = write_dataset(args.out, remember(samples), args.count, info, args.image_format, not args.no_progress)
-        if args.sheet is not None:
-            sheet = contact_sheet(kept, columns=6, tile=256 if args.kind == "crops" else 320)
-            if not cv2.imwrite(str(args.sheet), sheet):
-                raise OSError(f"could not write {args.sheet}")
-    except (ValueError, OSError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    info = {"generator": "training.synth", "kind": args.kind, "seed": args.seed, "count": args.count,
+            "config": config.to_dict(), "background_dir": str(args.background_dir) if args.background_dir else None}
+    labels = write_dataset(args.out, remember(samples), args.count, info, args.image_format, not args.no_progress)
+    if args.sheet is not None:
+        sheet = contact_sheet(kept, columns=6, tile=256 if args.kind == "crops" else 320)
+        if not cv2.imwrite(str(args.sheet), sheet):
+            raise OutputError(f"could not write {args.sheet}")
     print(f"wrote {args.count} images and {labels}")
     if args.sheet is not None:
         print(f"wrote contact sheet {args.sheet}")

@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from runtime.errors import InputError, OutputError
 from training.labels_json import write_labels
 from training.sample import Sample
 
@@ -41,14 +42,14 @@ def write_dataset(out: str | Path, samples: Iterable[Sample], count: int, info: 
     labels.json path.
     """
     if image_format not in IMAGE_FORMATS:
-        raise ValueError(f"image_format must be one of {IMAGE_FORMATS}, got {image_format!r}")
+        raise InputError(f"image_format must be one of {IMAGE_FORMATS}, got {image_format!r}")
     root = prepare_folder(out)
     params = [cv2.IMWRITE_JPEG_QUALITY, 95] if image_format == "jpg" else [cv2.IMWRITE_PNG_COMPRESSION, 1]
     written = []
     for i, sample in enumerate(tqdm(samples, total=count, desc=f"writing {root}", unit="img", disable=not progress)):
         rel = f"images/{i:06d}.{image_format}"
         if not cv2.imwrite(str(root / rel), sample.image, params):
-            raise OSError(f"could not write {root / rel}; is the disk full?")
+            raise OutputError(f"could not write {root / rel}; is the disk full?")
         # Keep only the image's shape (a zero-stride view) so memory stays flat.
         shape_only = np.broadcast_to(np.zeros((1, 1, 3), np.uint8), sample.image.shape)
         written.append((Sample(shape_only, sample.hands, sample.source), rel))
