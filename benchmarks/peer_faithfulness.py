@@ -24,7 +24,7 @@ handedness agrees (the official label assumes a mirrored image; ours does not, s
 official label is swapped before comparing: docs/handedness.md). Targets: same hands on at
 least 98% of frames, mean distance at most 0.01.
 
---golden OUT records the official results on a few frames of the embedded demo source
+--golden OUT records the official results on a few rendered frames of the demo sequence
 into a small JSON fixture for tests/test_peer_golden.py. Exit code 2 on bad input.
 """
 
@@ -51,9 +51,10 @@ from runtime.boxes import box_iou
 from runtime.errors import FastHandError
 from runtime.peer.fetch import PEER_MODELS_DIR
 from runtime.peer.pipeline import landmark_box
-from runtime.sources import DemoSource, VideoSource
+from runtime.sources import VideoSource
 from training.distill.cli import scale_to
 from training.media import IMAGE, VIDEO, evenly_spaced, find_media
+from training.synth.sequence import render_sequence
 
 RECORDER = Path(__file__).resolve().parent / "official_mediapipe.py"
 OFFICIAL_ENV = "FASTHAND_MEDIAPIPE_PYTHON"
@@ -62,7 +63,9 @@ COMPLEXITY = {"mediapipe": 1, "mediapipe-lite": 0}
 SAME_HAND_IOU = 0.5
 TARGET_SAME_HANDS, TARGET_DISTANCE = 0.98, 0.01
 GOLDEN_FRAMES = (0, 60, 120)
-"""Demo-source frames (seed 0) the golden fixture records."""
+"""Frames of the rendered demo sequence (GOLDEN_SEQUENCE) the golden fixture records."""
+GOLDEN_SEQUENCE = {"num_frames": max(GOLDEN_FRAMES) + 1, "seed": 0, "size": (640, 480)}
+"""render_sequence arguments of the golden frames: rendered pixels, not the shipped clip's compressed ones."""
 SWAP = {"Left": "Right", "Right": "Left"}
 EXIT_BAD_INPUT = 2
 
@@ -218,16 +221,22 @@ def table(figures: dict) -> str:
     return "\n".join(lines)
 
 
+def golden_frames_of(indices) -> list[np.ndarray]:
+    """The HxWx3 uint8 BGR frames at indices of the golden sequence (GOLDEN_SEQUENCE)."""
+    wanted = set(indices)
+    return [sample.image for k, sample in enumerate(render_sequence(**GOLDEN_SEQUENCE)) if k in wanted]
+
+
 def record_golden(python: str, out: Path, model: str, work: Path) -> None:
-    """Write the official results on GOLDEN_FRAMES of the demo source (static mode) to out."""
+    """Write the official results on GOLDEN_FRAMES of the golden sequence (static mode) to out."""
     folder = work / "golden"
     folder.mkdir()
-    frames = [frame for k, frame in enumerate(DemoSource(max(GOLDEN_FRAMES) + 1, seed=0)) if k in GOLDEN_FRAMES]
+    frames = golden_frames_of(GOLDEN_FRAMES)
     sequence = Sequence("demo", "demo", True, [save_png(frame, folder, 0) for frame in frames])
     results = run_official(python, [sequence], model, 2, work)[0]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"generator": "benchmarks/peer_faithfulness.py --golden", "mediapipe": "0.10.14",
-                               "model_complexity": COMPLEXITY[model], "source": "DemoSource(seed=0)",
+                               "model_complexity": COMPLEXITY[model], "source": f"render_sequence({GOLDEN_SEQUENCE})",
                                "frames": [{"index": k, **found} for k, found in zip(GOLDEN_FRAMES, results)]},
                               indent=1))
 

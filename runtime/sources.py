@@ -1,4 +1,4 @@
-"""Frame sources: camera, video file, image file, folder of images and the synthetic demo.
+"""Frame sources: camera, video file, image file, folder of images and the demo clip.
 
 Each source is an iterable of HxWx3 uint8 BGR frames with ``name``, ``fps`` (frames per
 second to write videos at) and ``close()``; it is also a context manager. Sources that
@@ -14,13 +14,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from runtime.demo_clip import DEMO_DIR, LABELS_NAME, VIDEO_NAME, DemoFrame, load_labels
 from runtime.errors import SourceError
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff", ".ppm", ".pgm")
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv", ".flv")
 DEFAULT_FPS = 30.0
 DEMO_FRAMES = 300
-DEMO_SIZE = (640, 480)
 
 
 class FrameSource:
@@ -158,25 +158,41 @@ class FolderSource(FrameSource):
 
 
 class DemoSource(FrameSource):
-    """The synthetic demo sequence of the data engine: no file, no camera needed.
+    """The demo clip shipped with the runtime (runtime/demo/): no camera needed.
 
-    ``samples()`` yields the training.sample.Sample records (image plus labelled hands).
+    num_frames frames of a rendered hand moving smoothly; past the clip's end it plays
+    again from its first frame. ``samples()`` yields the frames with their true labels.
     """
 
     name = "demo"
 
-    def __init__(self, num_frames: int = DEMO_FRAMES, seed: int = 0, size: tuple[int, int] = DEMO_SIZE) -> None:
+    def __init__(self, num_frames: int = DEMO_FRAMES, folder: Path = DEMO_DIR) -> None:
+        if num_frames < 0:
+            raise SourceError(f"the demo source needs num_frames >= 0, got {num_frames}")
+        self.num_frames = num_frames
+        self.video_path, labels_path = Path(folder) / VIDEO_NAME, Path(folder) / LABELS_NAME
+        missing = [str(p) for p in (self.video_path, labels_path) if not p.is_file()]
+        if missing:
+            raise SourceError(f"the demo clip is missing ({', '.join(missing)}): reinstall fasthand, or in a "
+                              "checkout run `make demo-clip`")
         try:
-            from training.synth.sequence import render_sequence
-        except ImportError as exc:
-            raise SourceError(f"the demo source needs the synthetic data engine (training/synth/sequence.py), "
-                              f"which cannot be imported here ({exc}); use --source PATH or --device N") from None
-        self._render = render_sequence
-        self.num_frames, self.seed, self.size = num_frames, seed, size
+            self.labels = load_labels(labels_path)
+        except (ValueError, OSError) as exc:
+            raise SourceError(f"the demo labels cannot be read ({exc}): run `make demo-clip` again") from None
 
-    def samples(self):
-        """Iterator of training.sample.Sample (image HxWx3 uint8 BGR, hands with boxes and keypoints)."""
-        return self._render(self.num_frames, seed=self.seed, size=self.size)
+    def samples(self) -> Iterator[DemoFrame]:
+        """Iterator of DemoFrame (image HxWx3 uint8 BGR, hands with true boxes and keypoints)."""
+        delivered = 0
+        while delivered < self.num_frames:
+            with VideoSource(self.video_path) as video:
+                for index, image in enumerate(video):
+                    if delivered == self.num_frames:
+                        return
+                    if index >= len(self.labels):
+                        raise SourceError(f"{self.video_path} has more frames than its {len(self.labels)} labels: "
+                                          "run `make demo-clip` again")
+                    yield DemoFrame(image, self.labels.hands(index))
+                    delivered += 1
 
     def __iter__(self) -> Iterator[np.ndarray]:
         for sample in self.samples():

@@ -1,6 +1,7 @@
 """Golden values: our peer with the official model set against what the official MediaPipe
 Hands (mediapipe 0.10.14, ``mp.solutions.hands.Hands(static_image_mode=True)``) found on
-frames of the demo source, recorded in tests/fixtures/mediapipe_golden.json by
+the rendered frames of the demo sequence (seed 0; the same pixels as before the shipped clip's
+compression), recorded in tests/fixtures/mediapipe_golden.json by
 ``benchmarks/peer_faithfulness.py --golden``. Skips without the official files or LiteRT."""
 
 import json
@@ -9,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from runtime.sources import DemoSource
+from benchmarks.peer_faithfulness import golden_frames_of
 
 GOLDEN = Path(__file__).resolve().parent / "fixtures" / "mediapipe_golden.json"
 SWAP = {"Left": "Right", "Right": "Left"}
@@ -23,8 +24,7 @@ def box_size(points: np.ndarray) -> float:
 def golden_frames():
     golden = json.loads(GOLDEN.read_text())
     indices = [frame["index"] for frame in golden["frames"]]
-    frames = [frame for k, frame in enumerate(DemoSource(max(indices) + 1, seed=0)) if k in indices]
-    return list(zip(frames, golden["frames"]))
+    return list(zip(golden_frames_of(indices), golden["frames"]))
 
 
 def test_golden_fixture_covers_hands_and_a_rejected_palm():

@@ -67,10 +67,24 @@ def test_missing_path_empty_folder_and_closed_camera(tmp_path):
 
 
 def test_demo_source_yields_bgr_frames_with_labels():
-    pytest.importorskip("training.synth.sequence")
     demo = DemoSource(num_frames=3)
     frames = list(demo)
     assert len(frames) == 3 and all(f.shape == (480, 640, 3) and f.dtype == np.uint8 for f in frames)
     samples = list(demo.samples())
     assert np.array_equal(samples[0].image, frames[0])
-    assert all(len(s.hands) >= 1 for s in samples)
+    assert all(len(s.hands) == 1 and s.hands[0].keypoints.shape == (21, 2) for s in samples)
+    x1, y1, x2, y2 = samples[0].hands[0].box
+    assert 0 <= x1 < x2 <= 640 and 0 <= y1 < y2 <= 480
+
+
+def test_demo_source_plays_the_clip_again_past_its_end():
+    demo = DemoSource()
+    length = len(demo.labels)
+    frames = list(DemoSource(length + 2))
+    assert len(frames) == length + 2
+    assert np.array_equal(frames[length], frames[0]) and np.array_equal(frames[length + 1], frames[1])
+
+
+def test_demo_source_without_its_clip_says_how_to_get_it(tmp_path):
+    with pytest.raises(SourceError, match="demo clip is missing.*make demo-clip"):
+        DemoSource(3, folder=tmp_path)

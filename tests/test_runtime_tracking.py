@@ -1,6 +1,5 @@
 """Tracking mode of HandPipeline: landmarks -> next box, when the detector runs, lost hands, stable ids."""
 
-import itertools
 from pathlib import Path
 
 import numpy as np
@@ -103,10 +102,9 @@ class DetectorSpy:
 
 @pytest.fixture(scope="module")
 def demo_frames():
-    """The first 6 frames of the 150-frame demo sequence (one hand moving smoothly)."""
-    pytest.importorskip("training.synth.sequence")
+    """The first 6 frames of the demo clip (one hand moving smoothly) with their true labels."""
     from runtime.sources import DemoSource
-    return list(itertools.islice(DemoSource(150).samples(), 6))
+    return list(DemoSource(6).samples())
 
 
 def _followed(exported_models, **kwargs):
