@@ -50,7 +50,7 @@ from tqdm import tqdm
 from benchmarks.stills import Unreadable, plan_stills, read_stills
 from runtime.backends import LABELS, MODEL_NAMES, make_pipeline
 from runtime.errors import FastHandError
-from runtime.peer.fetch import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES
+from runtime.peer.model_sets import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
 from runtime.session import PROVIDER_NAMES
 from training import metrics

@@ -49,7 +49,7 @@ from tqdm import tqdm
 from runtime.backends import make_pipeline
 from runtime.boxes import box_iou
 from runtime.errors import FastHandError
-from runtime.peer.fetch import PEER_MODELS_DIR
+from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.peer.pipeline import landmark_box
 from runtime.sources import VideoSource
 from training.distill.cli import scale_to

@@ -10,7 +10,7 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 
 from models import config
-from runtime.pipeline import DETECTION_THRESHOLD
+from runtime.model_info import DETECTION_THRESHOLD
 from runtime.tracking import TRACKING_CONFIDENCE
 
 REPO_ROOT = Path(__file__).resolve().parent.parent

@@ -21,6 +21,9 @@ COMMON_KEYS = (
     "fasthand.kind", "fasthand.version", "input_name", "input_size", "layout",
     "color_order", "normalization", "output_layout", "training",
 )
+DETECTION_THRESHOLD = 0.5
+"""Least detector score when neither the caller nor the detector file (score_threshold) gives
+one; also the score_threshold the export writes for weights that were never calibrated."""
 KIND_KEYS = {
     "detector": ("letterbox",),
     "landmarks": ("keypoint_names", "heatmap_size", "crop_scale", "heatmap_sigma"),

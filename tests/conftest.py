@@ -44,13 +44,12 @@ PEER_DIR = Path(__file__).resolve().parent.parent / "peer_models"
 def fetched_peer_dir(name: str) -> Path:
     """peer_models/ when it holds the model set called name with the right hashes (and LiteRT
     is installed for .tflite files); skips the calling test otherwise."""
-    from runtime.peer.fetch import MODEL_SETS, sha256
+    from tools.fetch_peer_models import SOURCES, is_fetched
 
-    models = MODEL_SETS[name]
-    for file in (models.palm, models.landmarks):
-        if not (PEER_DIR / file.name).is_file() or sha256(PEER_DIR / file.name) != file.sha256:
-            pytest.skip(f"{name} peer models not fetched: run `python -m runtime.peer.fetch` (make peer-models)")
-    if models.palm.name.endswith(".tflite"):
+    source = SOURCES[name]
+    if not all(is_fetched(file, PEER_DIR) for file in (source.palm, source.landmarks)):
+        pytest.skip(f"{name} peer models not fetched: run `python -m tools.fetch_peer_models` (make peer-models)")
+    if source.palm.name.endswith(".tflite"):
         pytest.importorskip("ai_edge_litert", reason="LiteRT not installed (pip install 'fasthand[peer]')")
     return PEER_DIR
 

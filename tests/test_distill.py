@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from runtime.peer.fetch import PEER_MODELS_DIR
+from runtime.peer.model_sets import PEER_MODELS_DIR
 from training.datasets import open_dataset
 from training.distill import cli
 from training.distill.confidence import (DRIFT, JITTER, LOW_PALM_SCORE, LOW_PRESENCE, NO_HAND, OUTSIDE,
@@ -153,7 +153,7 @@ def test_missing_teacher_models_name_the_fetch_command(tmp_path, capsys):
     make_media(tmp_path / "media")
     argv = ["--source", str(tmp_path / "media"), "--out", str(tmp_path / "out"), "--peer-models", str(tmp_path)]
     assert cli.main(argv) == cli.EXIT_BAD_INPUT
-    assert "runtime.peer.fetch" in capsys.readouterr().err
+    assert "tools.fetch_peer_models" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not SHARED_PHOTOS.is_dir(), reason="needs ../shared/data")

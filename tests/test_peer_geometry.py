@@ -9,7 +9,7 @@ import pytest
 
 from runtime.errors import ModelFileError
 from runtime.peer.anchors import palm_anchors
-from runtime.peer.fetch import peer_model_paths
+from runtime.peer.model_sets import peer_model_paths
 from runtime.peer.landmarks import handedness_of, landmarks_to_frame
 from runtime.peer.palm import Palm, decode_palms, letterbox_matrix, palms_to_frame, weighted_nms
 from runtime.peer.pipeline import Track, associate
@@ -118,7 +118,7 @@ def test_landmarks_map_back_and_give_the_next_region():
 
 
 def test_missing_peer_models_name_the_fetch_command(tmp_path):
-    with pytest.raises(ModelFileError, match="runtime.peer.fetch"):
+    with pytest.raises(ModelFileError, match="tools.fetch_peer_models"):
         peer_model_paths(tmp_path)
 
 

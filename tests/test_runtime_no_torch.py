@@ -1,4 +1,5 @@
-"""The runtime imports and runs with torch made unimportable (it must run on devices without PyTorch)."""
+"""The runtime imports and runs with torch and the training, export, models and tools packages made
+unimportable (it must run on devices without PyTorch, installed without the rest of the repository)."""
 
 import os
 import subprocess
@@ -11,14 +12,17 @@ REPO = Path(__file__).resolve().parent.parent
 SCRIPT = textwrap.dedent("""
     import importlib.abc, sys
 
-    class NoTorch(importlib.abc.MetaPathFinder):
+    BLOCKED = ("torch", "training", "export", "models", "tools")
+
+    class Blocked(importlib.abc.MetaPathFinder):
         def find_spec(self, name, path=None, target=None):
-            if name == "torch" or name.startswith("torch."):
-                raise ImportError(f"torch is blocked in this test (import of {name!r})")
+            if name.split(".")[0] in BLOCKED:
+                raise ImportError(f"{name.split('.')[0]} is blocked in this test (import of {name!r})")
             return None
 
-    sys.meta_path.insert(0, NoTorch())
-    sys.modules.pop("torch", None)
+    sys.meta_path.insert(0, Blocked())
+    for name in BLOCKED:
+        sys.modules.pop(name, None)
 
     import pkgutil, importlib
     import runtime
@@ -32,22 +36,16 @@ SCRIPT = textwrap.dedent("""
     assert result.hands, "threshold 0 must give hands"
 
     from runtime import camera
-    source = "demo" if importlib.util.find_spec("training.synth.sequence") else sys.argv[2]
-    assert camera.main(["--source", source, "--models", sys.argv[1], "--headless", "--max-frames", "2",
-                        "--json", sys.argv[3]]) == 0
-    assert "torch" not in sys.modules, "torch was imported"
-    print("ok without torch, source", source)
+    assert camera.main(["--source", "demo", "--models", sys.argv[1], "--headless", "--max-frames", "2",
+                        "--json", sys.argv[2]]) == 0
+    assert not [name for name in sys.modules if name.split(".")[0] in BLOCKED], "a blocked package was imported"
+    print("ok without torch")
 """)
 
 
 def test_runtime_runs_without_torch(exported_models, tmp_path):
-    import cv2
-    import numpy as np
-
-    cv2.imwrite(str(tmp_path / "frame.png"), np.zeros((48, 64, 3), np.uint8))
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    result = subprocess.run([sys.executable, "-c", SCRIPT, str(exported_models), str(tmp_path / "frame.png"),
-                             str(tmp_path / "o.jsonl")], cwd=REPO, env=env, capture_output=True, text=True,
+    result = subprocess.run([sys.executable, "-c", SCRIPT, str(exported_models), str(tmp_path / "o.jsonl")], cwd=REPO, env=env, capture_output=True, text=True,
                             timeout=120)
     assert result.returncode == 0, result.stderr[-3000:]
     assert "ok without torch" in result.stdout

@@ -16,6 +16,7 @@ import numpy as np
 from runtime.errors import ModelFileError
 from runtime.framing import apply_affine, invert_affine
 from runtime.keypoints import NUM_KEYPOINTS
+from runtime.peer.model_sets import FETCH_COMMAND
 from runtime.peer.roi import HandRegion
 from runtime.pipeline import Handedness
 
@@ -68,7 +69,7 @@ class PeerLandmarkModel:
         scalars = [name for name, size in zip(names, sizes) if size == 1]
         if not points or len(scalars) != 2:
             raise ModelFileError(f"{session.path}: expected outputs of 63 values, presence and handedness, got "
-                                 f"{dict(zip(names, sizes))}; fetch the right file with `python -m runtime.peer.fetch`")
+                                 f"{dict(zip(names, sizes))}; fetch the right file with `{FETCH_COMMAND}`")
         self._landmarks = points[0]
         self._presence, self._handedness = scalars
 

@@ -26,8 +26,9 @@ import numpy as np
 from tqdm import tqdm
 
 from runtime.errors import FastHandError, SourceError
-from runtime.peer.fetch import PEER_MODELS_DIR, sha256
+from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.sources import VideoSource, read_image
+from tools.fetch_peer_models import sha256
 from training.datasets.base import keypoint_box
 from training.distill.confidence import ConfidenceConfig, inside_image, judge
 from training.media import IMAGE, MediaFile, find_media

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from runtime.boxes import overlaps_any
-from runtime.peer.fetch import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES, model_set, peer_model_paths
+from runtime.peer.model_sets import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES, model_set, peer_model_paths
 from runtime.peer.landmarks import handedness_of, landmarks_to_frame
 from runtime.peer.pipeline import SAME_HAND_IOU, PeerPipeline, landmark_box
 from runtime.peer.roi import HandRegion, region_from_landmarks, region_from_palm
@@ -62,7 +62,7 @@ def _remove_duplicates(hands: list[TeacherHand]) -> list[TeacherHand]:
 
 
 class PeerTeacher:
-    """Labels BGR frames with one peer model set (model) in models_dir (`python -m runtime.peer.fetch`).
+    """Labels BGR frames with one peer model set (model) in models_dir (`python -m tools.fetch_peer_models`).
 
     palm_threshold: least palm score for a palm to be looked at (low, so that unsure
     hands are seen and the whole image can be rejected); max_hands: most hands per frame.
