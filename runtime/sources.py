@@ -8,6 +8,7 @@ picks the source for a CLI argument ("demo", a camera index, a file or a folder)
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -177,7 +178,7 @@ class DemoSource(FrameSource):
                               "checkout run `make demo-clip`")
         try:
             self.labels = load_labels(labels_path)
-        except (ValueError, OSError) as exc:
+        except (ValueError, OSError, zipfile.BadZipFile) as exc:
             raise SourceError(f"the demo labels cannot be read ({exc}): run `make demo-clip` again") from None
 
     def samples(self) -> Iterator[DemoFrame]:

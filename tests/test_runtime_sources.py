@@ -88,3 +88,10 @@ def test_demo_source_plays_the_clip_again_past_its_end():
 def test_demo_source_without_its_clip_says_how_to_get_it(tmp_path):
     with pytest.raises(SourceError, match="demo clip is missing.*make demo-clip"):
         DemoSource(3, folder=tmp_path)
+
+
+def test_demo_source_with_corrupt_labels_says_how_to_remake_them(tmp_path):
+    write_video(tmp_path / "demo.mp4")
+    (tmp_path / "labels.npz").write_bytes(b"PK\x03\x04 not a zip")
+    with pytest.raises(SourceError, match="demo labels cannot be read.*make demo-clip"):
+        DemoSource(3, folder=tmp_path)
