@@ -52,7 +52,7 @@ from benchmarks.stills import Unreadable, plan_stills, read_stills
 from runtime import options
 from runtime.backends import LABELS, MODEL_NAMES, make_pipeline
 from runtime.errors import FastHandError, InputError, run_cli
-from runtime.peer.fetch import DEFAULT_PEER, PEER_NAMES
+from runtime.peer.model_sets import DEFAULT_PEER, PEER_NAMES
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
 from training import metrics
 from training.evaluation.data import EvalData, open_data, read_samples

@@ -6,7 +6,7 @@
     benchmarks/fps.py --source clip.mp4 --no-tracking                # detector on every frame
     benchmarks/fps.py --models fasthand,mediapipe --source clip.mp4 --frames 100
 
-Frames (the synthetic demo sequence by default) are rendered or decoded into memory
+Frames (the demo clip by default, runtime/demo/) are decoded into memory
 first, timing that separately as the "decode" stage; after a warm-up the pipeline runs
 over them and the median, p90 and p99 of every stage are reported, with the FPS, the
 landmark-network-only FPS (the paper's figure), the process's peak RSS and the
@@ -248,7 +248,7 @@ def benchmark(args) -> dict:
         "weights": described.weights,
         "thresholds": described.thresholds,
         "source": args.source,
-        "decode_measures": "synthetic rendering" if args.source == "demo" else "decoding the source",
+        "decode_measures": "decoding the source",
         "mode": "boxes-from-labels" if use_labels else "detector-boxes",
         "frame_size": [width, height],
         "frames": len(records),

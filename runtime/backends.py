@@ -4,7 +4,7 @@ runtime/peer/: ``mediapipe`` (the official MediaPipe Hands full models), ``media
 
 from __future__ import annotations
 
-from runtime.peer.fetch import MODEL_SETS, PEER_MODELS_DIR, PEER_NAMES
+from runtime.peer.model_sets import MODEL_SETS, PEER_MODELS_DIR, PEER_NAMES
 from runtime.peer.pipeline import PeerPipeline
 from runtime.pipeline import HandPipeline
 

@@ -23,6 +23,12 @@ COMMON_KEYS = (
     "fasthand.kind", "fasthand.version", "input_name", "input_size", "layout",
     "color_order", "normalization", "output_layout", "training",
 )
+DETECTION_THRESHOLD = 0.5
+"""Least detector score when neither the caller nor the detector file (score_threshold) gives
+one; also the score_threshold the export writes for weights that were never calibrated."""
+TRACKING_CONFIDENCE = 0.38
+"""Least mean landmark confidence of a followed FastHand hand when neither the caller nor the
+landmarks file (tracking_confidence) gives one (runtime/tracking.py says how it was chosen)."""
 KIND_KEYS = {
     "detector": ("letterbox",),
     "landmarks": ("keypoint_names", "heatmap_size", "crop_scale", "heatmap_sigma"),

@@ -30,13 +30,12 @@ from runtime.results import FrameResult, Hand
 from runtime.session import ModelSession, SessionConfig
 from runtime.stabilizer import HISTORY, BoxStabilizer
 from runtime.stage_timer import StageTimer
-from runtime.tracking import TRACKING_CONFIDENCE, BoxRules, HandTracker, Track
+from runtime.model_info import DETECTION_THRESHOLD, TRACKING_CONFIDENCE
+from runtime.tracking import BoxRules, HandTracker, Track
 from runtime.two_stage import RegionLandmarks, TwoStagePipeline
 
 log = logging.getLogger("fasthand")
 
-DETECTION_THRESHOLD = 0.5
-"""Least detector score when neither the caller nor the detector file (score_threshold) gives one."""
 DETECTOR_FILE = "fasthand_detector.onnx"
 LANDMARKS_FILE = "fasthand_landmarks.onnx"
 
@@ -63,7 +62,7 @@ class HandPipeline(TwoStagePipeline):
     way). tracking: follow hands by their landmarks and skip the detector while max_hands
     are followed (see the module docstring); tracking_confidence: least mean landmark
     confidence of a followed hand (None: the calibrated tracking_confidence of the
-    landmarks file, else runtime/tracking.py TRACKING_CONFIDENCE).
+    landmarks file, else runtime/model_info.py TRACKING_CONFIDENCE).
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /

@@ -20,8 +20,8 @@ falls below the tracking confidence, or when its next region repeats an older ha
 FastHand's threshold travels with the weights: ``python -m training.calibrate`` picks it
 on labelled data (mean landmark confidence on true boxes against boxes slid one side off
 the hand) and the export writes it into the landmarks file's ``tracking_confidence``
-metadata. TRACKING_CONFIDENCE is the fallback for files without it, measured by hand for
-the first shipped weights (0.39-0.57 on real_val hands, 0.12-0.27 on blank frames, p95
+metadata. runtime/model_info.py TRACKING_CONFIDENCE is the fallback for files without it,
+measured by hand for the first shipped weights (0.39-0.57 on real_val hands, 0.12-0.27 on blank frames, p95
 0.37-0.39 for boxes off the hands).
 """
 
@@ -38,9 +38,6 @@ KEYPOINT_CONFIDENCE = 0.4
 """Landmarks below this confidence are left out of FastHand's next box (when MIN_KEYPOINTS remain)."""
 MIN_KEYPOINTS = 6
 """Fewest confident landmarks that make a box; with fewer, all 21 are used."""
-TRACKING_CONFIDENCE = 0.38
-"""Least mean landmark confidence of a followed FastHand hand when the model file carries none
-(see the module docstring)."""
 SAME_HAND_IOU = 0.5
 """A detection overlapping a followed hand's box by more than this (or centred in it) is that hand;
 two followed hands whose next boxes overlap by more than this are one (the older stays)."""

@@ -14,9 +14,9 @@ from models.checkpoint import load_weights, read_checkpoint, save_weights
 from models.registry import build_model
 from runtime.errors import ModelFileError
 from runtime.model_info import parse_model_info
-from runtime.pipeline import DETECTION_THRESHOLD, HandPipeline
+from runtime.model_info import DETECTION_THRESHOLD, TRACKING_CONFIDENCE
+from runtime.pipeline import HandPipeline
 from runtime.session import ModelSession
-from runtime.tracking import TRACKING_CONFIDENCE
 from tests.test_train_support import TINY_DETECTOR, TINY_LANDMARKS
 from training import metrics
 from training.calibrate import (NotCalibrated, best_f1_threshold, detection_figures, inside_fraction, main,

@@ -1,6 +1,5 @@
 """Tracking mode of HandPipeline: landmarks -> next box, when the detector runs, lost hands, stable ids."""
 
-import itertools
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +12,8 @@ from runtime.pipeline import HandPipeline
 from runtime.results import STAGES, Hand
 from runtime.stabilizer import BoxStabilizer
 from runtime.detector import Detection
-from runtime.tracking import (TRACKING_CONFIDENCE, BoxRules, HandTracker, Track, confident_landmark_box,
-                              is_same_hand)
+from runtime.model_info import TRACKING_CONFIDENCE
+from runtime.tracking import BoxRules, HandTracker, Track, confident_landmark_box, is_same_hand
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -113,10 +112,9 @@ class DetectorSpy:
 
 @pytest.fixture(scope="module")
 def demo_frames():
-    """The first 6 frames of the 150-frame demo sequence (one hand moving smoothly)."""
-    pytest.importorskip("training.synth.sequence")
+    """The first 6 frames of the demo clip (one hand moving smoothly) with their true labels."""
     from runtime.sources import DemoSource
-    return list(itertools.islice(DemoSource(150).samples(), 6))
+    return list(DemoSource(6).samples())
 
 
 def _followed(exported_models, **kwargs):

@@ -35,8 +35,8 @@ from tqdm import tqdm
 
 from runtime import options
 from runtime.errors import InputError, WorkFailed, run_cli
-from runtime.pipeline import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE
-from runtime.tracking import TRACKING_CONFIDENCE
+from runtime.model_info import DETECTION_THRESHOLD, TRACKING_CONFIDENCE
+from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
 from training import metrics
 from training.evaluation.data import EvalData, data_entries, open_data, read_samples, spec_parser
 from training.evaluation.detections import DETECTION_FLOOR, DetectionRecords, labelled_boxes

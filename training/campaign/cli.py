@@ -18,7 +18,7 @@ from pathlib import Path
 
 from models.checkpoint import newest_weights, read_checkpoint
 from runtime.errors import InputError, run_cli
-from runtime.pipeline import DETECTION_THRESHOLD
+from runtime.model_info import DETECTION_THRESHOLD
 from training.calibrate import write_operating_points
 from training.config import parse_config
 from training.sheets import write_sheet
