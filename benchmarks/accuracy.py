@@ -50,7 +50,7 @@ from tqdm import tqdm
 
 from benchmarks.stills import Unreadable, plan_stills, read_stills
 from runtime import options
-from runtime.backends import LABELS, MODEL_NAMES, make_pipeline
+from runtime.pipeline_choice import LABELS, MODEL_NAMES, make_pipeline
 from runtime.errors import FastHandError, InputError, run_cli
 from runtime.peer.model_sets import DEFAULT_PEER, PEER_NAMES
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE

@@ -2,7 +2,7 @@
 
     python benchmarks/detector_capacity.py --widths 0.5,0.75,1.0 [--json out.json]
 
-For each backbone width (models.detector.HandDetector(width=...), other settings at their
+For each backbone width (models.detector.DetectorNet(width=...), other settings at their
 defaults): parameters, multiply-accumulates, ONNX latency on onnxruntime's CPU provider
 (benchmarks/model_speed.py's timing: one fixed input, median of --runs) and training
 images/s (benchmarks/train_speed.py's fp32 step, batch 16). Accuracy is the other half of
@@ -29,7 +29,7 @@ from benchmarks.train_speed import step_seconds  # noqa: E402
 from export.onnx_export import save_single_file, to_onnx_proto  # noqa: E402
 from models import config  # noqa: E402
 from models.complexity import count_macs, count_parameters  # noqa: E402
-from models.detector import HandDetector  # noqa: E402
+from models.detector import DetectorNet  # noqa: E402
 from runtime.errors import InputError, run_cli
 
 BUDGET_MS = 4.0
@@ -39,7 +39,7 @@ TRAIN_BATCH = 16
 def measure_width(width: float, folder: Path, threads: int, runs: int, train_steps: int) -> dict:
     """Figures of one width: parameters, MACs, ONNX median ms, training images/s."""
     torch.manual_seed(0)
-    model = HandDetector(width=width).eval()
+    model = DetectorNet(width=width).eval()
     example = torch.zeros(1, 3, config.INPUT_SIZE, config.INPUT_SIZE)
     path = folder / f"detector_w{width:g}.onnx"
     save_single_file(to_onnx_proto(model, config.DETECTOR_OUTPUTS), path)

@@ -53,8 +53,8 @@ import onnxruntime as ort
 
 from runtime import options
 from runtime.errors import InputError, OutputError, run_cli
-from runtime.frames import as_bgr_frame
-from runtime.backends import LABELS, make_pipeline
+from runtime.frame_format import as_bgr_frame
+from runtime.pipeline_choice import LABELS, make_pipeline
 from runtime.protocol import thresholds_text
 from runtime.stage_timer import StageTimer
 from runtime.sources import DemoSource, open_source

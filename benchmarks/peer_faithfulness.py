@@ -46,7 +46,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from runtime.backends import make_pipeline
+from runtime.pipeline_choice import make_pipeline
 from runtime.boxes import box_iou
 from runtime.errors import FastHandError, InputError, run_cli
 from runtime.peer.model_sets import PEER_MODELS_DIR

@@ -23,13 +23,13 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from models.detector import HandDetector  # noqa: E402
+from models.detector import DetectorNet  # noqa: E402
 from models.landmark_net import LandmarkNet  # noqa: E402
 from runtime.errors import run_cli
-from training.config import TrainConfig  # noqa: E402
+from training.train_config import TrainConfig  # noqa: E402
 from training.loops.tasks import autocast  # noqa: E402
 
-NETWORKS = {"landmarks": (LandmarkNet, 32), "detector": (HandDetector, 16)}
+NETWORKS = {"landmarks": (LandmarkNet, 32), "detector": (DetectorNet, 16)}
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:

@@ -18,13 +18,13 @@ from export.onnx_export import OPSET, save_single_file, set_metadata, to_onnx_pr
 from export.parity import ParityError, check_parity
 from export.quantize import agreement, quantize_file
 from export.sample_images import DEFAULT_PHOTO_DIR, parity_inputs
-from models import config
+from models import conventions
 from models.checkpoint import WEIGHTS_DIR, load_weights, newest_weights
 from models.complexity import count_macs, count_parameters
 from models.registry import build_model
 
 FILE_NAMES = {"detector": "fasthand_detector.onnx", "landmarks": "fasthand_landmarks.onnx"}
-OUTPUT_NAMES = {"detector": config.DETECTOR_OUTPUTS, "landmarks": (config.LANDMARK_OUTPUT,)}
+OUTPUT_NAMES = {"detector": conventions.DETECTOR_OUTPUTS, "landmarks": (conventions.LANDMARK_OUTPUT,)}
 
 
 @dataclass
@@ -114,7 +114,7 @@ def export_one(kind: str, picked: tuple[nn.Module, Path | None, dict | None],
     except ParityError:
         path.unlink(missing_ok=True)  # never leave a file that computes something else
         raise
-    example = torch.zeros(1, 3, config.INPUT_SIZE, config.INPUT_SIZE)
+    example = torch.zeros(1, 3, conventions.INPUT_SIZE, conventions.INPUT_SIZE)
     report = ExportReport(kind=kind, path=str(path), size_mb=size / 1e6,
                           parameters=count_parameters(model), macs=count_macs(model, example),
                           weights=str(checkpoint) if checkpoint else "random",

@@ -9,7 +9,7 @@ import json
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 
-from models import config
+from models import conventions
 from runtime.model_info import DETECTION_THRESHOLD, TRACKING_CONFIDENCE
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -48,11 +48,11 @@ def _common(kind: str, output_layout: dict, checkpoint: Path | None, meta: dict 
     props = {
         "fasthand.kind": kind,
         "fasthand.version": package_version(),
-        "input_name": config.INPUT_NAME,
-        "input_size": json.dumps([config.INPUT_SIZE, config.INPUT_SIZE]),
+        "input_name": conventions.INPUT_NAME,
+        "input_size": json.dumps([conventions.INPUT_SIZE, conventions.INPUT_SIZE]),
         "layout": "NCHW",
-        "color_order": config.COLOR_ORDER,
-        "normalization": json.dumps({"mean": list(config.PIXEL_MEAN), "std": list(config.PIXEL_STD)}),
+        "color_order": conventions.COLOR_ORDER,
+        "normalization": json.dumps({"mean": list(conventions.PIXEL_MEAN), "std": list(conventions.PIXEL_STD)}),
         "output_layout": json.dumps(output_layout),
         "training": json.dumps(training_entry(checkpoint, meta), default=str),
     }
@@ -63,11 +63,11 @@ def _common(kind: str, output_layout: dict, checkpoint: Path | None, meta: dict 
 
 def training_heatmap_sigma(meta: dict | None) -> float:
     """The heatmap sigma the weights were trained with: ``meta["config"]["heatmap_sigma"]``
-    as training/train.py records it, else models.config.HEATMAP_SIGMA (the default)."""
+    as training/train.py records it, else models.conventions.HEATMAP_SIGMA (the default)."""
     sigma = ((meta or {}).get("config") or {}).get("heatmap_sigma")
     if isinstance(sigma, (int, float)) and not isinstance(sigma, bool) and sigma > 0:
         return float(sigma)
-    return config.HEATMAP_SIGMA
+    return conventions.HEATMAP_SIGMA
 
 
 def operating_point(meta: dict | None, key: str, default: float) -> float:
@@ -82,18 +82,18 @@ def operating_point(meta: dict | None, key: str, default: float) -> float:
 
 def landmark_metadata(checkpoint: Path | None, meta: dict | None) -> dict[str, str]:
     """metadata_props of fasthand_landmarks.onnx; checkpoint None means random weights."""
-    size = config.HEATMAP_SIZE
-    layout = {config.LANDMARK_OUTPUT: (
-        f"1x{config.NUM_KEYPOINTS}x{size}x{size} float32: one heatmap per keypoint in "
+    size = conventions.HEATMAP_SIZE
+    layout = {conventions.LANDMARK_OUTPUT: (
+        f"1x{conventions.NUM_KEYPOINTS}x{size}x{size} float32: one heatmap per keypoint in "
         f"keypoint_names order; the peak is the landmark; heatmap pixel h maps to crop "
-        f"coordinate h * {config.INPUT_SIZE // size} + {(config.INPUT_SIZE // size - 1) / 2} "
-        f"(runtime/framing.py heatmap_to_crop)")}
+        f"coordinate h * {conventions.INPUT_SIZE // size} + {(conventions.INPUT_SIZE // size - 1) / 2} "
+        f"(runtime/crop_framing.py heatmap_to_crop)")}
     props = _common("landmarks", layout, checkpoint, meta)
     props.update({
-        "keypoint_names": json.dumps(list(config.KEYPOINT_NAMES)),
+        "keypoint_names": json.dumps(list(conventions.KEYPOINT_NAMES)),
         "heatmap_size": json.dumps([size, size]),
-        "crop_scale": str(config.CROP_SCALE),
-        "box_margin": str(config.BOX_MARGIN),
+        "crop_scale": str(conventions.CROP_SCALE),
+        "box_margin": str(conventions.BOX_MARGIN),
         "heatmap_sigma": str(training_heatmap_sigma(meta)),
         "tracking_confidence": str(operating_point(meta, "tracking_confidence", TRACKING_CONFIDENCE)),
     })
@@ -104,13 +104,13 @@ def detector_metadata(num_boxes: int, checkpoint: Path | None, meta: dict | None
     """metadata_props of fasthand_detector.onnx (num_boxes = N anchors)."""
     layout = {
         "boxes": (f"1x{num_boxes}x4 float32: x1, y1, x2, y2 normalised to [0, 1] of the "
-                  f"{config.INPUT_SIZE}x{config.INPUT_SIZE} letterboxed input (0 = left/top edge, "
-                  f"1 = right/bottom edge; pixel-centre coordinate = value * {config.INPUT_SIZE} - 0.5); "
+                  f"{conventions.INPUT_SIZE}x{conventions.INPUT_SIZE} letterboxed input (0 = left/top edge, "
+                  f"1 = right/bottom edge; pixel-centre coordinate = value * {conventions.INPUT_SIZE} - 0.5); "
                   f"anchors decoded in-graph; apply NMS in the runtime"),
         "scores": f"1x{num_boxes} float32: hand probability of each box (sigmoid applied in-graph)",
     }
     props = _common("detector", layout, checkpoint, meta)
-    props["letterbox"] = json.dumps({"align": config.LETTERBOX_ALIGN,
-                                     "pad_value": config.LETTERBOX_PAD_VALUE})
+    props["letterbox"] = json.dumps({"align": conventions.LETTERBOX_ALIGN,
+                                     "pad_value": conventions.LETTERBOX_PAD_VALUE})
     props["score_threshold"] = str(operating_point(meta, "score_threshold", DETECTION_THRESHOLD))
     return props

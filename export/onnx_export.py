@@ -17,7 +17,7 @@ import onnx
 import torch
 from torch import nn
 
-from models import config
+from models import conventions
 from models.atomic_file import write_atomically
 from runtime.errors import WorkFailed
 
@@ -54,13 +54,13 @@ def to_onnx_proto(model: nn.Module, output_names: tuple[str, ...], opset: int = 
     ConversionError raised.
     """
     model = model.eval()
-    example = torch.zeros(1, 3, config.INPUT_SIZE, config.INPUT_SIZE)
+    example = torch.zeros(1, 3, conventions.INPUT_SIZE, conventions.INPUT_SIZE)
     chatter = io.StringIO()
     try:
         with contextlib.redirect_stdout(chatter), warnings.catch_warnings(), quiet_loggers():
             warnings.simplefilter("ignore")
             program = torch.onnx.export(model, (example,), dynamo=True, opset_version=opset,
-                                        input_names=[config.INPUT_NAME],
+                                        input_names=[conventions.INPUT_NAME],
                                         output_names=list(output_names), optimize=True)
     except Exception as exc:
         raise ConversionError(f"ONNX export of {type(model).__name__} failed: {exc}\n"

@@ -4,7 +4,7 @@ Parity on random noise hides problems (saturated activations, wrong normalisatio
 the exporter compares PyTorch and ONNX on real photos from the shared data folder and
 falls back to a smooth, textured procedural image where that folder is absent.
 All returned arrays are network inputs: float32 (1, 3, 256, 256), RGB, normalised
-with models/config.py.
+with models/conventions.py.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from models import config
+from models import conventions
 from runtime.sources import IMAGE_SUFFIXES
 
 DEFAULT_PHOTO_DIR = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "real_unlabelled"
@@ -36,7 +36,7 @@ def photo_paths(folder: Path, count: int, half: int = 0) -> list[Path]:
     return [paths[i] for i in picks]
 
 
-def procedural_image(seed: int, size: int = config.INPUT_SIZE) -> np.ndarray:
+def procedural_image(seed: int, size: int = conventions.INPUT_SIZE) -> np.ndarray:
     """A natural-looking synthetic scene: smooth colour gradients, soft blobs and fine
     texture. Returns (size, size, 3) uint8 BGR."""
     rng = np.random.default_rng(seed)
@@ -55,7 +55,7 @@ def procedural_image(seed: int, size: int = config.INPUT_SIZE) -> np.ndarray:
     return np.clip(image, 0, 255).astype(np.uint8)
 
 
-def square_crop(image: np.ndarray, rng: np.random.Generator, size: int = config.INPUT_SIZE) -> np.ndarray:
+def square_crop(image: np.ndarray, rng: np.random.Generator, size: int = conventions.INPUT_SIZE) -> np.ndarray:
     """A random square crop (50-100% of the shorter side) resized to size x size.
 
     image: (H, W, 3) uint8 -> (size, size, 3) uint8.
@@ -67,13 +67,13 @@ def square_crop(image: np.ndarray, rng: np.random.Generator, size: int = config.
     return cv2.resize(image[y0:y0 + side, x0:x0 + side], (size, size), interpolation=cv2.INTER_AREA)
 
 
-def letterbox(image: np.ndarray, size: int = config.INPUT_SIZE) -> np.ndarray:
+def letterbox(image: np.ndarray, size: int = conventions.INPUT_SIZE) -> np.ndarray:
     """Fit image (H, W, 3) uint8 into size x size keeping its aspect, centred, padded with
     the contract's pad value. Returns (size, size, 3) uint8."""
     h, w = image.shape[:2]
     scale = size / max(h, w)
     nw, nh = max(1, round(w * scale)), max(1, round(h * scale))
-    canvas = np.full((size, size, 3), config.LETTERBOX_PAD_VALUE, np.uint8)
+    canvas = np.full((size, size, 3), conventions.LETTERBOX_PAD_VALUE, np.uint8)
     x0, y0 = (size - nw) // 2, (size - nh) // 2
     canvas[y0:y0 + nh, x0:x0 + nw] = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_AREA)
     return canvas
@@ -82,8 +82,8 @@ def letterbox(image: np.ndarray, size: int = config.INPUT_SIZE) -> np.ndarray:
 def to_network_input(bgr: np.ndarray) -> np.ndarray:
     """(S, S, 3) uint8 BGR -> (1, 3, S, S) float32 in the models' colour order and normalisation."""
     rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB).astype(np.float32)
-    mean = np.asarray(config.PIXEL_MEAN, np.float32)
-    std = np.asarray(config.PIXEL_STD, np.float32)
+    mean = np.asarray(conventions.PIXEL_MEAN, np.float32)
+    std = np.asarray(conventions.PIXEL_STD, np.float32)
     return ((rgb - mean) / std).transpose(2, 0, 1)[None].copy()
 
 

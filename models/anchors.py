@@ -2,7 +2,7 @@
 
 Coordinates are normalised to the detector input: 0 is the left (top) edge of the
 256x256 input and 1 its right (bottom) edge, so a normalised x maps to the pixel-centre
-coordinate of runtime/framing.py as ``x * 256 - 0.5``.
+coordinate of runtime/crop_framing.py as ``x * 256 - 0.5``.
 
 Anchors are (cx, cy, w, h). For a feature map of H x W cells with stride s, the
 anchors of cell (i, j) are centred at ((j + 0.5) * s, (i + 0.5) * s) / input_size, and
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import torch
 
-from models.config import BOX_VARIANCES
+from models.conventions import BOX_VARIANCES
 
 MAX_LOG_SCALE = math.log(1000.0 / 16.0)
 """Upper bound of dw * v2 and dh * v3 before exp() in decoding (keeps exp finite)."""

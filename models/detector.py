@@ -28,9 +28,9 @@ from torch import nn
 
 from models.anchors import decode_boxes, default_levels, encode_boxes, make_anchors
 from models.blocks import ConvBNReLU, InvertedResidual
-from models.config import INPUT_SIZE
+from models.conventions import INPUT_SIZE
 
-__all__ = ["HandDetector", "decode_boxes", "encode_boxes"]
+__all__ = ["DetectorNet", "decode_boxes", "encode_boxes"]
 
 MOBILENET_V2_STAGES = ((1, 16, 1, 1), (6, 24, 2, 2), (6, 32, 3, 2), (6, 64, 4, 2),
                        (6, 96, 3, 1), (6, 160, 3, 2), (6, 320, 1, 1))
@@ -118,7 +118,7 @@ class Predictor(nn.Sequential):
         )
 
 
-class HandDetector(nn.Module):
+class DetectorNet(nn.Module):
     """One-class SSDLite detector on a MobileNetV2 backbone.
 
     Constructor keyword arguments (JSON-serialisable, stored as ``arch`` in checkpoints):

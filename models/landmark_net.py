@@ -26,7 +26,7 @@ import torch
 from torch import nn
 
 from models.blocks import ConvBNReLU, DownsampleBlock, DownStage, ResidualBlock, UpStage
-from models.config import NUM_KEYPOINTS
+from models.conventions import NUM_KEYPOINTS
 
 
 class DeconvBNReLU(nn.Sequential):
@@ -57,7 +57,7 @@ class LandmarkNet(nn.Module):
 
     Attribute ``arch``: the constructor arguments as a JSON-serialisable dict.
 
-    forward(x): x (B, 3, 256, 256) float32, normalised as models/config.py says ->
+    forward(x): x (B, 3, 256, 256) float32, normalised as models/conventions.py says ->
     (B, num_keypoints, 64, 64) float32 heatmaps.
     """
 

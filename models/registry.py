@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from torch import nn
 
-from models.detector import HandDetector
+from models.detector import DetectorNet
 from models.landmark_net import LandmarkNet
 
 MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "landmarks": LandmarkNet,
-    "detector": HandDetector,
+    "detector": DetectorNet,
 }
 """Kind name -> network class; the kind names are those of checkpoints and ONNX metadata."""
 

@@ -30,10 +30,10 @@ import cv2
 import numpy as np
 
 from runtime import options
-from runtime.backends import make_pipeline
+from runtime.pipeline_choice import make_pipeline
 from runtime.drawing import draw_result
 from runtime.errors import run_cli
-from runtime.frames import as_bgr_frame
+from runtime.frame_format import as_bgr_frame
 from runtime.outputs import JsonLinesOutput, VideoOutput
 from runtime.sources import DEMO_FRAMES, open_source
 from runtime.stop_signals import StopSignals

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from runtime.boxes import box_area, nms
-from runtime.frames import as_bgr_frame
+from runtime.frame_format import as_bgr_frame
 from runtime.letterbox import Letterbox, Letterboxer, normalized_boxes_to_frame
 from runtime.session import ModelSession
 from runtime.tensors import TensorMaker

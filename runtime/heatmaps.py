@@ -1,6 +1,6 @@
 """Decoding landmark heatmaps: peak, sub-pixel refinement, confidence.
 
-Coordinates are heatmap pixels with the pixel-centre convention of runtime/framing.py
+Coordinates are heatmap pixels with the pixel-centre convention of runtime/crop_framing.py
 (the centre of heatmap pixel (row i, column j) is (x=j, y=i)). The integer peak is
 refined DARK-style: the log of the (optionally Gaussian-smoothed) heatmap is expanded
 to second order around the peak and the offset to its maximum, -H^-1 g, is added.

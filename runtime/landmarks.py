@@ -2,7 +2,7 @@
 
 Tensors (docs/onnx_contract.md): input ``image`` 1x3xSxS float32 (the crop, colour order
 and normalisation from the metadata); output ``heatmaps`` 1x21xHxH float32. The crop is
-the square of runtime/framing.py ``region_from_box`` with the metadata's crop_scale,
+the square of runtime/crop_framing.py ``region_from_box`` with the metadata's crop_scale,
 warped to SxS with cv2.warpAffine; peaks are mapped heatmap -> crop -> frame with the
 inverse of the same affine matrix.
 """
@@ -12,8 +12,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from runtime.framing import apply_affine, frame_to_crop_matrix, heatmap_to_crop, invert_affine, region_from_box
-from runtime.frames import as_bgr_frame
+from runtime.crop_framing import apply_affine, frame_to_crop_matrix, heatmap_to_crop, invert_affine, region_from_box
+from runtime.frame_format import as_bgr_frame
 from runtime.heatmaps import decode_heatmaps
 from runtime.session import ModelSession
 from runtime.tensors import TensorMaker

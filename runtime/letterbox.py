@@ -2,7 +2,7 @@
 
 The frame is resized with its aspect ratio kept so that it fits the input, centred,
 and the rest is filled with the pad value. With OpenCV's pixel-centre convention
-(runtime/framing.py) a frame point x maps to input point
+(runtime/crop_framing.py) a frame point x maps to input point
 ``u = (x + 0.5) * scale_x - 0.5 + pad_x`` (same for y), where scale_x is the resized
 width over the frame width. The detector's normalised box coordinates b in [0, 1]
 run from the input's left/top edge (0) to its right/bottom edge (1): u = b * size - 0.5.

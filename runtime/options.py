@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import argparse
 
-from runtime.backends import MODEL_NAMES
+from runtime.pipeline_choice import MODEL_NAMES
 from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.session import PROVIDER_NAMES
 

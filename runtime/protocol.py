@@ -5,7 +5,7 @@
     pipeline.describe() -> PipelineDescription
 
 FastHand (runtime/pipeline.py HandPipeline) and the MediaPipe peers (runtime/peer/pipeline.py
-PeerPipeline) implement it; runtime/backends.py make_pipeline opens either by name.
+PeerPipeline) implement it; runtime/pipeline_choice.py make_pipeline opens either by name.
 """
 
 from __future__ import annotations

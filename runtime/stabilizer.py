@@ -40,7 +40,7 @@ def smooth_box(history: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class Track:
+class BoxHistory:
     """One followed hand: its id and its last detected boxes, newest first."""
 
     track_id: int
@@ -67,14 +67,14 @@ class BoxStabilizer:
     def __init__(self, history: int = HISTORY, match_iou: float = 0.3) -> None:
         self.history = history
         self.match_iou = match_iou
-        self.tracks: list[Track] = []
+        self.tracks: list[BoxHistory] = []
         self._next_id = 1
 
     def reset(self) -> None:
         """Forget every track (ids keep increasing)."""
         self.tracks = []
 
-    def _match(self, boxes: np.ndarray, track_ids: list) -> dict[int, Track]:
+    def _match(self, boxes: np.ndarray, track_ids: list) -> dict[int, BoxHistory]:
         """{box index: track}: boxes with a track id continue that track; the others are
         matched greedily by IoU to the remaining tracks."""
         by_id = {t.track_id: t for t in self.tracks}
@@ -113,7 +113,7 @@ class BoxStabilizer:
             if i in matches:
                 track = matches[i]
             else:
-                track = Track(self._next_id, deque(maxlen=self.history + 1))
+                track = BoxHistory(self._next_id, deque(maxlen=self.history + 1))
                 self._next_id += 1
             track.boxes.appendleft(box.copy())
             tracks.append(track)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.frames import as_bgr_frame
+from runtime.frame_format import as_bgr_frame
 from runtime.results import FrameResult, Hand, Handedness
 from runtime.stage_timer import StageTimer
 from runtime.tracking import HandTracker, Track

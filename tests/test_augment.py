@@ -9,7 +9,7 @@ from runtime.letterbox import Letterboxer, normalized_boxes_to_frame
 from training.augment import (DetectorExample, camera_effects, color_jitter, detector_example,
                               landmark_example, mosaic_example, split_boxes, transform_boxes,
                               warp_antialiased)
-from training.config import CropAugment, FrameAugment
+from training.train_config import CropAugment, FrameAugment
 from training.synth.degrade import low_light
 from training.sample import HandAnnotation, Sample
 

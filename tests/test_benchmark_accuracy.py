@@ -80,7 +80,7 @@ def test_walker_finds_images_and_video_frames_and_skips_corrupt_files(media_tree
 def labels_dir(tmp_path) -> Path:
     """Three synthetic 160x120 frames (six hands) in the labels.json layout."""
     from training.datasets.synthetic import SyntheticDataset
-    from training.synth.config import SynthConfig
+    from training.synth.synth_config import SynthConfig
 
     folder = tmp_path / "labelled"
     (folder / "images").mkdir(parents=True)

@@ -4,7 +4,7 @@ import json
 from pathlib import Path
 
 from export.metadata import landmark_metadata
-from models.config import HEATMAP_SIGMA
+from models.conventions import HEATMAP_SIGMA
 
 
 def test_heatmap_sigma_comes_from_the_checkpoint_training_config():

@@ -6,7 +6,7 @@ import time
 import pytest
 import torch
 
-from models import HandDetector, LandmarkNet
+from models import DetectorNet, LandmarkNet
 from models.checkpoint import CheckpointError, load_weights, newest_weights, save_weights
 
 SMALL_LANDMARKS = {"middle_channels": [32, 48, 64], "high_channels": [48, 64],
@@ -89,7 +89,7 @@ def test_unknown_architecture_argument(landmark_file):
 
 
 def test_save_refuses_a_model_of_another_kind(tmp_path):
-    with pytest.raises(TypeError, match="HandDetector"):
+    with pytest.raises(TypeError, match="DetectorNet"):
         save_weights(tmp_path / "x.pt", LandmarkNet(**SMALL_LANDMARKS), "detector", {})
 
 
@@ -98,7 +98,7 @@ def test_newest_weights_picks_the_newest_file_of_the_kind(tmp_path):
     assert newest_weights("landmarks", tmp_path / "missing") is None
     old = save_weights(tmp_path / "old.pt", LandmarkNet(**SMALL_LANDMARKS), "landmarks", {})
     new = save_weights(tmp_path / "new.pt", LandmarkNet(**SMALL_LANDMARKS), "landmarks", {})
-    det = save_weights(tmp_path / "det.pt", HandDetector(width=0.35), "detector", {})
+    det = save_weights(tmp_path / "det.pt", DetectorNet(width=0.35), "detector", {})
     now = time.time()
     os.utime(old, (now - 30, now - 30))
     os.utime(new, (now - 20, now - 20))

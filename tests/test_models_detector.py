@@ -1,9 +1,9 @@
-"""HandDetector: shapes, anchors, SSD box encoding and the in-graph decoding."""
+"""DetectorNet: shapes, anchors, SSD box encoding and the in-graph decoding."""
 
 import pytest
 import torch
 
-from models import HandDetector, build_model
+from models import DetectorNet, build_model
 from models.anchors import MAX_LOG_SCALE
 from models.detector import decode_boxes, encode_boxes
 
@@ -11,7 +11,7 @@ from models.detector import decode_boxes, encode_boxes
 @pytest.fixture(scope="module")
 def detector():
     torch.manual_seed(0)
-    return HandDetector().eval()
+    return DetectorNet().eval()
 
 
 def test_outputs_shapes_and_ranges(detector):
@@ -55,7 +55,7 @@ def test_anchors_cover_12_px_to_full_input_with_a_stride_8_level(detector):
 
 
 def test_anchor_count_matches_head_layout():
-    net = HandDetector(ratios=(1.0,)).eval()
+    net = DetectorNet(ratios=(1.0,)).eval()
     per_cell = 2
     assert net.strides == (8, 16, 32, 64, 128, 256)
     cells = sum((256 // s) ** 2 for s in net.strides)
@@ -92,7 +92,7 @@ def test_decoding_stays_finite_for_huge_deltas(detector):
 
 
 def test_fewer_extra_blocks_give_fewer_levels():
-    net = HandDetector(width=0.25, last_channels=32, extra_channels=[32, 16]).eval()
+    net = DetectorNet(width=0.25, last_channels=32, extra_channels=[32, 16]).eval()
     assert net.strides == (8, 16, 32, 64, 128)
     boxes, _ = net(torch.zeros(1, 3, 256, 256))
     assert boxes.shape[1] == net.anchors.shape[0] == 4 * sum((256 // s) ** 2 for s in net.strides)

@@ -15,7 +15,7 @@ from runtime.peer.palm import Palm, decode_palms, letterbox_matrix, palms_to_fra
 from runtime.peer.roi import (HandRegion, associate, hand_rotation, region_from_landmarks, region_from_palm,
                               region_iou)
 from runtime.tracking import Track
-from runtime.framing import apply_affine, invert_affine
+from runtime.crop_framing import apply_affine, invert_affine
 
 
 def test_anchor_count_and_layout():

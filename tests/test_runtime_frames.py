@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from runtime.errors import FrameFormatError
-from runtime.frames import as_bgr_frame
+from runtime.frame_format import as_bgr_frame
 
 
 def test_bgr_frames_pass_unchanged():

@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from runtime.framing import apply_affine, crop_to_heatmap, frame_to_crop_matrix, region_from_box
+from runtime.crop_framing import apply_affine, crop_to_heatmap, frame_to_crop_matrix, region_from_box
 from runtime.landmarks import crop_hand, heatmap_points_to_frame
 from runtime.letterbox import Letterboxer, fit_letterbox, frame_to_input, input_to_frame, normalized_boxes_to_frame
 

@@ -1,7 +1,7 @@
 """The stage wrappers with real onnxruntime sessions of tiny hand-written graphs whose answers are known.
 
 The "oracle" landmark graph average-pools the crop 4x4 (exactly the crop -> heatmap
-pixel mapping of runtime/framing.py) and copies channel 0 to all 21 heatmaps, so a
+pixel mapping of runtime/crop_framing.py) and copies channel 0 to all 21 heatmaps, so a
 bright blob in the frame must come back as 21 landmarks on the blob. The oracle
 detector outputs fixed normalised boxes, so detect() must return them mapped through
 the letterbox into frame pixels.

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import fetched_peer_dir
-from runtime.backends import make_pipeline
+from runtime.pipeline_choice import make_pipeline
 from runtime.protocol import Pipeline, thresholds_text
 from runtime.results import STAGES
 

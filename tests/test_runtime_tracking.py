@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from runtime import camera
-from runtime.backends import make_pipeline
+from runtime.pipeline_choice import make_pipeline
 from runtime.boxes import box_iou
 from runtime.pipeline import HandPipeline
 from runtime.results import STAGES, Hand

@@ -4,7 +4,7 @@ framing of crops, determinism, bad arguments."""
 import numpy as np
 import pytest
 
-from runtime.framing import CROP_SCALE
+from runtime.crop_framing import CROP_SCALE
 from training.synth import SynthConfig, SynthSource
 from training.synth.anatomy import average_shape
 from training.synth.appearance import sample_material

@@ -3,7 +3,7 @@
 import numpy as np
 import torch
 
-from runtime.framing import crop_to_heatmap, heatmap_to_crop
+from runtime.crop_framing import crop_to_heatmap, heatmap_to_crop
 from runtime.heatmaps import decode_heatmaps
 from training.targets import gaussian_heatmaps, keypoint_weights
 

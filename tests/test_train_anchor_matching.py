@@ -3,7 +3,7 @@
 import numpy as np
 import torch
 
-from models.detector import HandDetector, encode_boxes
+from models.detector import DetectorNet, encode_boxes
 from training.anchors_match import box_iou, covered_anchors, cxcywh_to_xyxy, match_anchors, match_batch
 
 ANCHORS = torch.tensor([[0.25, 0.25, 0.2, 0.2],   # 0: top-left
@@ -42,7 +42,7 @@ def test_an_image_without_hands_has_no_positive():
 
 
 def test_batch_targets_encode_to_zero_for_a_box_equal_to_its_anchor():
-    detector = HandDetector(width=0.25, last_channels=32, extra_channels=[32, 16])
+    detector = DetectorNet(width=0.25, last_channels=32, extra_channels=[32, 16])
     anchors = detector.anchors
     boxes = [cxcywh_to_xyxy(anchors[100:101]), torch.zeros(0, 4)]
     positive, deltas, ignored = match_batch(boxes, anchors, encode_boxes, 0.5)

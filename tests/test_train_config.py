@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from training.config import (ConfigError, CropAugment, FrameAugment, TrainConfig, build_parser,
+from training.train_config import (ConfigError, CropAugment, FrameAugment, TrainConfig, build_parser,
                              flat_fields, parse_config)
 from training.loops import tasks
 from training.loops.tasks import LandmarkTask, autocast

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from test_train_support import TINY_LANDMARKS, ToySource
-from training.config import CropAugment, TrainConfig
+from training.train_config import CropAugment, TrainConfig
 from training.loops.state import ResumeError, check_same_settings
 from training.train import train
 

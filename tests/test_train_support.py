@@ -15,7 +15,7 @@ TINY_LANDMARKS = {"stem_channels": 8, "low_channels": 8, "middle_channels": [8, 
                   "high_channels": [8, 8], "decoder_channels": [8, 8, 8], "repeats": 1}
 """A LandmarkNet small enough to train a few steps on two CPU cores in seconds."""
 TINY_DETECTOR = {"width": 0.25, "last_channels": 32, "extra_channels": [32, 16]}
-"""A HandDetector small enough to train a few steps on two CPU cores in seconds."""
+"""A DetectorNet small enough to train a few steps on two CPU cores in seconds."""
 
 
 def toy_hand(rng: np.random.Generator, width: int, height: int, handedness: str = "right") -> HandAnnotation:

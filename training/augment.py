@@ -1,6 +1,6 @@
 """Building network inputs from Samples, with random augmentation.
 
-Landmark network: each hand box is framed with runtime.framing.region_from_box(box,
+Landmark network: each hand box is framed with runtime.crop_framing.region_from_box(box,
 CROP_SCALE), jittered (scale, rotation, shift), warped to a 256x256 crop with the same
 2x3 matrix that moves the keypoints, optionally flipped (handedness swapped), then
 colour-jittered and blurred.
@@ -29,11 +29,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from models.config import INPUT_SIZE
-from runtime.framing import (CROP_SCALE, CropRegion, apply_affine, frame_to_crop_matrix,
+from models.conventions import INPUT_SIZE
+from runtime.crop_framing import (CROP_SCALE, CropRegion, apply_affine, frame_to_crop_matrix,
                              invert_affine, region_from_box)
 from runtime.letterbox import Letterbox, Letterboxer
-from training.config import CropAugment, FrameAugment
+from training.train_config import CropAugment, FrameAugment
 from training.sample import HandAnnotation, Sample
 from training.synth.degrade import DegradeConfig, degrade
 

@@ -14,7 +14,7 @@
 
 Any other key is kept out of the Sample but does no harm (real_val has
 "human_labelled" and "label_kind"). Keypoints follow the project order
-(runtime/keypoints.py) and the pixel-centre convention of runtime/framing.py.
+(runtime/keypoints.py) and the pixel-centre convention of runtime/crop_framing.py.
 ``info.json`` beside it says how the set was made (generator, kind, seed, count, config).
 """
 
@@ -28,7 +28,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from models.config import BOX_MARGIN
+from models.conventions import BOX_MARGIN
 from runtime.boxes import hand_box
 from training.sample import HANDEDNESS, HandAnnotation, Sample
 

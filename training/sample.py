@@ -3,7 +3,7 @@
 Loaders of public datasets, the synthetic data engine and teacher-labelled footage all
 produce ``Sample`` objects, so training, evaluation and augmentation never care where
 an image came from. Keypoints are in the project's order (runtime/keypoints.py) and in
-pixels of ``image`` (pixel-centre convention of runtime/framing.py).
+pixels of ``image`` (pixel-centre convention of runtime/crop_framing.py).
 """
 
 from __future__ import annotations

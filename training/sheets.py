@@ -21,12 +21,12 @@ import cv2
 import numpy as np
 import torch
 
-from models.config import HEATMAP_SIZE, INPUT_SIZE
+from models.conventions import HEATMAP_SIZE, INPUT_SIZE
 from runtime.errors import InputError, OutputError, run_cli
-from runtime.framing import heatmap_to_crop
-from training.config import ConfigError, TrainConfig, parse_config
+from runtime.crop_framing import heatmap_to_crop
+from training.train_config import ConfigError, TrainConfig, parse_config
 from training.datasets.base import keypoint_box
-from training.loops.sources import split_sources
+from training.loops.data_specs import split_sources
 from training.loops.tasks import make_task
 from training.sample import HandAnnotation, Sample
 from training.synth.sheet import contact_sheet, draw_sample

@@ -1,7 +1,7 @@
 """Training targets of the landmark network: one Gaussian heatmap per keypoint.
 
 Keypoints are given in heatmap pixels (crop coordinates mapped by
-runtime.framing.crop_to_heatmap), pixel-centre convention: heatmap pixel (row i,
+runtime.crop_framing.crop_to_heatmap), pixel-centre convention: heatmap pixel (row i,
 column j) has its centre at (x=j, y=i). The Gaussian is evaluated at pixel centres, so
 its continuous peak lies exactly at the keypoint, sub-pixel offsets included.
 """

@@ -10,7 +10,7 @@ The same command runs on this CPU, one GPU, or many GPUs and machines under torc
 ``<task>-best.pt`` (the weights of the best validation so far) and at the end ``<task>.pt``,
 the compact weights of the last step (models.checkpoint.save_weights; ship either with
 ``python -m training.ship``).
-Every setting is explained in training/config.py and by ``--help``.
+Every setting is explained in training/train_config.py and by ``--help``.
 """
 
 from __future__ import annotations
@@ -33,11 +33,11 @@ from tqdm import tqdm
 from models.checkpoint import CheckpointError, load_weights, save_weights
 from runtime.errors import run_cli
 from runtime.stop_signals import StopSignals
-from training.config import ConfigError, TrainConfig, parse_config
+from training.train_config import ConfigError, TrainConfig, parse_config
 from training.loops.csv_log import CsvLog
 from training.loops.distributed import DistEnv, barrier, cleanup, load_on_rank0, mean_over_processes, setup_distributed
 from training.loops.sampler import EpochSampler
-from training.loops.sources import split_sources
+from training.loops.data_specs import split_sources
 from training.loops.state import CHECKPOINT_NAME, ResumeError, check_same_settings, load_checkpoint, restore_rng, rng_state, save_atomic
 from training.loops.tasks import make_task
 from training.plots import plot_training_curves

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from runtime.errors import ModelFileError
-from runtime.framing import apply_affine, invert_affine
+from runtime.crop_framing import apply_affine, invert_affine
 from runtime.keypoints import NUM_KEYPOINTS
 from runtime.peer.model_sets import FETCH_COMMAND
 from runtime.peer.roi import HandRegion

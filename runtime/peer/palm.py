@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from runtime.boxes import box_iou
-from runtime.framing import apply_affine, invert_affine
+from runtime.crop_framing import apply_affine, invert_affine
 from runtime.peer.anchors import PALM_INPUT_SIZE, palm_anchors
 
 PALM_KEYPOINTS = 7

@@ -20,7 +20,7 @@ from models.checkpoint import newest_weights, read_checkpoint
 from runtime.errors import InputError, run_cli
 from runtime.model_info import DETECTION_THRESHOLD
 from training.calibrate import write_operating_points
-from training.config import parse_config
+from training.train_config import parse_config
 from training.sheets import write_sheet
 from training.campaign.card import append_row
 from training.campaign.jobs import StepFailed, TrainingJob, run_step, run_until, training_figures

@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from models.config import BOX_MARGIN
+from models.conventions import BOX_MARGIN
 from runtime.boxes import hand_box
 from runtime.errors import InputError
 from training.sample import Sample

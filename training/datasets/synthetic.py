@@ -15,7 +15,7 @@ import numpy as np
 from training.datasets.backgrounds import background_files
 from training.datasets.base import HandDataset
 from training.sample import Sample
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.crops import render_crop
 from training.synth.frames import render_frame
 

@@ -21,7 +21,7 @@ Indices are 0-based into the 778 MANO vertices; every group needs at least one.
 Crops (``crop=True``, the default): centred on the box of the 21 keypoints, side
 ``scale`` (1.5) times its larger edge, the centre shifted at random by up to ``shift``
 (0.1) of the side in x and y (deterministic per seed and index), resized to ``size`` (256)
-with the pixel-centre convention of runtime/framing.py. With ``crop=False`` the whole frame
+with the pixel-centre convention of runtime/crop_framing.py. With ``crop=False`` the whole frame
 is returned with the keypoints in frame pixels. All keypoints are marked visible.
 """
 
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from runtime.framing import CropRegion, apply_affine, frame_to_crop_matrix
+from runtime.crop_framing import CropRegion, apply_affine, frame_to_crop_matrix
 from runtime.keypoints import KEYPOINT_NAMES, NUM_KEYPOINTS
 from training.datasets.base import (AnnotationError, HandDataset, keypoint_box, progress, read_image, read_json,
                                     require_dir, require_file)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import torch
 import torch.distributed as dist
 
-from training.config import ConfigError
+from training.train_config import ConfigError
 
 
 @dataclass(frozen=True)

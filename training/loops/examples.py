@@ -12,11 +12,11 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from models.config import HEATMAP_SIZE
+from models.conventions import HEATMAP_SIZE
 from runtime.errors import InputError
-from runtime.framing import crop_to_heatmap, invert_affine
+from runtime.crop_framing import crop_to_heatmap, invert_affine
 from training.augment import CROP_SIZE, detector_example, landmark_example, mosaic_example
-from training.config import CropAugment, FrameAugment
+from training.train_config import CropAugment, FrameAugment
 from training.sample import Sample
 
 MAX_HANDLESS_SKIP = 32

@@ -17,7 +17,7 @@ import torch
 
 from models.atomic_file import write_atomically
 from runtime.errors import InputError
-from training.config import RESUME_MAY_CHANGE, TrainConfig
+from training.train_config import RESUME_MAY_CHANGE, TrainConfig
 
 CHECKPOINT_NAME = "checkpoint.pt"
 
@@ -70,7 +70,7 @@ def load_checkpoint(path: Path) -> dict:
 
 def check_same_settings(saved: dict, config: TrainConfig) -> None:
     """ResumeError listing the settings that differ from the checkpoint's (except those a
-    resumed run may change: training.config.RESUME_MAY_CHANGE). A setting the checkpoint
+    resumed run may change: training.train_config.RESUME_MAY_CHANGE). A setting the checkpoint
     lacks (added to TrainConfig after it was written) counts as its default value."""
     current = config.to_dict()
     defaults = TrainConfig().to_dict()

@@ -2,7 +2,7 @@
 validation pass becomes a metric.
 
 Both tasks take batches of uint8 RGB images (B, 3, 256, 256), normalise them as
-models/config.py says ((pixel - mean) / std) and feed the network in channels_last
+models/conventions.py says ((pixel - mean) / std) and feed the network in channels_last
 when asked. ``train_module`` is what the optimiser steps through (and what DDP wraps);
 ``model`` is the plain network that checkpoints and shipped weights hold.
 """
@@ -21,16 +21,16 @@ from torch import nn
 from torch.utils.data import Dataset
 from tqdm import tqdm
 
-from models.config import HEATMAP_SIZE, INPUT_SIZE, PIXEL_MEAN, PIXEL_STD
+from models.conventions import HEATMAP_SIZE, INPUT_SIZE, PIXEL_MEAN, PIXEL_STD
 from models.detector import decode_boxes, encode_boxes
 from models.registry import build_model
 from runtime.detector import decode_detections
-from runtime.framing import apply_affine, heatmap_to_crop
+from runtime.crop_framing import apply_affine, heatmap_to_crop
 from runtime.heatmaps import decode_heatmaps
 from runtime.letterbox import fit_letterbox
 from training import metrics
 from training.anchors_match import match_batch
-from training.config import TrainConfig
+from training.train_config import TrainConfig
 from training.loops.examples import DetectorExamples, LandmarkExamples, collate_detector
 from training.losses import (box_regression_loss, focal_loss, hard_negative_mining_loss,
                              heatmap_mse)
@@ -94,7 +94,7 @@ def progress(loader, config: TrainConfig):
 
 
 class RawDetector(nn.Module):
-    """Wraps a HandDetector so that forward() returns forward_raw() (deltas, logits):
+    """Wraps a DetectorNet so that forward() returns forward_raw() (deltas, logits):
     DDP synchronises gradients only through forward()."""
 
     def __init__(self, detector: nn.Module) -> None:

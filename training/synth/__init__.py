@@ -9,7 +9,7 @@ CLI: python -m training.synth --kind crops|frames|sequence --count N --seed S --
 See training/synth/README.md.
 """
 
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.source import SynthSource
 
 __all__ = ["SynthConfig", "SynthSource"]

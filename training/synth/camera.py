@@ -1,5 +1,5 @@
 """Perspective pinhole camera, random rotations, and the crop camera that renders a
-runtime-framed crop directly (crop affine of runtime/framing.py composed with the
+runtime-framed crop directly (crop affine of runtime/crop_framing.py composed with the
 projection)."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.framing import CropRegion, frame_to_crop_matrix
+from runtime.crop_framing import CropRegion, frame_to_crop_matrix
 
 
 @dataclass(frozen=True)
@@ -16,7 +16,7 @@ class PinholeCamera:
     """Camera at the origin looking along +z, x right, y down (OpenCV convention).
 
     focal: pixels; cx, cy: principal point in pixels (pixel-centre convention of
-    runtime/framing.py); width, height: image size in pixels.
+    runtime/crop_framing.py); width, height: image size in pixels.
     """
 
     focal: float

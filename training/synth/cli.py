@@ -17,7 +17,7 @@ from pathlib import Path
 import cv2
 
 from runtime.errors import OutputError, run_cli
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.sequence import render_sequence
 from training.synth.sheet import contact_sheet
 from training.synth.source import SynthSource

@@ -1,5 +1,5 @@
 """Landmark crops: one hand framed exactly as the runtime frames a detected hand
-(runtime/framing.py region_from_box with CROP_SCALE), jittered in scale, shift and
+(runtime/crop_framing.py region_from_box with CROP_SCALE), jittered in scale, shift and
 rotation, rendered straight at crop resolution."""
 
 from __future__ import annotations
@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.framing import CROP_SCALE, CropRegion, region_from_box
+from runtime.crop_framing import CROP_SCALE, CropRegion, region_from_box
 from training.sample import Sample
 from training.synth.backgrounds import sample_background
 from training.synth.camera import PinholeCamera, crop_camera, random_rotation
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.degrade import degrade
 from training.synth.geometry import HandGeometry
 from training.synth.labels import annotate

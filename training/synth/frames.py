@@ -10,7 +10,7 @@ import numpy as np
 from training.sample import Sample
 from training.synth.backgrounds import sample_background
 from training.synth.camera import PinholeCamera, axis_angle
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.degrade import degrade
 from training.synth.geometry import FOREARM_LENGTH, HandGeometry, build_geometry
 from training.synth.kinematics import forward_kinematics

@@ -11,7 +11,7 @@ import numpy as np
 from training.synth.anatomy import HandShape, sample_shape
 from training.synth.appearance import Light, Material, sample_light, sample_material, shade
 from training.synth.camera import PinholeCamera
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.geometry import (
     FOREARM_LENGTH,
     IS_HAND_KIND,

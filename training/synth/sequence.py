@@ -18,7 +18,7 @@ from training.sample import Sample
 from training.synth.appearance import sample_light
 from training.synth.backgrounds import sample_background
 from training.synth.camera import PinholeCamera, axis_angle
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.geometry import build_geometry
 from training.synth.kinematics import forward_kinematics
 from training.synth.pose_library import NAMED_POSES

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 
 from training.synth.appearance import Light
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 
 
 def sample_shadow(rng: np.random.Generator, config: SynthConfig) -> float:

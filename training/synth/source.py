@@ -8,7 +8,7 @@ import numpy as np
 
 from training.sample import Sample
 from training.synth.backgrounds import image_files
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.crops import render_crop
 from training.synth.frames import render_frame
 

@@ -29,7 +29,7 @@ import torch
 from torch.utils.data import Dataset
 
 from training.sample import Sample
-from training.synth.config import SynthConfig
+from training.synth.synth_config import SynthConfig
 from training.synth.source import SynthSource
 
 

@@ -121,7 +121,7 @@ class TrainConfig:
     overwrite: bool = setting(False, "replace the run already in --out (without --resume or this, "
                                      "a folder that holds a checkpoint.pt is refused)")
     arch: dict = setting({}, "JSON object of keyword arguments for the model constructor "
-                             "(models.landmark_net.LandmarkNet / models.detector.HandDetector)")
+                             "(models.landmark_net.LandmarkNet / models.detector.DetectorNet)")
     init_weights: str = setting("", "start from these shipped weights (a models/weights/*.pt "
                                     "file of the same kind; its arch replaces --arch) instead "
                                     "of a random initialisation: fine-tuning, or carrying a "

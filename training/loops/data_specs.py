@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from training.config import TrainConfig
+from training.train_config import TrainConfig
 from training.datasets import open_concat, open_mix
 from training.loops.examples import DataError, SourceSlice
 

@@ -6,7 +6,7 @@ reads them back from the metadata, so nothing here is duplicated in ``runtime/``
 
 from __future__ import annotations
 
-from runtime.framing import CROP_SCALE
+from runtime.crop_framing import CROP_SCALE
 from runtime.keypoints import KEYPOINT_NAMES, NUM_KEYPOINTS
 
 INPUT_SIZE = 256
