@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from training.synth.anatomy import HandShape
+from training.synth.anatomy import HAND_LENGTH, HandShape
 from training.synth.kinematics import Skeleton
 
 KIND_FINGER, KIND_DISTAL, KIND_PALM, KIND_FOREARM, KIND_SLEEVE, KIND_KNUCKLE = 0, 1, 2, 3, 4, 5
@@ -28,7 +28,8 @@ FOREARM_LENGTH = 0.26
 class HandGeometry:
     """Primitives of one hand in some 3D frame (local or camera), metres.
 
-    cap_a, cap_b: (N, 3) capsule end centres; cap_ra, cap_rb: (N,) radii;
+    cap_start, cap_end: (N, 3) centres of each capsule's two ends;
+    cap_start_radius, cap_end_radius: (N,) radii at those ends;
     cap_kind: (N,) int kind; cap_palmar: (N, 3) unit palmar direction of each capsule;
     palm: (K, 3) palm polygon; palm_half_thickness: float; palm_normal: (3,) unit;
     joints: (21, 3) keypoints; probes: (21, 3) visibility probe centres;
@@ -37,10 +38,10 @@ class HandGeometry:
     keypoint's own surface: a keypoint seen through one of them close by is not occluded.
     """
 
-    cap_a: np.ndarray
-    cap_b: np.ndarray
-    cap_ra: np.ndarray
-    cap_rb: np.ndarray
+    cap_start: np.ndarray
+    cap_end: np.ndarray
+    cap_start_radius: np.ndarray
+    cap_end_radius: np.ndarray
     cap_kind: np.ndarray
     cap_palmar: np.ndarray
     palm: np.ndarray
@@ -54,13 +55,13 @@ class HandGeometry:
     def transformed(self, rotation: np.ndarray, translation: np.ndarray) -> "HandGeometry":
         """The same hand after x -> rotation @ x + translation (rotation (3, 3), translation (3,))."""
 
-        def move(p):
-            return p @ rotation.T + translation
+        def move(points):
+            return points @ rotation.T + translation
 
         return replace(
             self,
-            cap_a=move(self.cap_a),
-            cap_b=move(self.cap_b),
+            cap_start=move(self.cap_start),
+            cap_end=move(self.cap_end),
             cap_palmar=self.cap_palmar @ rotation.T,
             palm=move(self.palm),
             palm_normal=rotation @ self.palm_normal,
@@ -70,28 +71,41 @@ class HandGeometry:
 
 
 def _joint_radii(shape: HandShape) -> np.ndarray:
+    """Bone radius at each of the 21 keypoints (21,), metres (the wrist gets the forearm's)."""
     radii = np.zeros(21)
     radii[0] = shape.forearm_radius
     radii[1:5] = shape.thumb_radii
-    for fi in range(4):
-        radii[5 + 4 * fi : 9 + 4 * fi] = shape.finger_radii[fi]
+    for finger in range(4):
+        radii[5 + 4 * finger : 9 + 4 * finger] = shape.finger_radii[finger]
     return radii
 
 
 PALM_RIM = ((0, 1), (1, 2), (2, 3), (3, 6), (6, 7), (7, 0))
 """Edges of the palm outline (indices into palm_polygon) that carry rim capsules."""
 
+FINGER_CHAINS = [(1, 2, 3, 4)] + [tuple(range(5 + 4 * finger, 9 + 4 * finger)) for finger in range(4)]
+"""Keypoint indices of each finger from its base to its tip, thumb first."""
+
+MCP_JOINTS = (5, 9, 13, 17)
+"""Knuckle (metacarpophalangeal) keypoints of the four fingers."""
+
+
+def _mirror(skeleton: Skeleton) -> float:
+    """Sign of the local x axis for the hand's side: -1.0 for a left hand, 1.0 for a right one."""
+    return -1.0 if skeleton.handedness == "left" else 1.0
+
 
 def palm_polygon(skeleton: Skeleton, size: float) -> np.ndarray:
     """Palm outline (8, 3): wrist pinky side, wrist thumb side, thumb base, the four
     knuckles, the hypothenar edge. size: hand length / average hand length."""
-    j = skeleton.joints
-    m = -1.0 if skeleton.handedness == "left" else 1.0
-    wp = j[0] + np.array([m * -0.018, 0.008, 0.0]) * size
-    wt = j[0] + np.array([m * 0.016, 0.006, 0.0]) * size
-    hypo = 0.5 * (wp + j[17]) + np.array([m * -0.004, 0.0, 0.0]) * size
-    thumb_side = j[1] + np.array([m * 0.002, 0.004, 0.0]) * size
-    return np.array([wp, wt, thumb_side, j[5], j[9], j[13], j[17], hypo])
+    joints = skeleton.joints
+    mirror = _mirror(skeleton)
+    wrist_pinky = joints[0] + np.array([mirror * -0.018, 0.008, 0.0]) * size
+    wrist_thumb = joints[0] + np.array([mirror * 0.016, 0.006, 0.0]) * size
+    hypothenar_edge = 0.5 * (wrist_pinky + joints[17]) + np.array([mirror * -0.004, 0.0, 0.0]) * size
+    thumb_base = joints[1] + np.array([mirror * 0.002, 0.004, 0.0]) * size
+    return np.array([wrist_pinky, wrist_thumb, thumb_base, joints[5], joints[9], joints[13], joints[17],
+                     hypothenar_edge])
 
 
 def build_geometry(shape: HandShape, skeleton: Skeleton, forearm: bool = True, sleeve_start: float | None = None,
@@ -103,76 +117,87 @@ def build_geometry(shape: HandShape, skeleton: Skeleton, forearm: bool = True, s
     FOREARM_LENGTH for whole frames, so the arm leaves the picture instead of ending.
     sleeve_start: metres from the wrist where a sleeve begins (None: bare arm).
     """
-    j = skeleton.joints
-    m = -1.0 if skeleton.handedness == "left" else 1.0
-    s = shape.length / 0.19
+    joints = skeleton.joints
+    mirror = _mirror(skeleton)
+    size = shape.length / HAND_LENGTH
     radii = _joint_radii(shape)
-    a, b, ra, rb, kind, palmar = [], [], [], [], [], []
+    starts, ends, start_radii, end_radii, kinds, palmar_dirs = [], [], [], [], [], []
 
-    def add(p, q, r0, r1, k, n):
-        a.append(p), b.append(q), ra.append(r0), rb.append(r1), kind.append(k), palmar.append(n)
+    def add_capsule(start, end, start_radius, end_radius, kind, palmar_dir):
+        starts.append(start)
+        ends.append(end)
+        start_radii.append(start_radius)
+        end_radii.append(end_radius)
+        kinds.append(kind)
+        palmar_dirs.append(palmar_dir)
 
-    chains = [(1, 2, 3, 4)] + [tuple(range(5 + 4 * f, 9 + 4 * f)) for f in range(4)]
-    for ci, chain in enumerate(chains):
-        for seg in range(3):
-            p, q = chain[seg], chain[seg + 1]
-            end = skeleton.tip_centres[ci] if seg == 2 else j[q]
-            add(j[p], end, radii[p], radii[q], KIND_DISTAL if seg == 2 else KIND_FINGER, skeleton.palmar[q])
+    for chain_index, chain in enumerate(FINGER_CHAINS):
+        for segment in range(3):
+            base, distal = chain[segment], chain[segment + 1]
+            is_tip = segment == 2
+            end = skeleton.tip_centres[chain_index] if is_tip else joints[distal]
+            add_capsule(joints[base], end, radii[base], radii[distal], KIND_DISTAL if is_tip else KIND_FINGER,
+                        skeleton.palmar[distal])
 
-    n = skeleton.palm_normal
-    h = shape.palm_half_thickness
-    thenar_a = j[0] + np.array([m * 0.010, 0.014, 0.0]) * s + n * 0.35 * h
-    thenar_b = j[1] + 0.55 * (j[2] - j[1]) + n * 0.25 * h
-    add(thenar_a, thenar_b, 0.95 * h, 0.95 * shape.thumb_radii[1], KIND_PALM, n)
-    wp = j[0] + np.array([m * -0.018, 0.008, 0.0]) * s
-    hypo_b = j[17] + (wp - j[17]) * 0.35
-    add(wp + n * 0.3 * h + np.array([m * 0.004, 0.006, 0.0]) * s, hypo_b + n * 0.3 * h, 0.9 * h, 0.8 * h, KIND_PALM, n)
+    normal = skeleton.palm_normal
+    half_thickness = shape.palm_half_thickness
+    palm = palm_polygon(skeleton, size)
+    thenar_start = joints[0] + np.array([mirror * 0.010, 0.014, 0.0]) * size + normal * 0.35 * half_thickness
+    thenar_end = joints[1] + 0.55 * (joints[2] - joints[1]) + normal * 0.25 * half_thickness
+    add_capsule(thenar_start, thenar_end, 0.95 * half_thickness, 0.95 * shape.thumb_radii[1], KIND_PALM, normal)
+    wrist_pinky = palm[0]
+    hypothenar_end = joints[17] + (wrist_pinky - joints[17]) * 0.35
+    add_capsule(wrist_pinky + normal * 0.3 * half_thickness + np.array([mirror * 0.004, 0.006, 0.0]) * size,
+                hypothenar_end + normal * 0.3 * half_thickness, 0.9 * half_thickness, 0.8 * half_thickness,
+                KIND_PALM, normal)
 
-    for k in (5, 9, 13, 17):
-        knuckle = j[k] - n * 0.4 * h
-        add(knuckle, knuckle, 0.66 * h, 0.66 * h, KIND_KNUCKLE, n)
+    for mcp in MCP_JOINTS:
+        knuckle = joints[mcp] - normal * 0.4 * half_thickness
+        add_capsule(knuckle, knuckle, 0.66 * half_thickness, 0.66 * half_thickness, KIND_KNUCKLE, normal)
 
     if forearm:
-        fd = skeleton.forearm_dir
-        side = np.cross(fd, n)
-        side = side / max(np.linalg.norm(side), 1e-9) * 0.0065 * s
-        r0 = shape.forearm_radius * 0.98
-        r1 = r0 + shape.forearm_radius * 0.32 * min(arm_length / FOREARM_LENGTH, 1.6)
+        arm_dir = skeleton.forearm_dir
+        side = np.cross(arm_dir, normal)
+        side = side / max(np.linalg.norm(side), 1e-9) * 0.0065 * size
+        wrist_radius = shape.forearm_radius * 0.98
+        far_radius = wrist_radius + shape.forearm_radius * 0.32 * min(arm_length / FOREARM_LENGTH, 1.6)
 
-        def radius(d: float) -> float:
-            return r0 + (r1 - r0) * min(d / arm_length, 1.0)
+        def arm_radius(distance: float) -> float:
+            """Forearm radius (metres) at distance metres from the wrist: widens linearly to far_radius."""
+            return wrist_radius + (far_radius - wrist_radius) * min(distance / arm_length, 1.0)
 
         # Bare skin only up to just inside the sleeve, which covers the rest.
         bare = arm_length if sleeve_start is None else min(arm_length, sleeve_start + 0.03)
-        start, end = j[0] + fd * 0.006 * s, j[0] + fd * bare * s
-        for sgn in (-1.0, 1.0):
-            add(start + sgn * side, end + sgn * side, r0, radius(bare), KIND_FOREARM, n)
+        start, end = joints[0] + arm_dir * 0.006 * size, joints[0] + arm_dir * bare * size
+        for sign in (-1.0, 1.0):
+            add_capsule(start + sign * side, end + sign * side, wrist_radius, arm_radius(bare), KIND_FOREARM, normal)
         if sleeve_start is not None:
-            pad = 0.0065 * s
-            add(j[0] + fd * sleeve_start * s, j[0] + fd * arm_length * s, radius(sleeve_start) * 1.3 + pad,
-                r1 * 1.3 + pad, KIND_SLEEVE, n)
+            sleeve_pad = 0.0065 * size
+            add_capsule(joints[0] + arm_dir * sleeve_start * size, joints[0] + arm_dir * arm_length * size,
+                        arm_radius(sleeve_start) * 1.3 + sleeve_pad, far_radius * 1.3 + sleeve_pad, KIND_SLEEVE,
+                        normal)
 
-    palm = palm_polygon(skeleton, s)
     # Rim of the palm: one capsule per outline edge; the knuckle row (index to pinky MCP)
     # is nearly straight and gets a single capsule, its bumps come from the knuckles.
-    for p, q in PALM_RIM:
-        add(palm[p], palm[q], h, h, KIND_PALM, n)
+    for first, second in PALM_RIM:
+        add_capsule(palm[first], palm[second], half_thickness, half_thickness, KIND_PALM, normal)
 
-    kinds = np.array(kind, dtype=np.int32)
-    own = np.zeros((21, len(kinds) + 1), bool)
-    for ci, chain in enumerate(chains):
-        for seg in range(3):
-            own[[chain[seg], chain[seg + 1]], 3 * ci + seg] = True
-    palm_parts = np.append((kinds == KIND_PALM) | (kinds == KIND_KNUCKLE), True)
-    own[[0, 1, 2, 5, 9, 13, 17]] |= palm_parts
+    cap_kind = np.array(kinds, dtype=np.int32)
+    own = np.zeros((21, len(cap_kind) + 1), bool)
+    for chain_index, chain in enumerate(FINGER_CHAINS):
+        for segment in range(3):
+            own[[chain[segment], chain[segment + 1]], 3 * chain_index + segment] = True
+    palm_parts = np.append((cap_kind == KIND_PALM) | (cap_kind == KIND_KNUCKLE), True)
+    own[[0, 1, 2, *MCP_JOINTS]] |= palm_parts
 
-    probes = j.copy()
+    probes = joints.copy()
     probes[[4, 8, 12, 16, 20]] = skeleton.tip_centres
     probe_radii = radii.copy()
-    probe_radii[[5, 9, 13, 17]] = np.maximum(probe_radii[[5, 9, 13, 17]], h)
+    probe_radii[list(MCP_JOINTS)] = np.maximum(probe_radii[list(MCP_JOINTS)], half_thickness)
     return HandGeometry(
-        cap_a=np.array(a), cap_b=np.array(b), cap_ra=np.array(ra), cap_rb=np.array(rb),
-        cap_kind=kinds, cap_palmar=np.array(palmar),
-        palm=palm, palm_half_thickness=h, palm_normal=n.copy(),
-        joints=j.copy(), probes=probes, probe_radii=probe_radii, own=own,
+        cap_start=np.array(starts), cap_end=np.array(ends),
+        cap_start_radius=np.array(start_radii), cap_end_radius=np.array(end_radii),
+        cap_kind=cap_kind, cap_palmar=np.array(palmar_dirs),
+        palm=palm, palm_half_thickness=half_thickness, palm_normal=normal.copy(),
+        joints=joints.copy(), probes=probes, probe_radii=probe_radii, own=own,
     )

@@ -72,14 +72,15 @@ def analytic_box(geometry: HandGeometry, camera: PinholeCamera) -> np.ndarray | 
     """Box (4,) x1, y1, x2, y2 of the projected hand (palm and fingers, unclipped, pixel
     edges), from the primitives' projected circles; None if the hand is behind the camera."""
     keep = IS_HAND_KIND[geometry.cap_kind]
-    pts = np.concatenate([geometry.cap_a[keep], geometry.cap_b[keep], geometry.palm])
-    palm_r = np.full(len(geometry.palm), geometry.palm_half_thickness)
-    rad = np.concatenate([geometry.cap_ra[keep], geometry.cap_rb[keep], palm_r])
-    if np.any(pts[:, 2] <= 0.02):
+    centres = np.concatenate([geometry.cap_start[keep], geometry.cap_end[keep], geometry.palm])
+    palm_radii = np.full(len(geometry.palm), geometry.palm_half_thickness)
+    radii = np.concatenate([geometry.cap_start_radius[keep], geometry.cap_end_radius[keep], palm_radii])
+    if np.any(centres[:, 2] <= 0.02):
         return None
-    uv = camera.project(pts)
-    r = camera.focal * rad / pts[:, 2]
-    return np.array([(uv[:, 0] - r).min(), (uv[:, 1] - r).min(), (uv[:, 0] + r).max(), (uv[:, 1] + r).max()])
+    projected = camera.project(centres)
+    pixel_radii = camera.focal * radii / centres[:, 2]
+    return np.array([(projected[:, 0] - pixel_radii).min(), (projected[:, 1] - pixel_radii).min(),
+                     (projected[:, 0] + pixel_radii).max(), (projected[:, 1] + pixel_radii).max()])
 
 
 def capsule_groups(geometry: HandGeometry) -> np.ndarray:
@@ -112,16 +113,20 @@ def render_scene(camera: PinholeCamera, hands: list[HandGeometry], materials: li
     darkness of a soft shadow the hands cast on the background, away from the light."""
     canvas = Canvas(camera.height, camera.width)
     prim_hand, prim_kind, prim_palmar, prim_group = [], [], [], []
-    for hi, g in enumerate(hands):
-        groups = capsule_groups(g) + 8 * hi
-        for ci in range(len(g.cap_a)):
-            draw_capsule(canvas, camera, g.cap_a[ci], g.cap_b[ci], float(g.cap_ra[ci]), float(g.cap_rb[ci]),
-                         len(prim_hand))
-            prim_hand.append(hi), prim_kind.append(g.cap_kind[ci]), prim_palmar.append(g.cap_palmar[ci])
+    for hand_index, hand in enumerate(hands):
+        groups = capsule_groups(hand) + 8 * hand_index
+        for capsule in range(len(hand.cap_start)):
+            draw_capsule(canvas, camera, hand.cap_start[capsule], hand.cap_end[capsule],
+                         float(hand.cap_start_radius[capsule]), float(hand.cap_end_radius[capsule]), len(prim_hand))
+            prim_hand.append(hand_index)
+            prim_kind.append(hand.cap_kind[capsule])
+            prim_palmar.append(hand.cap_palmar[capsule])
         prim_group.extend(groups)
-        draw_face(canvas, camera, g.palm, g.palm_normal, g.palm_half_thickness, len(prim_hand))
-        prim_hand.append(hi), prim_kind.append(KIND_PALM)
-        prim_palmar.append(g.palm_normal), prim_group.append(5 + 8 * hi)
+        draw_face(canvas, camera, hand.palm, hand.palm_normal, hand.palm_half_thickness, len(prim_hand))
+        prim_hand.append(hand_index)
+        prim_kind.append(KIND_PALM)
+        prim_palmar.append(hand.palm_normal)
+        prim_group.append(5 + 8 * hand_index)
     prim_hand, prim_kind = np.array(prim_hand, np.int32), np.array(prim_kind, np.int32)
     prim_group = np.array(prim_group, np.uint8)
     image = background.copy()
