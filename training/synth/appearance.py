@@ -141,10 +141,10 @@ def shade(canvas: Canvas, prim_hand: np.ndarray, prim_kind: np.ndarray, prim_pal
     flat = np.flatnonzero(cover)
     ids = np.take(prim, flat).astype(np.intp)
     tab = _prim_tables(prim_hand, prim_kind, materials)
-    snx, sny = _smooth_normals(canvas.nx[y0:y1, x0:x1], canvas.ny[y0:y1, x0:x1], cover)
+    snx, sny = _smooth_normals(canvas.normal_x[y0:y1, x0:x1], canvas.normal_y[y0:y1, x0:x1], cover)
     nx, ny = np.take(snx, flat), np.take(sny, flat)
     nz = -np.sqrt(np.maximum(1.0 - nx * nx - ny * ny, 0.0))
-    t = np.take(canvas.t[y0:y1, x0:x1], flat)
+    t = np.take(canvas.axis_position[y0:y1, x0:x1], flat)
     pal = prim_palmar.astype(np.float32)
     facing = nx * np.take(pal[:, 0], ids) + ny * np.take(pal[:, 1], ids) + nz * np.take(pal[:, 2], ids)
 
