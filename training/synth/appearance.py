@@ -58,9 +58,9 @@ class Light:
 def sample_skin(rng: np.random.Generator) -> np.ndarray:
     """A skin albedo (3,) BGR in [0, 1] anywhere along the Monk scale, with a little
     variation in redness and saturation."""
-    pos = rng.uniform(0.0, len(MONK_RGB) - 1.0)
-    i = min(int(pos), len(MONK_RGB) - 2)
-    rgb = MONK_RGB[i] + (MONK_RGB[i + 1] - MONK_RGB[i]) * (pos - i)
+    scale_position = rng.uniform(0.0, len(MONK_RGB) - 1.0)
+    anchor = min(int(scale_position), len(MONK_RGB) - 2)
+    rgb = MONK_RGB[anchor] + (MONK_RGB[anchor + 1] - MONK_RGB[anchor]) * (scale_position - anchor)
     # The Monk anchors are display swatches; real albedo is more saturated and reddish.
     grey = rgb.mean()
     rgb = grey + (rgb - grey) * rng.uniform(1.0, 1.35)
@@ -87,38 +87,39 @@ def sample_material(rng: np.random.Generator, glove_probability: float = 0.07) -
 def sample_light(rng: np.random.Generator, background_mean: np.ndarray | None = None) -> Light:
     """A directional light from the camera's half space with a tinted colour; the
     ambient term leans towards the background's mean colour (BGR in [0, 1])."""
-    d = rng.normal(size=3)
-    d[2] = -abs(d[2]) - 0.3
-    d /= np.linalg.norm(d)
-    temp = rng.uniform(-1.0, 1.0)
-    colour = np.array([1.0 + 0.15 * temp, 1.0, 1.0 - 0.15 * temp]) * rng.uniform(0.75, 1.15)
-    amb_level = rng.uniform(0.25, 0.55)
-    ambient = np.full(3, amb_level)
+    direction = rng.normal(size=3)
+    direction[2] = -abs(direction[2]) - 0.3
+    direction /= np.linalg.norm(direction)
+    warmth = rng.uniform(-1.0, 1.0)
+    colour = np.array([1.0 + 0.15 * warmth, 1.0, 1.0 - 0.15 * warmth]) * rng.uniform(0.75, 1.15)
+    ambient_level = rng.uniform(0.25, 0.55)
+    ambient = np.full(3, ambient_level)
     if background_mean is not None:
         ambient = ambient * (0.7 + 0.6 * background_mean / max(float(background_mean.mean()), 1e-3) * 0.5)
-    return Light(d, colour, ambient)
+    return Light(direction, colour, ambient)
 
 
 def _prim_tables(prim_hand: np.ndarray, prim_kind: np.ndarray, materials: list[Material]) -> dict:
     """Per-primitive shading constants, each with one extra last row for empty pixels."""
-    mats = [materials[h] for h in prim_hand]
+    prim_materials = [materials[hand] for hand in prim_hand]
     sleeve = prim_kind == KIND_SLEEVE
-    glove = np.array([m.glove for m in mats], bool)
+    glove = np.array([material.glove for material in prim_materials], bool)
 
     def table(values, empty) -> np.ndarray:
         """(P + 1,) scalars or (3, P + 1) colour planes."""
-        t = np.concatenate([np.asarray(values, np.float32), np.asarray([empty], np.float32)])
-        return np.ascontiguousarray(t.T) if t.ndim == 2 else t
+        stacked = np.concatenate([np.asarray(values, np.float32), np.asarray([empty], np.float32)])
+        return np.ascontiguousarray(stacked.T) if stacked.ndim == 2 else stacked
 
-    dorsal = np.where(sleeve[:, None], [m.sleeve for m in mats], [m.skin for m in mats])
-    palm = np.where(sleeve[:, None], [m.sleeve for m in mats], [m.palm for m in mats])
+    sleeves = [material.sleeve for material in prim_materials]
+    dorsal = np.where(sleeve[:, None], sleeves, [material.skin for material in prim_materials])
+    palm = np.where(sleeve[:, None], sleeves, [material.palm for material in prim_materials])
     return {
         "dorsal": table(dorsal, np.zeros(3)),
         "palm_minus_dorsal": table(palm - dorsal, np.zeros(3)),
-        "nail": table([m.nail for m in mats], np.zeros(3)),
+        "nail": table([material.nail for material in prim_materials], np.zeros(3)),
         "nail_ok": table((prim_kind == KIND_DISTAL) & ~glove, 0.0),
-        "specular": table(np.where(sleeve, 0.02, [m.specular for m in mats]), 0.0),
-        "texture": table(np.where(sleeve, 0.1, [m.texture for m in mats]), 0.0),
+        "specular": table(np.where(sleeve, 0.02, [material.specular for material in prim_materials]), 0.0),
+        "texture": table(np.where(sleeve, 0.1, [material.texture for material in prim_materials]), 0.0),
         "tip_red": table((prim_kind == KIND_DISTAL) & ~glove, 0.0),
         "creased": table(((prim_kind == KIND_DISTAL) | (prim_kind == KIND_FINGER)) & ~glove, 0.0),
     }
@@ -135,87 +136,89 @@ def shade(canvas: Canvas, prim_hand: np.ndarray, prim_kind: np.ndarray, prim_pal
     float32 0/1; window (x0, y0, x1, y1)).
     """
     x0, y0, x1, y1 = canvas.bounds
-    h, w = y1 - y0, x1 - x0
+    height, width = y1 - y0, x1 - x0
     prim = canvas.prim[y0:y1, x0:x1]
     cover = prim >= 0
     flat = np.flatnonzero(cover)
     ids = np.take(prim, flat).astype(np.intp)
-    tab = _prim_tables(prim_hand, prim_kind, materials)
-    snx, sny = _smooth_normals(canvas.normal_x[y0:y1, x0:x1], canvas.normal_y[y0:y1, x0:x1], cover)
-    nx, ny = np.take(snx, flat), np.take(sny, flat)
-    nz = -np.sqrt(np.maximum(1.0 - nx * nx - ny * ny, 0.0))
-    t = np.take(canvas.axis_position[y0:y1, x0:x1], flat)
-    pal = prim_palmar.astype(np.float32)
-    facing = nx * np.take(pal[:, 0], ids) + ny * np.take(pal[:, 1], ids) + nz * np.take(pal[:, 2], ids)
+    tables = _prim_tables(prim_hand, prim_kind, materials)
+    smooth_x, smooth_y = _smooth_normals(canvas.normal_x[y0:y1, x0:x1], canvas.normal_y[y0:y1, x0:x1], cover)
+    normal_x, normal_y = np.take(smooth_x, flat), np.take(smooth_y, flat)
+    normal_z = -np.sqrt(np.maximum(1.0 - normal_x * normal_x - normal_y * normal_y, 0.0))
+    along = np.take(canvas.axis_position[y0:y1, x0:x1], flat)
+    palmar = prim_palmar.astype(np.float32)
+    facing = (normal_x * np.take(palmar[:, 0], ids) + normal_y * np.take(palmar[:, 1], ids)
+              + normal_z * np.take(palmar[:, 2], ids))
 
-    w_palm = np.clip((facing + 0.15) * 2.0, 0.0, 1.0)
+    palm_weight = np.clip((facing + 0.15) * 2.0, 0.0, 1.0)
     # Colours are channel-planar (3, N) so that per-channel constants broadcast fast.
-    albedo = np.take(tab["dorsal"], ids, axis=1)
-    albedo += np.take(tab["palm_minus_dorsal"], ids, axis=1) * w_palm
-    w_nail = np.clip((-facing - 0.5) / 0.12, 0.0, 1.0) * np.clip((t - 0.4) / 0.08, 0.0, 1.0)
-    w_nail *= np.take(tab["nail_ok"], ids)
-    if w_nail.any():
+    albedo = np.take(tables["dorsal"], ids, axis=1)
+    albedo += np.take(tables["palm_minus_dorsal"], ids, axis=1) * palm_weight
+    nail_weight = np.clip((-facing - 0.5) / 0.12, 0.0, 1.0) * np.clip((along - 0.4) / 0.08, 0.0, 1.0)
+    nail_weight *= np.take(tables["nail_ok"], ids)
+    if nail_weight.any():
         # Nail plate, a darker rim at the cuticle and nail fold, a lighter free edge.
-        rim = 4.0 * w_nail * (1.0 - w_nail)
-        free_edge = np.clip((t - 0.88) / 0.06, 0.0, 1.0) * w_nail * 0.6
-        albedo += (np.take(tab["nail"], ids, axis=1) - albedo) * w_nail
+        rim = 4.0 * nail_weight * (1.0 - nail_weight)
+        free_edge = np.clip((along - 0.88) / 0.06, 0.0, 1.0) * nail_weight * 0.6
+        albedo += (np.take(tables["nail"], ids, axis=1) - albedo) * nail_weight
         albedo *= 1.0 - 0.25 * rim
         albedo += (0.92 - albedo) * free_edge
     # Skin mottling, and redder fingertips (more blood near the surface).
-    tex = np.take(window("skin", rng, h, w), flat)
-    tip = np.clip((t - 0.3) * 0.35, 0.0, 0.25) * np.take(tab["tip_red"], ids)
+    mottling = np.take(window("skin", rng, height, width), flat)
+    tip_redness = np.clip((along - 0.3) * 0.35, 0.0, 0.25) * np.take(tables["tip_red"], ids)
     # Flexion creases on the palmar side of each finger joint (the proximal end of a phalanx).
-    crease = np.maximum(1.0 - t * 12.0, 0.0) * w_palm * np.take(tab["creased"], ids)
-    albedo *= (1.0 + np.take(tab["texture"], ids) * tex - 0.25 * crease) - tip * TIP_REDDENING
+    crease = np.maximum(1.0 - along * 12.0, 0.0) * palm_weight * np.take(tables["creased"], ids)
+    albedo *= (1.0 + np.take(tables["texture"], ids) * mottling - 0.25 * crease) - tip_redness * TIP_REDDENING
 
-    ld = light.direction.astype(np.float32)
-    diffuse = np.clip((nx * ld[0] + ny * ld[1] + nz * ld[2] + 0.25) / 1.25, 0.0, 1.0)
-    half = ld + np.array([0, 0, -1], np.float32)
-    half /= np.linalg.norm(half)
-    ndh = np.clip(nx * half[0] + ny * half[1] + nz * half[2], 0.0, 1.0)
+    light_dir = light.direction.astype(np.float32)
+    diffuse = np.clip((normal_x * light_dir[0] + normal_y * light_dir[1] + normal_z * light_dir[2] + 0.25) / 1.25,
+                      0.0, 1.0)
+    half_vector = light_dir + np.array([0, 0, -1], np.float32)
+    half_vector /= np.linalg.norm(half_vector)
+    half_cos = np.clip(normal_x * half_vector[0] + normal_y * half_vector[1] + normal_z * half_vector[2], 0.0, 1.0)
     # Blinn-Phong lobes of fixed width (powers by squaring): broad for skin, sharp for nails.
-    ndh8 = ndh * ndh
-    ndh8 *= ndh8
-    ndh8 *= ndh8
-    spec = np.take(tab["specular"], ids) * ndh8
-    if w_nail.any():
-        ndh32 = ndh8 * ndh8
-        spec += 0.5 * w_nail * ndh32 * ndh32
+    half_cos8 = half_cos * half_cos
+    half_cos8 *= half_cos8
+    half_cos8 *= half_cos8
+    specular = np.take(tables["specular"], ids) * half_cos8
+    if nail_weight.any():
+        half_cos32 = half_cos8 * half_cos8
+        specular += 0.5 * nail_weight * half_cos32 * half_cos32
     group_table = np.append(prim_group, np.uint8(255)).astype(np.uint8)
     groups = np.take(group_table, np.where(cover, prim, np.int16(len(prim_group))))
     shadow = np.take(_crevice_shadow(canvas.depth[y0:y1, x0:x1], cover, groups), flat)
-    lc = light.colour.astype(np.float32)[:, None]
-    lighting = diffuse * lc
+    light_colour = light.colour.astype(np.float32)[:, None]
+    lighting = diffuse * light_colour
     lighting += light.ambient.astype(np.float32)[:, None]
     albedo *= lighting
-    albedo += spec * lc
+    albedo += specular * light_colour
     albedo *= shadow
-    planes = np.zeros((3, h * w), np.float32)
+    planes = np.zeros((3, height * width), np.float32)
     planes[:, flat] = albedo
-    colour = cv2.merge([planes[0].reshape(h, w), planes[1].reshape(h, w), planes[2].reshape(h, w)])
+    colour = cv2.merge([plane.reshape(height, width) for plane in planes])
     return colour, cover.astype(np.float32), (x0, y0, x1, y1)
 
 
-def _smooth_normals(nx: np.ndarray, ny: np.ndarray, cover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _smooth_normals(normal_x: np.ndarray, normal_y: np.ndarray, cover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Normals (h, w) float32 blurred over covered pixels only (normalised convolution),
     which hides the seams where primitives meet; the kernel grows with the drawn area."""
-    k = int(np.clip(0.035 * max(nx.shape), 3, 11)) | 1
-    c = cover.astype(np.float32)
-    weight = cv2.GaussianBlur(c, (k, k), 0) + 1e-4
-    bx = cv2.GaussianBlur(nx * c, (k, k), 0) / weight
-    by = cv2.GaussianBlur(ny * c, (k, k), 0) / weight
-    norm = np.maximum(np.sqrt(bx * bx + by * by), 1.0)
-    return bx / norm, by / norm
+    kernel_size = int(np.clip(0.035 * max(normal_x.shape), 3, 11)) | 1
+    covered = cover.astype(np.float32)
+    weight = cv2.GaussianBlur(covered, (kernel_size, kernel_size), 0) + 1e-4
+    blurred_x = cv2.GaussianBlur(normal_x * covered, (kernel_size, kernel_size), 0) / weight
+    blurred_y = cv2.GaussianBlur(normal_y * covered, (kernel_size, kernel_size), 0) / weight
+    norm = np.maximum(np.sqrt(blurred_x * blurred_x + blurred_y * blurred_y), 1.0)
+    return blurred_x / norm, blurred_y / norm
 
 
 def _crevice_shadow(depth: np.ndarray, cover: np.ndarray, groups: np.ndarray) -> np.ndarray:
     """Darkening (h, w) float32 in (0, 1] where a surface lies just behind a nearer one
     of another body part (between fingers, under a curled finger): a cheap
     ambient-occlusion term. groups: (h, w) uint8 part per pixel, 255 where empty."""
-    d = np.where(cover, depth, np.float32(10.0)).astype(np.float32)
+    depth_or_far = np.where(cover, depth, np.float32(10.0)).astype(np.float32)
     kernel = np.ones((5, 5), np.uint8)
-    near = cv2.erode(d, kernel)
+    near = cv2.erode(depth_or_far, kernel)
     border = cv2.dilate(groups, kernel) != cv2.erode(groups, kernel)
-    gap = np.where(border, np.clip((d - near) / 0.012, 0.0, 1.0), np.float32(0.0))
+    gap = np.where(border, np.clip((depth_or_far - near) / 0.012, 0.0, 1.0), np.float32(0.0))
     gap = cv2.blur(gap, (5, 5))
     return 1.0 - 0.45 * gap
