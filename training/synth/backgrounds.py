@@ -19,9 +19,9 @@ IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp")
 
 def _colour(rng: np.random.Generator) -> tuple[int, int, int]:
     if rng.random() < 0.3:
-        v = int(rng.integers(0, 256))
-        return (v, v, v)
-    return tuple(int(c) for c in rng.integers(0, 256, size=3))
+        level = int(rng.integers(0, 256))
+        return (level, level, level)
+    return tuple(int(channel) for channel in rng.integers(0, 256, size=3))
 
 
 def colourise(field: np.ndarray, palette: np.ndarray) -> np.ndarray:
@@ -29,10 +29,10 @@ def colourise(field: np.ndarray, palette: np.ndarray) -> np.ndarray:
     field's range: float fields in [0, 1] or uint8 fields in [0, 255]. Returns (H, W, 3)
     uint8 (one 3-channel LUT pass)."""
     stops = np.linspace(0.0, 1.0, len(palette))
-    lut = np.stack([np.interp(np.arange(256) / 255.0, stops, palette[:, c]) for c in range(3)], axis=1)
+    lut = np.stack([np.interp(np.arange(256) / 255.0, stops, palette[:, channel]) for channel in range(3)], axis=1)
     lut = np.clip(lut, 0, 255).astype(np.uint8).reshape(256, 1, 3)
-    f8 = field if field.dtype == np.uint8 else (np.clip(field, 0.0, 1.0) * 255.0).astype(np.uint8)
-    return cv2.LUT(cv2.merge([f8, f8, f8]), lut)
+    field_u8 = field if field.dtype == np.uint8 else (np.clip(field, 0.0, 1.0) * 255.0).astype(np.uint8)
+    return cv2.LUT(cv2.merge([field_u8, field_u8, field_u8]), lut)
 
 
 def _upscale(image: np.ndarray, height: int, width: int) -> np.ndarray:
@@ -46,16 +46,16 @@ SMOOTH_SCALE = 4
 def gradient(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     """Linear or radial blend between two random colours."""
     palette = np.array([_colour(rng), _colour(rng)], np.float32)
-    hs, ws = max(height // SMOOTH_SCALE, 2), max(width // SMOOTH_SCALE, 2)
-    ys = np.linspace(-1, 1, hs, dtype=np.float32)[:, None]
-    xs = np.linspace(-1, 1, ws, dtype=np.float32)[None, :]
+    small_height, small_width = max(height // SMOOTH_SCALE, 2), max(width // SMOOTH_SCALE, 2)
+    ys = np.linspace(-1, 1, small_height, dtype=np.float32)[:, None]
+    xs = np.linspace(-1, 1, small_width, dtype=np.float32)[None, :]
     if rng.random() < 0.6:
-        a = rng.uniform(0, 2 * np.pi)
-        w = (xs * np.cos(a) + ys * np.sin(a)) * 0.5 + 0.5
+        angle = rng.uniform(0, 2 * np.pi)
+        blend = (xs * np.cos(angle) + ys * np.sin(angle)) * 0.5 + 0.5
     else:
-        cx, cy = rng.uniform(-1, 1, size=2)
-        w = np.sqrt((xs - cx) ** 2 + (ys - cy) ** 2) / 2.0
-    return _upscale(colourise(w, palette), height, width)
+        centre_x, centre_y = rng.uniform(-1, 1, size=2)
+        blend = np.sqrt((xs - centre_x) ** 2 + (ys - centre_y) ** 2) / 2.0
+    return _upscale(colourise(blend, palette), height, width)
 
 
 def _palette(rng: np.random.Generator, count: int) -> np.ndarray:
@@ -75,11 +75,12 @@ def smooth_noise(rng: np.random.Generator, height: int, width: int) -> np.ndarra
     """Low-frequency noise mapped through a small colour palette (walls, foliage,
     out-of-focus rooms), with a little independent colour variation."""
     cells = int(rng.integers(2, 14))
-    hs, ws = max(height // SMOOTH_SCALE, 2), max(width // SMOOTH_SCALE, 2)
-    field = cv2.resize(rng.random((cells, cells)).astype(np.float32), (ws, hs), interpolation=cv2.INTER_CUBIC)
+    small_height, small_width = max(height // SMOOTH_SCALE, 2), max(width // SMOOTH_SCALE, 2)
+    field = cv2.resize(rng.random((cells, cells)).astype(np.float32), (small_width, small_height),
+                       interpolation=cv2.INTER_CUBIC)
     img = colourise(field, _palette(rng, 3))
     tint = rng.normal(0, 12, size=(cells + 1, cells + 1, 3)).astype(np.float32)
-    tint = cv2.resize(tint, (ws, hs), interpolation=cv2.INTER_LINEAR)
+    tint = cv2.resize(tint, (small_width, small_height), interpolation=cv2.INTER_LINEAR)
     return _upscale(cv2.add(img, tint, dtype=cv2.CV_8U), height, width)
 
 
@@ -101,66 +102,70 @@ def pattern(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
         tile[:, :line] = 255
         tile[period : period + line, :] = 255
         tile[:, period : period + line] = 255
-    reps = -(-(width + height + 4 * period) // (2 * period))
-    big = np.tile(tile, (reps, reps))
-    a = rng.uniform(0, np.pi)
-    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    repeats = -(-(width + height + 4 * period) // (2 * period))
+    big = np.tile(tile, (repeats, repeats))
+    angle = rng.uniform(0, np.pi)
+    rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     # Image centre -> big tile's centre (plus a random phase), rotated: all lookups stay inside.
-    offset = big.shape[0] / 2.0 + rng.uniform(0, 2 * period, size=2) - rot @ np.array([width / 2.0, height / 2.0])
-    m = np.hstack([rot, offset[:, None]]).astype(np.float32)
-    field = cv2.warpAffine(big, m, (width, height), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+    offset = big.shape[0] / 2.0 + rng.uniform(0, 2 * period, size=2) - rotation @ np.array([width / 2.0, height / 2.0])
+    warp = np.hstack([rotation, offset[:, None]]).astype(np.float32)
+    field = cv2.warpAffine(big, warp, (width, height), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
     return colourise(field, palette)
 
 
 def draw_shapes(rng: np.random.Generator, image: np.ndarray, count: int) -> None:
     """Draw count random rectangles, circles, lines and polygons onto image in place."""
-    h, w = image.shape[:2]
-    s = max(h, w)
+    height, width = image.shape[:2]
+    extent = max(height, width)
     for _ in range(count):
         colour = _colour(rng)
         kind = rng.integers(4)
-        thick = int(rng.choice([-1, -1, int(rng.integers(1, 8))]))
+        thickness = int(rng.choice([-1, -1, int(rng.integers(1, 8))]))
         if kind == 0:
-            p = rng.integers(-s // 4, s, size=2)
-            q = p + rng.integers(5, s // 2, size=2)
-            cv2.rectangle(image, tuple(int(v) for v in p), tuple(int(v) for v in q), colour, thick)
+            start = rng.integers(-extent // 4, extent, size=2)
+            end = start + rng.integers(5, extent // 2, size=2)
+            cv2.rectangle(image, tuple(int(coord) for coord in start), tuple(int(coord) for coord in end), colour,
+                          thickness)
         elif kind == 1:
-            c = rng.integers(0, s, size=2)
-            cv2.circle(image, (int(c[0]), int(c[1])), int(rng.integers(3, s // 5)), colour, thick, cv2.LINE_AA)
+            centre = rng.integers(0, extent, size=2)
+            radius = int(rng.integers(3, extent // 5))
+            cv2.circle(image, (int(centre[0]), int(centre[1])), radius, colour, thickness, cv2.LINE_AA)
         elif kind == 2:
-            p, q = rng.integers(-s // 4, s + s // 4, size=(2, 2))
-            cv2.line(image, tuple(int(v) for v in p), tuple(int(v) for v in q), colour, max(thick, 1) * 2, cv2.LINE_AA)
+            start, end = rng.integers(-extent // 4, extent + extent // 4, size=(2, 2))
+            cv2.line(image, tuple(int(coord) for coord in start), tuple(int(coord) for coord in end), colour,
+                     max(thickness, 1) * 2, cv2.LINE_AA)
         else:
-            c = rng.integers(0, s, size=2)
-            pts = (c + rng.normal(0, s / 8, size=(int(rng.integers(3, 7)), 2))).astype(np.int32)
-            cv2.fillPoly(image, [pts], colour, cv2.LINE_AA)
+            centre = rng.integers(0, extent, size=2)
+            vertices = (centre + rng.normal(0, extent / 8, size=(int(rng.integers(3, 7)), 2))).astype(np.int32)
+            cv2.fillPoly(image, [vertices], colour, cv2.LINE_AA)
 
 
 def draw_skin_distractors(rng: np.random.Generator, image: np.ndarray, count: int) -> None:
     """Draw count shaded skin-coloured blobs and finger-like capsules (faces, arms,
     wooden objects) onto image in place: hard negatives for a hand detector."""
-    h, w = image.shape[:2]
-    s = max(h, w)
+    height, width = image.shape[:2]
+    extent = max(height, width)
     for _ in range(count):
         bgr = (sample_skin(rng) * 255.0).astype(np.float32)
-        layer = np.zeros((h, w), np.uint8)
-        c = (int(rng.integers(0, w)), int(rng.integers(0, h)))
+        layer = np.zeros((height, width), np.uint8)
+        centre = (int(rng.integers(0, width)), int(rng.integers(0, height)))
         if rng.random() < 0.5:
-            axes = (int(rng.integers(4, s // 4)), int(rng.integers(4, s // 4)))
-            cv2.ellipse(layer, c, axes, float(rng.uniform(0, 180)), 0, 360, 255, -1, cv2.LINE_AA)
+            axes = (int(rng.integers(4, extent // 4)), int(rng.integers(4, extent // 4)))
+            cv2.ellipse(layer, centre, axes, float(rng.uniform(0, 180)), 0, 360, 255, -1, cv2.LINE_AA)
         else:
-            length, a = rng.uniform(10, s / 3), rng.uniform(0, 2 * np.pi)
-            q = (int(c[0] + length * np.cos(a)), int(c[1] + length * np.sin(a)))
-            cv2.line(layer, c, q, 255, int(rng.integers(4, max(5, s // 20))), cv2.LINE_AA)
-        x, y, bw, bh = cv2.boundingRect(layer)
-        if bw == 0 or bh == 0:
+            length, angle = rng.uniform(10, extent / 3), rng.uniform(0, 2 * np.pi)
+            end = (int(centre[0] + length * np.cos(angle)), int(centre[1] + length * np.sin(angle)))
+            cv2.line(layer, centre, end, 255, int(rng.integers(4, max(5, extent // 20))), cv2.LINE_AA)
+        x, y, box_width, box_height = cv2.boundingRect(layer)
+        if box_width == 0 or box_height == 0:
             continue
-        alpha = layer[y : y + bh, x : x + bw].astype(np.float32) / 255.0
-        shade = cv2.GaussianBlur(alpha, (0, 0), max(2.0, s / 60))
+        alpha = layer[y : y + box_height, x : x + box_width].astype(np.float32) / 255.0
+        shade = cv2.GaussianBlur(alpha, (0, 0), max(2.0, extent / 60))
         colour = (0.55 + 0.5 * shade)[:, :, None] * bgr
-        region = image[y : y + bh, x : x + bw].astype(np.float32)
-        a3 = alpha[:, :, None]
-        image[y : y + bh, x : x + bw] = (region + (colour - region) * a3).clip(0, 255).astype(np.uint8)
+        region = image[y : y + box_height, x : x + box_width].astype(np.float32)
+        alpha3 = alpha[:, :, None]
+        blended = region + (colour - region) * alpha3
+        image[y : y + box_height, x : x + box_width] = blended.clip(0, 255).astype(np.uint8)
 
 
 def image_files(folder: str | Path) -> list[Path]:
@@ -172,7 +177,7 @@ def image_files(folder: str | Path) -> list[Path]:
     if not root.is_dir():
         raise FileNotFoundError(f"background folder {root} does not exist; "
                                 "pass a folder of .jpg/.png images or leave it out")
-    files = sorted(p for p in root.rglob("*") if p.suffix.lower() in IMAGE_SUFFIXES)
+    files = sorted(path for path in root.rglob("*") if path.suffix.lower() in IMAGE_SUFFIXES)
     if not files:
         raise ValueError(f"background folder {root} holds no images ({', '.join(IMAGE_SUFFIXES)}); "
                          "add some or leave the option out")
@@ -192,14 +197,15 @@ def image_crop(rng: np.random.Generator, height: int, width: int, files: list[Pa
             break
     else:
         return smooth_noise(rng, height, width)
-    ih, iw = img.shape[:2]
-    frac = rng.uniform(0.3, 1.0)
-    ch = max(8, int(min(ih, iw * height / width) * frac))
-    cw = max(8, int(ch * width / height))
-    cw, ch = min(cw, iw), min(ch, ih)
-    y = int(rng.integers(0, ih - ch + 1))
-    x = int(rng.integers(0, iw - cw + 1))
-    out = cv2.resize(img[y : y + ch, x : x + cw], (width, height), interpolation=cv2.INTER_LINEAR)
+    image_height, image_width = img.shape[:2]
+    fraction = rng.uniform(0.3, 1.0)
+    crop_height = max(8, int(min(image_height, image_width * height / width) * fraction))
+    crop_width = max(8, int(crop_height * width / height))
+    crop_width, crop_height = min(crop_width, image_width), min(crop_height, image_height)
+    y = int(rng.integers(0, image_height - crop_height + 1))
+    x = int(rng.integers(0, image_width - crop_width + 1))
+    crop = img[y : y + crop_height, x : x + crop_width]
+    out = cv2.resize(crop, (width, height), interpolation=cv2.INTER_LINEAR)
     return out[:, ::-1].copy() if rng.random() < 0.5 else out
 
 
