@@ -25,22 +25,22 @@ TIP_INSET = 0.7
 end of the finger lies just beyond the keypoint."""
 
 
-def rot_x(a: float) -> np.ndarray:
-    """Rotation about x by a radians, (3, 3)."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+def rotation_about_x(angle: float) -> np.ndarray:
+    """Rotation about x by angle radians, (3, 3)."""
+    cosine, sine = np.cos(angle), np.sin(angle)
+    return np.array([[1, 0, 0], [0, cosine, -sine], [0, sine, cosine]])
 
 
-def rot_y(a: float) -> np.ndarray:
-    """Rotation about y by a radians, (3, 3)."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+def rotation_about_y(angle: float) -> np.ndarray:
+    """Rotation about y by angle radians, (3, 3)."""
+    cosine, sine = np.cos(angle), np.sin(angle)
+    return np.array([[cosine, 0, sine], [0, 1, 0], [-sine, 0, cosine]])
 
 
-def rot_z(a: float) -> np.ndarray:
-    """Rotation about z by a radians, (3, 3)."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+def rotation_about_z(angle: float) -> np.ndarray:
+    """Rotation about z by angle radians, (3, 3)."""
+    cosine, sine = np.cos(angle), np.sin(angle)
+    return np.array([[cosine, -sine, 0], [sine, cosine, 0], [0, 0, 1]])
 
 
 @dataclass
@@ -64,43 +64,45 @@ class Skeleton:
 
 def forward_kinematics(shape: HandShape, pose_deg: np.ndarray) -> Skeleton:
     """Posed skeleton of a hand shape for a pose vector (NUM_DOF,) in degrees."""
-    a = np.deg2rad(np.asarray(pose_deg, dtype=np.float64))
+    angles = np.deg2rad(np.asarray(pose_deg, dtype=np.float64))
     joints = np.zeros((21, 3))
     palmar = np.zeros((21, 3))
     tips = np.zeros((5, 3))
     palmar[0] = (0.0, 0.0, 1.0)
 
-    cup = a[DOF["cup"]]
-    for fi, finger in enumerate(FINGER_NAMES):
-        r_cup = rot_y(cup * CUP_WEIGHT[fi])
-        base = r_cup @ shape.mcp[fi]
-        r0 = r_cup @ rot_z(np.deg2rad(REST_SPLAY_DEG[fi]))
-        r1 = r0 @ rot_z(ABDUCTION_SIGN[fi] * a[DOF[f"{finger}_mcp_abd"]]) @ rot_x(a[DOF[f"{finger}_mcp_flex"]])
-        r2 = r1 @ rot_x(a[DOF[f"{finger}_pip_flex"]])
-        r3 = r2 @ rot_x(a[DOF[f"{finger}_dip_flex"]])
-        k = 5 + 4 * fi
-        lengths = shape.phalanges[fi]
-        joints[k] = base
-        joints[k + 1] = base + r1[:, 1] * lengths[0]
-        joints[k + 2] = joints[k + 1] + r2[:, 1] * lengths[1]
-        joints[k + 3] = joints[k + 2] + r3[:, 1] * lengths[2]
-        palmar[k : k + 4] = (r0[:, 2], r1[:, 2], r2[:, 2], r3[:, 2])
-        tips[fi + 1] = joints[k + 3] - r3[:, 1] * shape.finger_radii[fi, 3] * TIP_INSET
+    # Bone frames: column 1 runs along the bone, column 2 out of its palmar side.
+    cup = angles[DOF["cup"]]
+    for finger_index, finger in enumerate(FINGER_NAMES):
+        cup_rotation = rotation_about_y(cup * CUP_WEIGHT[finger_index])
+        base = cup_rotation @ shape.mcp[finger_index]
+        metacarpal = cup_rotation @ rotation_about_z(np.deg2rad(REST_SPLAY_DEG[finger_index]))
+        proximal = (metacarpal @ rotation_about_z(ABDUCTION_SIGN[finger_index] * angles[DOF[f"{finger}_mcp_abd"]])
+                    @ rotation_about_x(angles[DOF[f"{finger}_mcp_flex"]]))
+        middle = proximal @ rotation_about_x(angles[DOF[f"{finger}_pip_flex"]])
+        distal = middle @ rotation_about_x(angles[DOF[f"{finger}_dip_flex"]])
+        mcp = 5 + 4 * finger_index
+        lengths = shape.phalanges[finger_index]
+        joints[mcp] = base
+        joints[mcp + 1] = base + proximal[:, 1] * lengths[0]
+        joints[mcp + 2] = joints[mcp + 1] + middle[:, 1] * lengths[1]
+        joints[mcp + 3] = joints[mcp + 2] + distal[:, 1] * lengths[2]
+        palmar[mcp : mcp + 4] = (metacarpal[:, 2], proximal[:, 2], middle[:, 2], distal[:, 2])
+        tips[finger_index + 1] = joints[mcp + 3] - distal[:, 1] * shape.finger_radii[finger_index, 3] * TIP_INSET
 
-    spread = np.deg2rad(THUMB_REST_DEG) + a[DOF["thumb_cmc_spread"]]
-    abd = a[DOF["thumb_cmc_abd"]]
-    roll = np.deg2rad(THUMB_ROLL_DEG) + THUMB_ROLL_PER_ABD * abd
-    t1 = rot_z(-spread) @ rot_x(abd) @ rot_y(-roll)
-    t2 = t1 @ rot_x(a[DOF["thumb_mcp_flex"]])
-    t3 = t2 @ rot_x(a[DOF["thumb_ip_flex"]])
+    spread = np.deg2rad(THUMB_REST_DEG) + angles[DOF["thumb_cmc_spread"]]
+    abduction = angles[DOF["thumb_cmc_abd"]]
+    roll = np.deg2rad(THUMB_ROLL_DEG) + THUMB_ROLL_PER_ABD * abduction
+    thumb_metacarpal = rotation_about_z(-spread) @ rotation_about_x(abduction) @ rotation_about_y(-roll)
+    thumb_proximal = thumb_metacarpal @ rotation_about_x(angles[DOF["thumb_mcp_flex"]])
+    thumb_distal = thumb_proximal @ rotation_about_x(angles[DOF["thumb_ip_flex"]])
     joints[1] = shape.thumb_cmc
-    joints[2] = joints[1] + t1[:, 1] * shape.thumb_lengths[0]
-    joints[3] = joints[2] + t2[:, 1] * shape.thumb_lengths[1]
-    joints[4] = joints[3] + t3[:, 1] * shape.thumb_lengths[2]
-    palmar[1:5] = (t1[:, 2], t1[:, 2], t2[:, 2], t3[:, 2])
-    tips[0] = joints[4] - t3[:, 1] * shape.thumb_radii[3] * TIP_INSET
+    joints[2] = joints[1] + thumb_metacarpal[:, 1] * shape.thumb_lengths[0]
+    joints[3] = joints[2] + thumb_proximal[:, 1] * shape.thumb_lengths[1]
+    joints[4] = joints[3] + thumb_distal[:, 1] * shape.thumb_lengths[2]
+    palmar[1:5] = (thumb_metacarpal[:, 2], thumb_metacarpal[:, 2], thumb_proximal[:, 2], thumb_distal[:, 2])
+    tips[0] = joints[4] - thumb_distal[:, 1] * shape.thumb_radii[3] * TIP_INSET
 
-    wrist = rot_x(a[DOF["wrist_flex"]]) @ rot_z(a[DOF["wrist_dev"]])
+    wrist = rotation_about_x(angles[DOF["wrist_flex"]]) @ rotation_about_z(angles[DOF["wrist_dev"]])
     forearm_dir = wrist.T @ np.array([0.0, -1.0, 0.0])
     normal = np.array([0.0, 0.0, 1.0])
     if shape.handedness == "left":
