@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from training.sample import Sample
+from training.synth.anatomy import HAND_LENGTH
 from training.synth.backgrounds import sample_background
 from training.synth.camera import PinholeCamera, axis_angle
 from training.synth.config import SynthConfig
@@ -25,13 +26,14 @@ MAX_OVERLAP = 0.3
 """Largest intersection-over-smaller-box allowed between two placed hands."""
 
 
-def _overlap(a: np.ndarray, b: np.ndarray) -> float:
-    iw = min(a[2], b[2]) - max(a[0], b[0])
-    ih = min(a[3], b[3]) - max(a[1], b[1])
-    if iw <= 0 or ih <= 0:
+def _overlap(box: np.ndarray, other: np.ndarray) -> float:
+    """Intersection area of two boxes (4,) x1, y1, x2, y2 over the smaller box's area."""
+    overlap_width = min(box[2], other[2]) - max(box[0], other[0])
+    overlap_height = min(box[3], other[3]) - max(box[1], other[1])
+    if overlap_width <= 0 or overlap_height <= 0:
         return 0.0
-    smaller = min((a[2] - a[0]) * (a[3] - a[1]), (b[2] - b[0]) * (b[3] - b[1]))
-    return float(iw * ih / max(smaller, 1e-6))
+    smaller = min((box[2] - box[0]) * (box[3] - box[1]), (other[2] - other[0]) * (other[3] - other[1]))
+    return float(overlap_width * overlap_height / max(smaller, 1e-6))
 
 
 def arm_towards_border(rng: np.random.Generator, hand: Hand, centre_px: tuple[float, float], depth: float,
@@ -40,14 +42,14 @@ def arm_towards_border(rng: np.random.Generator, hand: Hand, centre_px: tuple[fl
     towards a near border of the frame (the person is outside the picture), tilted
     towards or away from the camera, with a random roll about the arm (palm, back and
     side views); and the arm length (metres, before hand scaling) that reaches the border."""
-    w, h = cam.width, cam.height
-    u, v = centre_px
+    width, height = cam.width, cam.height
+    centre_x, centre_y = centre_px
 
     def reach(angle: float) -> float:
-        dx, dy = np.cos(angle), np.sin(angle)
-        tx = ((w if dx > 0 else 0) - u) / dx if abs(dx) > 1e-6 else np.inf
-        ty = ((h if dy > 0 else 0) - v) / dy if abs(dy) > 1e-6 else np.inf
-        return float(min(tx, ty))
+        step_x, step_y = np.cos(angle), np.sin(angle)
+        pixels_to_border_x = ((width if step_x > 0 else 0) - centre_x) / step_x if abs(step_x) > 1e-6 else np.inf
+        pixels_to_border_y = ((height if step_y > 0 else 0) - centre_y) / step_y if abs(step_y) > 1e-6 else np.inf
+        return float(min(pixels_to_border_x, pixels_to_border_y))
 
     angle = min(rng.uniform(0, 2 * np.pi, size=4), key=reach)
     elevation = rng.uniform(-0.6, 0.9)
@@ -57,7 +59,7 @@ def arm_towards_border(rng: np.random.Generator, hand: Hand, centre_px: tuple[fl
     align = axis_angle(axis, float(np.arccos(np.clip(local @ target, -1.0, 1.0))))
     rotation = axis_angle(target, rng.uniform(0, 2 * np.pi)) @ align
     needed = reach(angle) * depth / cam.focal / max(np.cos(elevation), 0.3) * (1.0 + max(np.sin(elevation), 0.0))
-    scale = hand.shape.length / 0.19
+    scale = hand.shape.length / HAND_LENGTH
     return rotation, float(np.clip(1.2 * needed / scale, FOREARM_LENGTH, MAX_ARM_LENGTH))
 
 
@@ -78,32 +80,32 @@ def render_frame_scene(rng: np.random.Generator, config: SynthConfig,
                        background_files: list[Path] | None = None) -> tuple[Sample, Rendered, list[HandGeometry]]:
     """render_frame plus the buffers (Rendered, before camera effects) and every placed
     hand's geometry in camera coordinates (annotations skip hands hidden almost entirely)."""
-    w, h = config.frame_size
-    focal = rng.uniform(*config.focal_range) * w / 640.0
-    cam = PinholeCamera(focal, (w - 1) / 2.0, (h - 1) / 2.0, w, h)
+    width, height = config.frame_size
+    focal = rng.uniform(*config.focal_range) * width / 640.0
+    cam = PinholeCamera(focal, (width - 1) / 2.0, (height - 1) / 2.0, width, height)
     weights = np.asarray(config.hand_count_weights, dtype=np.float64)
     count = int(rng.choice(4, p=weights / weights.sum()))
-    lo, hi = np.log(config.min_hand_px), np.log(config.max_hand_fraction * min(w, h))
+    log_min_size, log_max_size = np.log(config.min_hand_px), np.log(config.max_hand_fraction * min(width, height))
     geoms, materials, sides, boxes = [], [], [], []
     for _ in range(count):
         hand = make_hand(rng, config)
         for _attempt in range(8):
-            size = float(np.exp(lo + (hi - lo) * rng.random() ** 0.75))
-            z = focal * hand.shape.length / size
-            u, v = rng.uniform(0.05, 0.95) * w, rng.uniform(0.05, 0.95) * h
-            centre = np.array([(u - cam.cx) * z / focal, (v - cam.cy) * z / focal, z])
-            rotation, arm = arm_towards_border(rng, hand, (u, v), z, cam)
+            size = float(np.exp(log_min_size + (log_max_size - log_min_size) * rng.random() ** 0.75))
+            depth = focal * hand.shape.length / size
+            centre_x, centre_y = rng.uniform(0.05, 0.95) * width, rng.uniform(0.05, 0.95) * height
+            centre = np.array([(centre_x - cam.cx) * depth / focal, (centre_y - cam.cy) * depth / focal, depth])
+            rotation, arm = arm_towards_border(rng, hand, (centre_x, centre_y), depth, cam)
             geom = place(with_arm(hand, arm), rotation, centre)
             box = analytic_box(geom, cam)
-            if box is None or box[2] < 4 or box[3] < 4 or box[0] > w - 4 or box[1] > h - 4:
+            if box is None or box[2] < 4 or box[3] < 4 or box[0] > width - 4 or box[1] > height - 4:
                 continue
-            if all(_overlap(box, b) <= MAX_OVERLAP for b in boxes):
+            if all(_overlap(box, placed) <= MAX_OVERLAP for placed in boxes):
                 geoms.append(geom)
                 materials.append(hand.material)
                 sides.append(hand.shape.handedness)
                 boxes.append(box)
                 break
-    background = sample_background(rng, h, w, background_files, config.distractor_probability)
+    background = sample_background(rng, height, width, background_files, config.distractor_probability)
     rendered = render_scene(cam, geoms, materials, background, rng, shadow=sample_shadow(rng, config))
     hands = annotate(rendered, cam, geoms, sides, min_pixels=12)
     return Sample(degrade(rendered.image, rng, config.degrade), hands, "synth:frames"), rendered, geoms

@@ -27,31 +27,33 @@ def visibility(geometry: HandGeometry, keypoints: np.ndarray, canvas: Canvas, pr
     surface seen at the keypoint's pixel hides it unless it belongs to the keypoint's own
     primitives (geometry.own) and lies within OWN_SURFACE_REACH radii (+1 cm) of it, or
     lies no nearer than the probe depth minus its radius (and a tolerance)."""
-    h, w = canvas.height, canvas.width
-    ix = np.round(keypoints[:, 0]).astype(np.int64)
-    iy = np.round(keypoints[:, 1]).astype(np.int64)
-    inside = (ix >= 0) & (iy >= 0) & (ix < w) & (iy < h) & (geometry.joints[:, 2] > 0)
-    vis = np.zeros(21, bool)
-    k = np.flatnonzero(inside)
-    zbuf = canvas.depth[iy[k], ix[k]]
-    limit = geometry.probes[k, 2] - geometry.probe_radii[k] * 1.25 - VISIBILITY_TOLERANCE
-    local = canvas.prim[iy[k], ix[k]].astype(np.int64) - prim_offset
+    height, width = canvas.height, canvas.width
+    pixel_x = np.round(keypoints[:, 0]).astype(np.int64)
+    pixel_y = np.round(keypoints[:, 1]).astype(np.int64)
+    inside = ((pixel_x >= 0) & (pixel_y >= 0) & (pixel_x < width) & (pixel_y < height)
+              & (geometry.joints[:, 2] > 0))
+    visible = np.zeros(21, bool)
+    inside_ids = np.flatnonzero(inside)
+    surface_depth = canvas.depth[pixel_y[inside_ids], pixel_x[inside_ids]]
+    limit = geometry.probes[inside_ids, 2] - geometry.probe_radii[inside_ids] * 1.25 - VISIBILITY_TOLERANCE
+    local = canvas.prim[pixel_y[inside_ids], pixel_x[inside_ids]].astype(np.int64) - prim_offset
     mine = (local >= 0) & (local < geometry.own.shape[1])
-    own = np.zeros(len(k), bool)
-    own[mine] = geometry.own[k[mine], local[mine]]
-    near = zbuf >= geometry.probes[k, 2] - OWN_SURFACE_REACH * geometry.probe_radii[k] - 0.01
-    vis[k] = (zbuf >= limit) | (own & near)
-    return vis
+    own = np.zeros(len(inside_ids), bool)
+    own[mine] = geometry.own[inside_ids[mine], local[mine]]
+    near = (surface_depth
+            >= geometry.probes[inside_ids, 2] - OWN_SURFACE_REACH * geometry.probe_radii[inside_ids] - 0.01)
+    visible[inside_ids] = (surface_depth >= limit) | (own & near)
+    return visible
 
 
 def hand_box(rendered: Rendered, hand_index: int) -> tuple[np.ndarray, int]:
     """Tight box (4,) of the hand's own visible pixels (palm and fingers), pixel edges,
     clipped to the image, and the number of those pixels (box is zeros when none)."""
-    c = rendered.canvas
-    x0, y0, x1, y1 = c.bounds
+    canvas = rendered.canvas
+    x0, y0, x1, y1 = canvas.bounds
     if x1 <= x0:
         return np.zeros(4, np.float32), 0
-    prim = c.prim[y0:y1, x0:x1]
+    prim = canvas.prim[y0:y1, x0:x1]
     own = np.zeros(len(rendered.prim_hand) + 1, bool)
     own[:-1] = (rendered.prim_hand == hand_index) & IS_HAND_KIND[rendered.prim_kind]
     mask = own[prim]
@@ -72,16 +74,16 @@ def annotate(rendered: Rendered, camera: PinholeCamera, hands: list[HandGeometry
     keypoints (the wrist may show only through the forearm in front of it)."""
     out = []
     offset = 0
-    for hi, g in enumerate(hands):
-        box, count = hand_box(rendered, hi)
+    for hand_index, geometry in enumerate(hands):
+        box, count = hand_box(rendered, hand_index)
         if count >= min_pixels:
-            kp = camera.project(g.joints)
-            vis = visibility(g, kp, rendered.canvas, offset)
-            if vis.any():
-                seen = kp[vis]
+            keypoints = camera.project(geometry.joints)
+            visible = visibility(geometry, keypoints, rendered.canvas, offset)
+            if visible.any():
+                seen = keypoints[visible]
                 box = np.concatenate([np.minimum(box[:2], seen.min(axis=0) - 0.5),
                                       np.maximum(box[2:], seen.max(axis=0) + 0.5)])
                 box = np.clip(box, -0.5, [camera.width - 0.5, camera.height - 0.5] * 2)
-            out.append(HandAnnotation(kp, vis, box, handedness[hi], g.joints))
-        offset += g.own.shape[1]
+            out.append(HandAnnotation(keypoints, visible, box, handedness[hand_index], geometry.joints))
+        offset += geometry.own.shape[1]
     return out
