@@ -42,7 +42,7 @@ class _Track:
     keys: np.ndarray          # (K, NUM_DOF) key poses
     key_frames: np.ndarray    # (K,) frame index of each key
     base: np.ndarray          # (3, 3) rotation at rest
-    amp: np.ndarray           # (3,) radians, rotation amplitudes about x, y, z
+    amplitude: np.ndarray     # (3,) radians, rotation amplitudes about x, y, z
     period: np.ndarray        # (6,) frames: 3 rotation, 2 position, 1 size
     phase: np.ndarray         # (6,)
     centre: np.ndarray        # (2,) pixels
@@ -51,29 +51,32 @@ class _Track:
 
 
 def _smoothstep(x: np.ndarray | float) -> np.ndarray | float:
+    """3x^2 - 2x^3 of x clipped to [0, 1]: 0 at 0, 1 at 1, flat at both ends."""
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3 - 2 * x)
 
 
-def _pose_at(track: _Track, f: int) -> np.ndarray:
-    i = int(np.searchsorted(track.key_frames, f, side="right") - 1)
-    i = min(max(i, 0), len(track.keys) - 2)
-    span = track.key_frames[i + 1] - track.key_frames[i]
-    x = (f - track.key_frames[i]) / span
-    w = _smoothstep((x - HOLD_FRACTION) / (1.0 - HOLD_FRACTION))
-    return track.keys[i] * (1 - w) + track.keys[i + 1] * w
+def _pose_at(track: _Track, frame: int) -> np.ndarray:
+    """Pose (NUM_DOF,) degrees at frame: the current key pose, held, then eased into the next."""
+    key = int(np.searchsorted(track.key_frames, frame, side="right") - 1)
+    key = min(max(key, 0), len(track.keys) - 2)
+    span = track.key_frames[key + 1] - track.key_frames[key]
+    progress = (frame - track.key_frames[key]) / span
+    blend = _smoothstep((progress - HOLD_FRACTION) / (1.0 - HOLD_FRACTION))
+    return track.keys[key] * (1 - blend) + track.keys[key + 1] * blend
 
 
-def _wave(track: _Track, f: int, k: int) -> float:
-    return float(np.sin(2 * np.pi * f / track.period[k] + track.phase[k]))
+def _wave(track: _Track, frame: int, channel: int) -> float:
+    """Sinusoid in [-1, 1] of motion channel (0-2 rotation, 3-4 position, 5 size) at frame."""
+    return float(np.sin(2 * np.pi * frame / track.period[channel] + track.phase[channel]))
 
 
 def _make_track(rng: np.random.Generator, num_frames: int, width: int, height: int, side: int,
                 num_hands: int) -> _Track:
-    n_keys = num_frames // FRAMES_PER_KEY[0] + 2
-    names = [DEMO_POSES[int(rng.integers(len(DEMO_POSES)))] for _ in range(n_keys)]
-    keys = np.array([NAMED_POSES[n] for n in names])
-    steps = rng.integers(FRAMES_PER_KEY[0], FRAMES_PER_KEY[1] + 1, size=n_keys)
+    key_count = num_frames // FRAMES_PER_KEY[0] + 2
+    names = [DEMO_POSES[int(rng.integers(len(DEMO_POSES)))] for _ in range(key_count)]
+    keys = np.array([NAMED_POSES[name] for name in names])
+    steps = rng.integers(FRAMES_PER_KEY[0], FRAMES_PER_KEY[1] + 1, size=key_count)
     key_frames = np.concatenate([[0], np.cumsum(steps[:-1])])
     # Hand up, palm or back to the camera (local y up -> image up; palm faces the camera).
     base = np.diag([1.0, -1.0, -1.0])
@@ -88,7 +91,7 @@ def _make_track(rng: np.random.Generator, num_frames: int, width: int, height: i
     travel = np.maximum(np.array([slot / 2.0 - margin, height / 2.0 - margin]), 0.0)
     return _Track(
         keys, key_frames, base,
-        amp=np.deg2rad([rng.uniform(8, 20), rng.uniform(10, 30), rng.uniform(10, 30)]),
+        amplitude=np.deg2rad([rng.uniform(8, 20), rng.uniform(10, 30), rng.uniform(10, 30)]),
         period=rng.uniform(80, 220, size=6), phase=rng.uniform(0, 2 * np.pi, size=6),
         centre=centre, travel=travel, size=size,
     )
@@ -119,23 +122,24 @@ def render_sequence(num_frames: int, seed: int = 0, size: tuple[int, int] = (640
     grain = rng.standard_normal((height + pad, width + pad), dtype=np.float32) * rng.uniform(1.0, 3.0)
     noise = grain.astype(np.int16)
     shading_seed = int(rng.integers(2**31))
-    for f in range(num_frames):
+    for frame in range(num_frames):
         geoms = []
         for hand, track in zip(hands, tracks):
-            pose = _pose_at(track, f)
+            pose = _pose_at(track, frame)
             geom = build_geometry(hand.shape, forward_kinematics(hand.shape, pose),
                                   forearm=True, sleeve_start=hand.sleeve_start, arm_length=SEQUENCE_ARM)
-            rot = (axis_angle([0, 0, 1], track.amp[2] * _wave(track, f, 2))
-                   @ axis_angle([0, 1, 0], track.amp[1] * _wave(track, f, 1))
-                   @ axis_angle([1, 0, 0], track.amp[0] * _wave(track, f, 0)) @ track.base)
-            length = track.size[0] + (track.size[1] - track.size[0]) * 0.5 * (1 + _wave(track, f, 5))
-            z = cam.focal * hand.shape.length / length
-            u = track.centre[0] + track.travel[0] * _wave(track, f, 3)
-            v = track.centre[1] + track.travel[1] * _wave(track, f, 4)
-            geoms.append(place(geom, rot, np.array([(u - cam.cx) * z / cam.focal, (v - cam.cy) * z / cam.focal, z])))
-        materials = [h.material for h in hands]
+            rotation = (axis_angle([0, 0, 1], track.amplitude[2] * _wave(track, frame, 2))
+                        @ axis_angle([0, 1, 0], track.amplitude[1] * _wave(track, frame, 1))
+                        @ axis_angle([1, 0, 0], track.amplitude[0] * _wave(track, frame, 0)) @ track.base)
+            length = track.size[0] + (track.size[1] - track.size[0]) * 0.5 * (1 + _wave(track, frame, 5))
+            depth = cam.focal * hand.shape.length / length
+            centre_x = track.centre[0] + track.travel[0] * _wave(track, frame, 3)
+            centre_y = track.centre[1] + track.travel[1] * _wave(track, frame, 4)
+            centre = np.array([(centre_x - cam.cx) * depth / cam.focal, (centre_y - cam.cy) * depth / cam.focal, depth])
+            geoms.append(place(geom, rotation, centre))
+        materials = [hand.material for hand in hands]
         rendered = render_scene(cam, geoms, materials, background, np.random.default_rng(shading_seed), light)
-        oy, ox = (f * 7) % pad, (f * 11) % pad
-        grain = noise[oy : oy + height, ox : ox + width, None]
+        grain_y, grain_x = (frame * 7) % pad, (frame * 11) % pad
+        grain = noise[grain_y : grain_y + height, grain_x : grain_x + width, None]
         image = np.clip(rendered.image.astype(np.int16) + grain, 0, 255).astype(np.uint8)
         yield Sample(image, annotate(rendered, cam, geoms, sides), "synth:sequence")

@@ -29,25 +29,26 @@ def draw_sample(sample: Sample, tile: int | None = None) -> np.ndarray:
         img = cv2.resize(img, (round(img.shape[1] * scale), round(img.shape[0] * scale)), interpolation=cv2.INTER_AREA)
     out = img.copy()
     for hand in sample.hands:
-        kp = (hand.keypoints + 0.5) * scale - 0.5
-        b = (hand.box * scale).round().astype(int)
-        dot = int(np.clip(max(b[2] - b[0], b[3] - b[1]) / 40, 1, 3))
-        cv2.rectangle(out, (b[0], b[1]), (b[2], b[3]), (255, 255, 255), 1)
-        cv2.putText(out, hand.handedness[0].upper(), (b[0] + 2, b[1] + 12), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
+        keypoints = (hand.keypoints + 0.5) * scale - 0.5
+        box = (hand.box * scale).round().astype(int)
+        dot = int(np.clip(max(box[2] - box[0], box[3] - box[1]) / 40, 1, 3))
+        cv2.rectangle(out, (box[0], box[1]), (box[2], box[3]), (255, 255, 255), 1)
+        cv2.putText(out, hand.handedness[0].upper(), (box[0] + 2, box[1] + 12), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
                     (255, 255, 255), 1, cv2.LINE_AA)
         for finger, chain in FINGERS.items():
             colour = FINGER_COLOURS[finger]
-            for p, q in zip(chain[:-1], chain[1:]):
-                start, end = tuple(np.round(kp[p]).astype(int)), tuple(np.round(kp[q]).astype(int))
+            for parent, child in zip(chain[:-1], chain[1:]):
+                start = tuple(np.round(keypoints[parent]).astype(int))
+                end = tuple(np.round(keypoints[child]).astype(int))
                 cv2.line(out, start, end, colour, 1, cv2.LINE_AA)
-            for k in chain[1:]:
-                c = tuple(np.round(kp[k]).astype(int))
-                if hand.visible[k]:
-                    cv2.circle(out, c, dot, colour, -1, cv2.LINE_AA)
+            for keypoint in chain[1:]:
+                centre = tuple(np.round(keypoints[keypoint]).astype(int))
+                if hand.visible[keypoint]:
+                    cv2.circle(out, centre, dot, colour, -1, cv2.LINE_AA)
                 else:
-                    cv2.circle(out, c, dot + 1, colour, 1, cv2.LINE_AA)
-        c0 = tuple(np.round(kp[0]).astype(int))
-        cv2.circle(out, c0, dot, (255, 255, 255), -1 if hand.visible[0] else 1, cv2.LINE_AA)
+                    cv2.circle(out, centre, dot + 1, colour, 1, cv2.LINE_AA)
+        wrist = tuple(np.round(keypoints[0]).astype(int))
+        cv2.circle(out, wrist, dot, (255, 255, 255), -1 if hand.visible[0] else 1, cv2.LINE_AA)
     return out
 
 
@@ -56,17 +57,21 @@ def contact_sheet(samples: list[Sample], columns: int = 6, tile: int = 256, anno
     is tile pixels on its longer side with the first image's aspect ratio."""
     if not samples:
         raise ValueError("contact_sheet needs at least one sample")
-    h0, w0 = samples[0].image.shape[:2]
-    cw, ch = (tile, round(tile * h0 / w0)) if w0 >= h0 else (round(tile * w0 / h0), tile)
+    first_height, first_width = samples[0].image.shape[:2]
+    if first_width >= first_height:
+        cell_width, cell_height = tile, round(tile * first_height / first_width)
+    else:
+        cell_width, cell_height = round(tile * first_width / first_height), tile
     rows = -(-len(samples) // columns)
-    sheet = np.full((rows * ch, columns * cw, 3), 32, np.uint8)
-    for i, s in enumerate(samples):
+    sheet = np.full((rows * cell_height, columns * cell_width, 3), 32, np.uint8)
+    for i, sample in enumerate(samples):
         if annotate:
-            img = draw_sample(s, tile)
+            img = draw_sample(sample, tile)
         else:
-            k = tile / max(s.image.shape[:2])
-            img = cv2.resize(s.image, None, fx=k, fy=k, interpolation=cv2.INTER_AREA)
-        img = img[:ch, :cw]
-        r, c = divmod(i, columns)
-        sheet[r * ch : r * ch + img.shape[0], c * cw : c * cw + img.shape[1]] = img
+            scale = tile / max(sample.image.shape[:2])
+            img = cv2.resize(sample.image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+        img = img[:cell_height, :cell_width]
+        row, column = divmod(i, columns)
+        top, left = row * cell_height, column * cell_width
+        sheet[top : top + img.shape[0], left : left + img.shape[1]] = img
     return sheet
