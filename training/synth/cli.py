@@ -90,10 +90,10 @@ def main(argv: list[str] | None = None) -> int:
         kept: list = []
 
         def remember(stream):
-            for s in stream:
+            for sample in stream:
                 if args.sheet is not None and len(kept) < SHEET_MAX:
-                    kept.append(s)
-                yield s
+                    kept.append(sample)
+                yield sample
 
         info = {"generator": "training.synth", "kind": args.kind, "seed": args.seed, "count": args.count,
                 "config": config.to_dict(), "background_dir": str(args.background_dir) if args.background_dir else None}

@@ -37,16 +37,16 @@ def render_crop_scene(rng: np.random.Generator, config: SynthConfig,
                       background_files: list[Path] | None = None) -> tuple[Sample, Rendered, list[HandGeometry]]:
     """render_crop plus what made it: the z-buffer / primitive buffers (Rendered, before
     camera effects) and the hand's geometry in crop-camera coordinates."""
-    w, h = config.frame_size
-    focal = rng.uniform(*config.focal_range) * w / 640.0
-    frame_cam = PinholeCamera(focal, (w - 1) / 2.0, (h - 1) / 2.0, w, h)
+    width, height = config.frame_size
+    focal = rng.uniform(*config.focal_range) * width / 640.0
+    frame_cam = PinholeCamera(focal, (width - 1) / 2.0, (height - 1) / 2.0, width, height)
     hand = make_hand(rng, config)
-    z = rng.uniform(*config.crop_distance_range)
-    offset = rng.uniform(-0.35, 0.35, size=2) * z * np.array([w, h]) / focal
-    geom = place(hand.geometry, random_rotation(rng), np.array([offset[0], offset[1], z]))
+    depth = rng.uniform(*config.crop_distance_range)
+    offset = rng.uniform(-0.35, 0.35, size=2) * depth * np.array([width, height]) / focal
+    geom = place(hand.geometry, random_rotation(rng), np.array([offset[0], offset[1], depth]))
     box = analytic_box(geom, frame_cam)
-    cam, rot = crop_camera(frame_cam, jittered_region(box, rng, config), config.crop_size)
-    geom = geom.transformed(rot, np.zeros(3))
+    cam, rotation = crop_camera(frame_cam, jittered_region(box, rng, config), config.crop_size)
+    geom = geom.transformed(rotation, np.zeros(3))
     size = config.crop_size
     background = sample_background(rng, size, size, background_files, config.distractor_probability)
     rendered = render_scene(cam, [geom], [hand.material], background, rng, shadow=sample_shadow(rng, config))

@@ -28,11 +28,13 @@ class DegradeConfig:
 
 def motion_kernel(length: int, angle_rad: float) -> np.ndarray:
     """Normalised line kernel (length x length float32) for motion blur along angle_rad."""
-    k = np.zeros((length, length), np.float32)
-    c = (length - 1) / 2.0
-    dx, dy = np.cos(angle_rad) * c, np.sin(angle_rad) * c
-    cv2.line(k, (int(round(c - dx)), int(round(c - dy))), (int(round(c + dx)), int(round(c + dy))), 1.0, 1, cv2.LINE_AA)
-    return k / k.sum()
+    kernel = np.zeros((length, length), np.float32)
+    centre = (length - 1) / 2.0
+    half_x, half_y = np.cos(angle_rad) * centre, np.sin(angle_rad) * centre
+    start = (int(round(centre - half_x)), int(round(centre - half_y)))
+    end = (int(round(centre + half_x)), int(round(centre + half_y)))
+    cv2.line(kernel, start, end, 1.0, 1, cv2.LINE_AA)
+    return kernel / kernel.sum()
 
 
 def low_light(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -67,8 +69,8 @@ def degrade(image: np.ndarray, rng: np.random.Generator, config: DegradeConfig |
         noise = window("gaussian", rng, img.shape[0], img.shape[1]) * np.float32(sigma)
         img = cv2.add(img, noise, dtype=cv2.CV_8U)
     if rng.random() < cfg.jpeg_probability:
-        q = int(rng.integers(cfg.jpeg_quality[0], cfg.jpeg_quality[1] + 1))
-        ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, q])
+        quality = int(rng.integers(cfg.jpeg_quality[0], cfg.jpeg_quality[1] + 1))
+        ok, encoded = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, quality])
         if ok:
-            img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+            img = cv2.imdecode(encoded, cv2.IMREAD_COLOR)
     return img if img is not image else image.copy()

@@ -115,8 +115,8 @@ def random_natural_pose(rng: np.random.Generator) -> np.ndarray:
         pose[DOF[f"{finger}_pip_flex"]] = curl * 100.0 + rng.normal(0, 10)
         pose[DOF[f"{finger}_dip_flex"]] = pose[DOF[f"{finger}_pip_flex"]] * 0.6 + rng.normal(0, 8)
         pose[DOF[f"{finger}_mcp_abd"]] = rng.uniform(-5, 18) * (1.0 - curl)
-    lo, hi = JOINT_LIMITS[DOF["thumb_cmc_spread"] :, 0], JOINT_LIMITS[DOF["thumb_cmc_spread"] :, 1]
-    pose[DOF["thumb_cmc_spread"] :] = rng.uniform(lo, hi)
+    thumb_limits = JOINT_LIMITS[DOF["thumb_cmc_spread"] :]
+    pose[DOF["thumb_cmc_spread"] :] = rng.uniform(thumb_limits[:, 0], thumb_limits[:, 1])
     pose[DOF["wrist_flex"]] *= 0.6
     return clip_pose(pose)
 
@@ -131,8 +131,8 @@ def sample_pose(rng: np.random.Generator, named_fraction: float = 0.65,
         pose = NAMED_POSES[name].copy()
         if rng.random() < 0.3:
             other = NAMED_POSES[names[rng.integers(len(names))]]
-            w = rng.uniform(0.0, 0.4)
-            pose = (1 - w) * pose + w * other
+            blend = rng.uniform(0.0, 0.4)
+            pose = (1 - blend) * pose + blend * other
         pose = pose + rng.normal(0.0, noise_deg, size=NUM_DOF)
     else:
         name = "random"

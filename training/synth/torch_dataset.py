@@ -70,21 +70,22 @@ class SynthTorchDataset(Dataset):
         }
 
     def _frame_item(self, sample: Sample) -> dict[str, torch.Tensor]:
-        m = self.max_hands
-        kp = np.zeros((m, 21, 2), np.float32)
-        vis = np.zeros((m, 21), np.float32)
-        boxes = np.zeros((m, 4), np.float32)
-        k3 = np.zeros((m, 21, 3), np.float32)
-        side = np.zeros(m, np.int64)
-        hands = sample.hands[:m]
+        max_hands = self.max_hands
+        keypoints = np.zeros((max_hands, 21, 2), np.float32)
+        visible = np.zeros((max_hands, 21), np.float32)
+        boxes = np.zeros((max_hands, 4), np.float32)
+        keypoints_3d = np.zeros((max_hands, 21, 3), np.float32)
+        side = np.zeros(max_hands, np.int64)
+        hands = sample.hands[:max_hands]
         for i, hand in enumerate(hands):
-            kp[i], vis[i], boxes[i], k3[i] = hand.keypoints, hand.visible, hand.box, hand.keypoints_3d
+            keypoints[i], visible[i], boxes[i], keypoints_3d[i] = (hand.keypoints, hand.visible, hand.box,
+                                                                   hand.keypoints_3d)
             side[i] = 1 if hand.handedness == "right" else 0
-        mask = np.arange(m) < len(hands)
+        mask = np.arange(max_hands) < len(hands)
         return {
             "image": image_tensor(sample.image),
-            "keypoints": torch.from_numpy(kp), "visible": torch.from_numpy(vis),
-            "boxes": torch.from_numpy(boxes), "keypoints_3d": torch.from_numpy(k3),
+            "keypoints": torch.from_numpy(keypoints), "visible": torch.from_numpy(visible),
+            "boxes": torch.from_numpy(boxes), "keypoints_3d": torch.from_numpy(keypoints_3d),
             "handedness": torch.from_numpy(side), "hand_mask": torch.from_numpy(mask),
             "num_hands": torch.tensor(len(hands), dtype=torch.int64),
         }
