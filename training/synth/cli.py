@@ -29,30 +29,31 @@ SHEET_MAX = 36
 
 def _size(text: str) -> tuple[int, int]:
     try:
-        w, h = (int(v) for v in text.lower().split("x"))
+        width, height = (int(part) for part in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"size must look like 640x480, got {text!r}") from None
-    if w < 32 or h < 32:
+    if width < 32 or height < 32:
         raise argparse.ArgumentTypeError(f"size must be at least 32x32, got {text!r}")
-    return w, h
+    return width, height
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of the CLI."""
-    p = argparse.ArgumentParser(prog="python -m training.synth", description="Render a synthetic hand dataset.")
-    p.add_argument("--kind", choices=("crops", "frames", "sequence"), required=True,
-                   help="crops: 256x256 landmark crops; frames: full frames with 0-3 hands; sequence: one moving hand")
-    p.add_argument("--count", type=int, required=True, help="number of images (frames, for a sequence)")
-    p.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same data")
-    p.add_argument("--out", type=Path, required=True, help="output dataset folder (created)")
-    p.add_argument("--sheet", type=Path, help="also write a contact sheet PNG of the first images")
-    p.add_argument("--background-dir", type=Path, help="folder of images to crop backgrounds from (optional)")
-    p.add_argument("--size", type=_size, help="frame size WxH for frames and sequences (default 640x480)")
-    p.add_argument("--crop-size", type=int, default=256, help="side of landmark crops in pixels")
-    p.add_argument("--hands", type=int, default=1, choices=(1, 2), help="hands in a sequence")
-    p.add_argument("--image-format", choices=IMAGE_FORMATS, default="jpg", help="image file format")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    return p
+    parser = argparse.ArgumentParser(prog="python -m training.synth", description="Render a synthetic hand dataset.")
+    parser.add_argument("--kind", choices=("crops", "frames", "sequence"), required=True,
+                        help="crops: 256x256 landmark crops; frames: full frames with 0-3 hands; "
+                             "sequence: one moving hand")
+    parser.add_argument("--count", type=int, required=True, help="number of images (frames, for a sequence)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same data")
+    parser.add_argument("--out", type=Path, required=True, help="output dataset folder (created)")
+    parser.add_argument("--sheet", type=Path, help="also write a contact sheet PNG of the first images")
+    parser.add_argument("--background-dir", type=Path, help="folder of images to crop backgrounds from (optional)")
+    parser.add_argument("--size", type=_size, help="frame size WxH for frames and sequences (default 640x480)")
+    parser.add_argument("--crop-size", type=int, default=256, help="side of landmark crops in pixels")
+    parser.add_argument("--hands", type=int, default=1, choices=(1, 2), help="hands in a sequence")
+    parser.add_argument("--image-format", choices=IMAGE_FORMATS, default="jpg", help="image file format")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    return parser
 
 
 def _samples(args, config: SynthConfig) -> Iterator:

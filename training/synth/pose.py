@@ -16,7 +16,7 @@ import numpy as np
 from training.synth.anatomy import FINGER_NAMES
 
 _FINGER_DOFS = ("mcp_flex", "mcp_abd", "pip_flex", "dip_flex")
-DOF_NAMES = tuple(f"{f}_{d}" for f in FINGER_NAMES for d in _FINGER_DOFS) + (
+DOF_NAMES = tuple(f"{finger}_{dof}" for finger in FINGER_NAMES for dof in _FINGER_DOFS) + (
     "thumb_cmc_spread",
     "thumb_cmc_abd",
     "thumb_mcp_flex",

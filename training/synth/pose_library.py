@@ -19,19 +19,20 @@ def touch_thumb(pose: np.ndarray, finger_tip: int, iterations: int = 40) -> np.n
     shape = average_shape("right")
     pose = clip_pose(pose.astype(np.float64))
 
-    def residual(p: np.ndarray) -> np.ndarray:
-        sk = forward_kinematics(shape, p)
-        target = sk.tip_centres[(finger_tip - 4) // 4] + sk.palmar[finger_tip] * 0.014
-        return sk.tip_centres[0] - target
+    def residual(trial_pose: np.ndarray) -> np.ndarray:
+        """Thumb pad minus the target on the finger pad (3,), metres."""
+        skeleton = forward_kinematics(shape, trial_pose)
+        target = skeleton.tip_centres[(finger_tip - 4) // 4] + skeleton.palmar[finger_tip] * 0.014
+        return skeleton.tip_centres[0] - target
 
     for _ in range(iterations):
-        r = residual(pose)
-        jac = np.zeros((3, 4))
-        for c, d in enumerate(THUMB_DOFS):
+        error = residual(pose)
+        jacobian = np.zeros((3, 4))
+        for column, dof in enumerate(THUMB_DOFS):
             step = pose.copy()
-            step[d] += 0.5
-            jac[:, c] = (residual(step) - r) / 0.5
-        delta = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(4), -jac.T @ r)
+            step[dof] += 0.5
+            jacobian[:, column] = (residual(step) - error) / 0.5
+        delta = np.linalg.solve(jacobian.T @ jacobian + 1e-6 * np.eye(4), -jacobian.T @ error)
         pose[THUMB_DOFS] += np.clip(delta, -10.0, 10.0)
         pose = clip_pose(pose)
     return pose

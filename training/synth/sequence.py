@@ -116,7 +116,7 @@ def render_sequence(num_frames: int, seed: int = 0, size: tuple[int, int] = (640
     light = sample_light(rng, background.reshape(-1, 3)[::97].mean(axis=0) / 255.0)
     first = "left" if rng.random() < 0.5 else "right"
     sides = [first, "right" if first == "left" else "left"][:num_hands]
-    hands = [make_hand(rng, cfg, pose=NAMED_POSES["open"], handedness=s) for s in sides]
+    hands = [make_hand(rng, cfg, pose=NAMED_POSES["open"], handedness=side) for side in sides]
     tracks = [_make_track(rng, max(num_frames, 1), width, height, i, num_hands) for i in range(num_hands)]
     pad = 16
     grain = rng.standard_normal((height + pad, width + pad), dtype=np.float32) * rng.uniform(1.0, 3.0)

@@ -45,5 +45,5 @@ def window(name: str, rng: np.random.Generator, height: int, width: int) -> np.n
     """
     reps = (-(-height // TILE) + 1, -(-width // TILE) + 1)
     big = _wrapped(name, *reps)
-    oy, ox = int(rng.integers(TILE)), int(rng.integers(TILE))
-    return big[oy : oy + height, ox : ox + width]
+    top, left = int(rng.integers(TILE)), int(rng.integers(TILE))
+    return big[top : top + height, left : left + width]
