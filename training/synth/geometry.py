@@ -124,6 +124,7 @@ def build_geometry(shape: HandShape, skeleton: Skeleton, forearm: bool = True, s
     starts, ends, start_radii, end_radii, kinds, palmar_dirs = [], [], [], [], [], []
 
     def add_capsule(start, end, start_radius, end_radius, kind, palmar_dir):
+        """Append one capsule: end centres (3,), their radii, its kind and palmar direction (3,)."""
         starts.append(start)
         ends.append(end)
         start_radii.append(start_radius)
