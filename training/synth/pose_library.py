@@ -19,19 +19,20 @@ def touch_thumb(pose: np.ndarray, finger_tip: int, iterations: int = 40) -> np.n
     shape = average_shape("right")
     pose = clip_pose(pose.astype(np.float64))
 
-    def residual(p: np.ndarray) -> np.ndarray:
-        sk = forward_kinematics(shape, p)
-        target = sk.tip_centres[(finger_tip - 4) // 4] + sk.palmar[finger_tip] * 0.014
-        return sk.tip_centres[0] - target
+    def residual(trial_pose: np.ndarray) -> np.ndarray:
+        """Thumb pad minus the target on the finger pad (3,), metres."""
+        skeleton = forward_kinematics(shape, trial_pose)
+        target = skeleton.tip_centres[(finger_tip - 4) // 4] + skeleton.palmar[finger_tip] * 0.014
+        return skeleton.tip_centres[0] - target
 
     for _ in range(iterations):
-        r = residual(pose)
-        jac = np.zeros((3, 4))
-        for c, d in enumerate(THUMB_DOFS):
+        error = residual(pose)
+        jacobian = np.zeros((3, 4))
+        for column, dof in enumerate(THUMB_DOFS):
             step = pose.copy()
-            step[d] += 0.5
-            jac[:, c] = (residual(step) - r) / 0.5
-        delta = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(4), -jac.T @ r)
+            step[dof] += 0.5
+            jacobian[:, column] = (residual(step) - error) / 0.5
+        delta = np.linalg.solve(jacobian.T @ jacobian + 1e-6 * np.eye(4), -jacobian.T @ error)
         pose[THUMB_DOFS] += np.clip(delta, -10.0, 10.0)
         pose = clip_pose(pose)
     return pose
@@ -115,8 +116,8 @@ def random_natural_pose(rng: np.random.Generator) -> np.ndarray:
         pose[DOF[f"{finger}_pip_flex"]] = curl * 100.0 + rng.normal(0, 10)
         pose[DOF[f"{finger}_dip_flex"]] = pose[DOF[f"{finger}_pip_flex"]] * 0.6 + rng.normal(0, 8)
         pose[DOF[f"{finger}_mcp_abd"]] = rng.uniform(-5, 18) * (1.0 - curl)
-    lo, hi = JOINT_LIMITS[DOF["thumb_cmc_spread"] :, 0], JOINT_LIMITS[DOF["thumb_cmc_spread"] :, 1]
-    pose[DOF["thumb_cmc_spread"] :] = rng.uniform(lo, hi)
+    thumb_limits = JOINT_LIMITS[DOF["thumb_cmc_spread"] :]
+    pose[DOF["thumb_cmc_spread"] :] = rng.uniform(thumb_limits[:, 0], thumb_limits[:, 1])
     pose[DOF["wrist_flex"]] *= 0.6
     return clip_pose(pose)
 
@@ -131,8 +132,8 @@ def sample_pose(rng: np.random.Generator, named_fraction: float = 0.65,
         pose = NAMED_POSES[name].copy()
         if rng.random() < 0.3:
             other = NAMED_POSES[names[rng.integers(len(names))]]
-            w = rng.uniform(0.0, 0.4)
-            pose = (1 - w) * pose + w * other
+            blend = rng.uniform(0.0, 0.4)
+            pose = (1 - blend) * pose + blend * other
         pose = pose + rng.normal(0.0, noise_deg, size=NUM_DOF)
     else:
         name = "random"
