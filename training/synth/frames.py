@@ -16,7 +16,7 @@ from training.synth.degrade import degrade
 from training.synth.geometry import FOREARM_LENGTH, HandGeometry, build_geometry
 from training.synth.kinematics import forward_kinematics
 from training.synth.labels import annotate
-from training.synth.scene import Hand, Rendered, analytic_box, make_hand, place, render_scene
+from training.synth.scene import Rendered, SceneHand, analytic_box, make_hand, place, render_scene
 from training.synth.shadow import sample_shadow
 
 MAX_ARM_LENGTH = 0.75
@@ -36,7 +36,7 @@ def _overlap(box: np.ndarray, other: np.ndarray) -> float:
     return float(overlap_width * overlap_height / max(smaller, 1e-6))
 
 
-def arm_towards_border(rng: np.random.Generator, hand: Hand, centre_px: tuple[float, float], depth: float,
+def arm_towards_border(rng: np.random.Generator, hand: SceneHand, centre_px: tuple[float, float], depth: float,
                        cam: PinholeCamera) -> tuple[np.ndarray, float]:
     """Orientation (3, 3) for a hand at pixel centre_px and depth (metres) whose arm runs
     towards a near border of the frame (the person is outside the picture), tilted
@@ -63,7 +63,7 @@ def arm_towards_border(rng: np.random.Generator, hand: Hand, centre_px: tuple[fl
     return rotation, float(np.clip(1.2 * needed / scale, FOREARM_LENGTH, MAX_ARM_LENGTH))
 
 
-def with_arm(hand: Hand, arm_length: float) -> HandGeometry:
+def with_arm(hand: SceneHand, arm_length: float) -> HandGeometry:
     """The hand's local geometry rebuilt with an arm of arm_length metres (if it has an arm)."""
     if not hand.forearm:
         return hand.geometry

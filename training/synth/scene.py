@@ -28,7 +28,7 @@ from training.synth.raster import Canvas, draw_capsule, draw_face
 from training.synth.shadow import cast_shadow
 
 @dataclass
-class Hand:
+class SceneHand:
     """A hand ready to place: shape, pose (degrees), material, local geometry, whether
     it has a forearm, and the sleeve's start (metres from the wrist, None for a bare
     forearm or no forearm)."""
@@ -44,7 +44,7 @@ class Hand:
 
 def make_hand(rng: np.random.Generator, config: SynthConfig, pose: np.ndarray | None = None,
               handedness: str | None = None, shape: HandShape | None = None, material: Material | None = None,
-              arm_length: float = FOREARM_LENGTH) -> Hand:
+              arm_length: float = FOREARM_LENGTH) -> SceneHand:
     """A random hand (anything not given is sampled); arm_length: see build_geometry."""
     shape = shape or sample_shape(rng, handedness)
     name = "given"
@@ -55,7 +55,7 @@ def make_hand(rng: np.random.Generator, config: SynthConfig, pose: np.ndarray | 
     sleeve = float(rng.uniform(0.02, 0.16)) if forearm and rng.random() < config.sleeve_probability else None
     skeleton = forward_kinematics(shape, pose)
     geom = build_geometry(shape, skeleton, forearm=forearm, sleeve_start=sleeve, arm_length=arm_length)
-    return Hand(shape, pose, name, material, geom, forearm, sleeve)
+    return SceneHand(shape, pose, name, material, geom, forearm, sleeve)
 
 
 def palm_centre(geometry: HandGeometry) -> np.ndarray:
