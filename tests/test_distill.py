@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
+from runtime.errors import InputError
 from runtime.peer.model_sets import PEER_MODELS_DIR
 from training.datasets import open_dataset
 from training.distill import cli
@@ -88,12 +89,12 @@ def test_find_media_groups_by_top_folder_and_limits(tmp_path):
     assert len(files) == 6 and all(f.name.startswith(tmp_path.name + "/") for f in files)
     limited = find_media(tmp_path, limit_per_group=2)
     assert sum(f.group == "photos" for f in limited) == 2
-    with pytest.raises(FileNotFoundError, match="does not exist"):
+    with pytest.raises(InputError, match="does not exist"):
         find_media(tmp_path / "missing")
-    with pytest.raises(ValueError, match="neither an image"):
+    with pytest.raises(InputError, match="neither an image"):
         find_media(tmp_path / "photos" / "notes.txt")
     (tmp_path / "empty").mkdir()
-    with pytest.raises(ValueError, match="no images or videos"):
+    with pytest.raises(InputError, match="no images or videos"):
         find_media(tmp_path / "empty")
 
 
@@ -138,12 +139,12 @@ def test_distill_writes_a_dataset_the_loader_reads(tmp_path, monkeypatch):
     assert sample.hands[0].visible.all() and sample.source.startswith("teacher:mediapipe:media/photos/")
     frame_sources = [dataset[i].source for i in range(len(dataset)) if "#frame" in dataset[i].source]
     assert [s.rsplit("#frame", 1)[1] for s in frame_sources] == ["5", "10", "15"]
-    assert cli.main(argv) == cli.EXIT_BAD_INPUT  # an existing dataset is not overwritten silently
+    assert cli.main(argv) == 2  # an existing dataset is not overwritten silently
     assert cli.main(argv + ["--overwrite"]) == 0
 
 
 def test_distill_reports_a_missing_source(tmp_path, capsys):
-    assert cli.main(["--source", str(tmp_path / "nothing"), "--out", str(tmp_path / "out")]) == cli.EXIT_BAD_INPUT
+    assert cli.main(["--source", str(tmp_path / "nothing"), "--out", str(tmp_path / "out")]) == 2
     assert "does not exist" in capsys.readouterr().err
 
 
@@ -152,7 +153,7 @@ def test_distill_reports_a_missing_source(tmp_path, capsys):
 def test_missing_teacher_models_name_the_fetch_command(tmp_path, capsys):
     make_media(tmp_path / "media")
     argv = ["--source", str(tmp_path / "media"), "--out", str(tmp_path / "out"), "--peer-models", str(tmp_path)]
-    assert cli.main(argv) == cli.EXIT_BAD_INPUT
+    assert cli.main(argv) == 2
     assert "tools.fetch_peer_models" in capsys.readouterr().err
 
 

@@ -167,7 +167,7 @@ def test_camera_cli_without_peer_models_names_the_fetch_command(tmp_path):
 def test_compare_benchmark(peer_dir, exported_models, thumb_up, tmp_path):
     report_path = tmp_path / "compare.json"
     done = subprocess.run([sys.executable, str(REPO / "benchmarks" / "fps.py"), "--models", "fasthand,mediapipe",
-                           "--exports", str(exported_models), "--peer-models", str(peer_dir), "--source",
+                           "--max-hands", "1", "--exports", str(exported_models), "--peer-models", str(peer_dir), "--source",
                            str(THUMB_UP), "--frames", "3", "--warmup", "1", "--json", str(report_path)],
                           cwd=REPO, capture_output=True, text=True, timeout=180)
     assert done.returncode == 0, done.stderr

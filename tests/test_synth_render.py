@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from runtime.crop_framing import CROP_SCALE
+from runtime.errors import InputError
 from training.synth import SynthConfig, SynthSource
 from training.synth.anatomy import average_shape
 from training.synth.appearance import sample_material
@@ -169,7 +170,7 @@ def test_bad_arguments_raise_clear_errors(tmp_path):
         SynthSource("videos")
     with pytest.raises(ValueError, match="length"):
         SynthSource("crops", length=-1)
-    with pytest.raises(ValueError, match="no images"):
+    with pytest.raises(InputError, match="no images"):
         SynthSource("crops", background_dir=tmp_path)
     with pytest.raises(FileNotFoundError, match="does not exist"):
         SynthSource("crops", background_dir=tmp_path / "missing")

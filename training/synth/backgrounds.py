@@ -12,6 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from runtime.errors import InputError
 from runtime.sources import IMAGE_SUFFIXES
 from training.synth.appearance import sample_skin
 
@@ -178,7 +179,7 @@ def image_files(folder: str | Path) -> list[Path]:
                                 "pass a folder of .jpg/.png images or leave it out")
     files = sorted(path for path in root.rglob("*") if path.suffix.lower() in IMAGE_SUFFIXES)
     if not files:
-        raise ValueError(f"background folder {root} holds no images ({', '.join(IMAGE_SUFFIXES)}); "
+        raise InputError(f"background folder {root} holds no images ({', '.join(IMAGE_SUFFIXES)}); "
                          "add some or leave the option out")
     return files
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
+from runtime.errors import InputError
 from training.synth.degrade import DegradeConfig
 
 
@@ -52,8 +53,8 @@ class SynthConfig:
     def validate(self) -> None:
         """Raise ValueError naming the setting that is out of range."""
         if self.crop_size < 16:
-            raise ValueError(f"crop_size must be at least 16 pixels, got {self.crop_size}")
+            raise InputError(f"crop_size must be at least 16 pixels, got {self.crop_size}")
         if min(self.frame_size) < 32:
-            raise ValueError(f"frame_size must be at least 32x32, got {self.frame_size}")
+            raise InputError(f"frame_size must be at least 32x32, got {self.frame_size}")
         if len(self.hand_count_weights) != 4 or min(self.hand_count_weights) < 0 or sum(self.hand_count_weights) <= 0:
             raise ValueError("hand_count_weights needs 4 non-negative weights (for 0..3 hands) with a positive sum")
