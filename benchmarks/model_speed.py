@@ -28,6 +28,7 @@ import numpy as np
 import onnxruntime as ort
 
 from runtime.errors import InputError, run_cli
+from runtime.output_paths import check_outputs
 
 MODEL_FILES = ("fasthand_landmarks.onnx", "fasthand_detector.onnx")
 
@@ -83,6 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.int8:
         names += [name.replace(".onnx", "_int8.onnx") for name in MODEL_FILES]
     paths = [args.exports / name for name in names]
+    check_outputs({str(path): path for path in paths}, {"--json": args.json})
     missing = [str(p) for p in paths if not p.is_file()]
     if missing:
         hint = "python -m export --int8" if args.int8 else "make export"

@@ -13,11 +13,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from export.exporter import ExportSettings, export_all, report_table, reports_as_dicts
+from export.exporter import FILE_NAMES, ExportSettings, export_all, report_table, reports_as_dicts
 from export.sample_images import DEFAULT_PHOTO_DIR
 from models.checkpoint import WEIGHTS_DIR
 from models.registry import KINDS
 from runtime.errors import InputError, OutputError, run_cli
+from runtime.output_paths import check_outputs
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -68,6 +69,8 @@ def settings_from(args: argparse.Namespace) -> ExportSettings:
 @run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    check_outputs({"--landmarks-weights": args.landmarks_weights, "--detector-weights": args.detector_weights},
+                  {"--json": args.json, **{f"--out {name}": args.out / name for name in FILE_NAMES.values()}})
     settings = settings_from(args)
     kinds = (args.only,) if args.only else ("detector", "landmarks")
     reports = export_all(settings, kinds)

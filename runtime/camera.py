@@ -11,7 +11,8 @@ detector runs only while fewer than --max-hands hands are followed. Images and f
 of images are unrelated frames: the pipeline forgets its hands before each one.
 
 Bad input (a camera that does not open, a file that is not a video or an image, a bad
-frame, missing model files) prints a clear message and exits with code 2. Ctrl-C (SIGINT)
+frame, missing model files, an output that is an input or another output) prints a clear
+message and exits with code 2. Ctrl-C (SIGINT)
 or SIGTERM stops after the current frame and closes every output file properly.
 """
 
@@ -30,6 +31,7 @@ import cv2
 import numpy as np
 
 from runtime import options
+from runtime.output_paths import check_outputs
 from runtime.pipeline_choice import make_pipeline
 from runtime.drawing import draw_result
 from runtime.errors import run_cli
@@ -165,6 +167,9 @@ def run(args: argparse.Namespace) -> int:
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
                              tracking_confidence=args.tracking_confidence)
     described = pipeline.describe()
+    check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
+                                               for role, path in described.files.items()}},
+                  {"--output": args.output, "--json": args.json})
     mode = "tracking" if described.tracking else "detector on every frame"
     _say(f"model: {described.label} ({mode}, {described.thresholds_text()}), provider: {described.provider} "
          f"(requested {args.provider})")

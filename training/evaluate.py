@@ -30,10 +30,11 @@ from pathlib import Path
 
 from runtime import options
 from runtime.errors import InputError, run_cli
+from runtime.output_paths import check_outputs
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
 from training.evaluation.data import spec_parser
 from training.evaluation.model_files import ModelNames, resolve_models
-from training.evaluation.report import REPORT_NAME
+from training.evaluation.report import CURVE_NAME, REPORT_NAME
 from training.evaluation.run import EvalConfig, evaluate
 
 
@@ -72,6 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     names = ModelNames(model=args.model_file, landmarks=args.landmarks, detector=args.detector, models=args.exports)
     if args.limit < 0:
         raise InputError("--limit must be >= 0")
+    exported = ({f"--exports {name}": args.exports / name for name in (DETECTOR_FILE, LANDMARKS_FILE)}
+                if args.exports else {})
+    check_outputs({"--model-file": args.model_file, "--landmarks": args.landmarks, "--detector": args.detector,
+                   **exported}, {"--out report": args.out / REPORT_NAME, "--out curve": args.out / CURVE_NAME})
     with tempfile.TemporaryDirectory(prefix="fasthand_eval_") as scratch:
         config = EvalConfig(models=resolve_models(names, Path(scratch)), data=args.data, out=args.out,
                             provider=args.provider, limit=args.limit, score_threshold=args.detection_threshold)

@@ -32,6 +32,7 @@ from tqdm import tqdm
 
 from models.checkpoint import CheckpointError, load_weights, save_weights
 from runtime.errors import run_cli
+from runtime.output_paths import check_outputs
 from runtime.stop_signals import StopSignals
 from training.train_config import ConfigError, TrainConfig, parse_config
 from training.loops.csv_log import CsvLog
@@ -363,7 +364,10 @@ def initial_weights(config: TrainConfig) -> torch.nn.Module:
 
 def check_run_folder(out: Path, config: TrainConfig) -> None:
     """ConfigError when --out cannot hold this run: it or a folder above it is a file, or it
-    holds another run (a checkpoint.pt) that neither --resume nor --overwrite names."""
+    holds another run (a checkpoint.pt) that neither --resume nor --overwrite names;
+    OutputError when a file the run writes is its --init-weights."""
+    written = (CHECKPOINT_NAME, f"{config.task}.pt", f"{config.task}-best.pt")
+    check_outputs({"--init-weights": config.init_weights}, {f"--out {name}": out / name for name in written})
     blocking = next((p for p in (out, *out.parents) if p.exists() and not p.is_dir()), None)
     if blocking is not None:
         raise ConfigError(f"--out {out}: {blocking} is a file, not a folder; give a folder for the run")

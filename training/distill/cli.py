@@ -26,6 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from runtime.errors import InputError, OutputError, SourceError, run_cli
+from runtime.output_paths import check_outputs
 from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.sources import VideoSource, read_image
 from tools.fetch_peer_models import sha256
@@ -198,8 +199,10 @@ def copy_provenance(sources: list[str], out: Path) -> list[str]:
 def distill(config: DistillConfig) -> dict:
     """Label every source with the teacher and write the dataset; returns info.json's content.
 
-    Raises FileNotFoundError / ValueError for bad sources, FileExistsError for an existing
-    dataset without overwrite, runtime.errors.ModelFileError when the teacher's models are missing."""
+    Raises InputError for bad sources, an existing dataset without overwrite or an --out
+    that holds a source, ModelFileError when the teacher's models are missing."""
+    check_outputs({f"--source {k + 1}": source for k, source in enumerate(config.sources)}, {},
+                  output_folders={"--out": config.out})
     if config.frame_step < 1:
         raise InputError(f"--frame-step must be at least 1, got {config.frame_step}")
     if (config.out / LABELS_FILE).exists() and not config.overwrite:

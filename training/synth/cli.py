@@ -17,6 +17,7 @@ from pathlib import Path
 import cv2
 
 from runtime.errors import OutputError, run_cli
+from runtime.output_paths import check_outputs
 from training.synth.synth_config import SynthConfig
 from training.synth.sequence import render_sequence
 from training.synth.sheet import contact_sheet
@@ -81,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     config = SynthConfig(crop_size=args.crop_size)
     if args.size is not None:
         config = replace(config, frame_size=args.size)
+    check_outputs({"--background-dir": args.background_dir}, {"--sheet": args.sheet},
+                  output_folders={"--out": args.out})
     prepare_folder(args.out)
     if args.sheet is not None:
         try:
