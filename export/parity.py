@@ -51,6 +51,8 @@ def max_abs_difference(model: nn.Module, path: Path, inputs: list[np.ndarray]) -
         for e, g in zip(expected, got):
             if tuple(e.shape) != g.shape:
                 raise ParityError(f"{path.name}: output shape {g.shape} != PyTorch {tuple(e.shape)}")
+            if not (np.isfinite(g).all() and np.isfinite(e.numpy()).all()):
+                raise ParityError(f"{path.name}: the outputs hold NaN or Infinity; the weights are broken")
             worst = max(worst, float(np.max(np.abs(e.numpy() - g))))
     return worst
 

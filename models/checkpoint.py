@@ -108,6 +108,11 @@ def load_weights(path: str | os.PathLike, expected_kind: str | None = None) -> t
         first = str(exc).splitlines()[0]
         raise CheckpointError(f"{path}: its weights do not fit the {kind} architecture of this code "
                               f"({first} ...); it is a checkpoint of another architecture") from exc
+    broken = [name for name, tensor in model.state_dict().items()
+              if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all())]
+    if broken:
+        raise CheckpointError(f"{path}: weights {', '.join(broken[:3])}{' ...' if len(broken) > 3 else ''} hold NaN "
+                              "or Infinity (the training diverged); use other weights")
     return model.eval(), dict(payload["meta"])
 
 

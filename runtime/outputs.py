@@ -75,7 +75,7 @@ class JsonLinesOutput:
 
     def write(self, record: dict) -> None:
         """Append one record as a line; OutputError (file cut back to whole lines) when it fails."""
-        data = (json.dumps(record, separators=(",", ":")) + "\n").encode("utf-8")
+        data = (json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n").encode("utf-8")
         try:
             written = 0
             while written < len(data):

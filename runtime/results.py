@@ -5,6 +5,7 @@ overlay serve them all (docs/design.md, "JSON Lines")."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,6 +20,13 @@ frame's hands (crop includes the input normalisation; postprocess the mapping ba
 frame and, in tracking mode, the next frame's regions); total: the whole call."""
 
 
+def json_number(value, digits: int) -> float | None:
+    """value rounded to digits decimals, or None (JSON null) when it is NaN or infinite:
+    JSON has no NaN, and a reader must not choke on one bad frame."""
+    number = float(value)
+    return round(number, digits) if math.isfinite(number) else None
+
+
 @dataclass(frozen=True)
 class Handedness:
     """Which hand it is: label "Left" or "Right" (the person's own hand, in an image that is
@@ -28,7 +36,7 @@ class Handedness:
     score: float
 
     def to_json(self) -> dict:
-        return {"label": self.label, "score": round(float(self.score), 4)}
+        return {"label": self.label, "score": json_number(self.score, 4)}
 
 
 @dataclass
@@ -52,10 +60,10 @@ class Hand:
     def to_json(self) -> dict:
         """The hand as a JSON-ready dict (docs/design.md format; "handedness" only where known)."""
         record = {
-            "box": [round(float(v), 2) for v in self.box],
-            "score": round(float(self.score), 4),
+            "box": [json_number(v, 2) for v in self.box],
+            "score": json_number(self.score, 4),
             "track_id": int(self.track_id),
-            "landmarks": [[round(float(x), 2), round(float(y), 2), round(float(c), 4)] for x, y, c in self.landmarks],
+            "landmarks": [[json_number(x, 2), json_number(y, 2), json_number(c, 4)] for x, y, c in self.landmarks],
         }
         if self.handedness is not None:
             record["handedness"] = self.handedness.to_json()
@@ -75,6 +83,6 @@ class FrameResult:
         """One JSON Lines record: {"frame", "time_ms", "hands"} (docs/design.md format)."""
         return {
             "frame": int(self.frame_index),
-            "time_ms": {k: round(float(v), 3) for k, v in self.time_ms.items()},
+            "time_ms": {k: json_number(v, 3) for k, v in self.time_ms.items()},
             "hands": [hand.to_json() for hand in self.hands],
         }

@@ -82,6 +82,9 @@ def main(argv: list[str] | None = None) -> int:
                             provider=args.provider, limit=args.limit, score_threshold=args.detection_threshold)
         report = evaluate(config)
     print(json.dumps(summary(report), indent=2))
+    dropped = report.get("landmarks", {}).get("non_finite_predictions")
+    if dropped:
+        print(f"warning: {dropped} landmark predictions held NaN or Infinity and count as wrong", file=sys.stderr)
     print(f"wrote {args.out / REPORT_NAME}", file=sys.stderr)
     return 0
 

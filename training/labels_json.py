@@ -111,6 +111,9 @@ def _parse_hand(hand: object, where: str) -> HandAnnotation:
         raise ValueError(f"{where}: 'keypoints' must be 21 rows of [x, y, visible] ({err})") from None
     if kp.shape != (21, 3):
         raise ValueError(f"{where}: 'keypoints' must be 21 rows of [x, y, visible], got shape {kp.shape}")
+    if not np.isfinite(kp).all():
+        rows = sorted({int(r) for r in np.argwhere(~np.isfinite(kp))[:, 0]})
+        raise ValueError(f"{where}: 'keypoints' rows {rows} hold NaN or Infinity; fix or remove that hand")
     box = hand.get("box")
     if box is None:
         box = hand_box(kp[:, :2], BOX_MARGIN)
@@ -120,6 +123,8 @@ def _parse_hand(hand: object, where: str) -> HandAnnotation:
         raise ValueError(f"{where}: 'box' must be [x1, y1, x2, y2]") from None
     if box.shape != (4,):
         raise ValueError(f"{where}: 'box' must be [x1, y1, x2, y2], got shape {box.shape}")
+    if not np.isfinite(box).all():
+        raise ValueError(f"{where}: 'box' {box.tolist()} holds NaN or Infinity; fix it or leave 'box' out")
     handedness = hand.get("handedness", "unknown")
     if handedness not in HANDEDNESS:
         raise ValueError(f"{where}: 'handedness' must be one of {HANDEDNESS}, got {handedness!r}")

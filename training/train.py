@@ -31,7 +31,7 @@ from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from models.checkpoint import CheckpointError, load_weights, save_weights
-from runtime.errors import run_cli
+from runtime.errors import WorkFailed, run_cli
 from runtime.output_paths import check_outputs
 from runtime.stop_signals import StopSignals
 from training.train_config import ConfigError, TrainConfig, parse_config
@@ -44,6 +44,8 @@ from training.loops.tasks import make_task
 from training.plots import plot_training_curves
 
 MAX_AUTO_WORKERS = 8
+NONFINITE_PATIENCE = 20
+"""Steps in a row with non-finite gradients after which training stops (TrainingDiverged)."""
 
 
 def usable_cores() -> int:
@@ -77,6 +79,10 @@ def lr_factor(config: TrainConfig, steps_per_epoch: int):
         warmup = min(1.0, (step + 1) / config.warmup_steps) if config.warmup_steps else 1.0
         return warmup * config.lr_decay ** max(0.0, step / steps_per_epoch - config.lr_decay_after)
     return factor
+
+
+class TrainingDiverged(WorkFailed):
+    """The loss stayed non-finite (NaN / Inf) for NONFINITE_PATIENCE steps (exit code 1)."""
 
 
 @dataclass
@@ -186,6 +192,7 @@ class Trainer:
         self.scheduler = torch.optim.lr_scheduler.LambdaLR(
             self.optimizer, lr_factor(config, self.sampler.steps_per_epoch))
         self.epoch, self.batch_in_epoch, self.step, self.metrics, self.best = 0, 0, 0, {}, {}
+        self.nonfinite_steps = 0
         if checkpoint is not None:
             self.restore(checkpoint)
         if env.distributed:
@@ -262,13 +269,24 @@ class Trainer:
                 "config": c.to_dict(), "checkpoint": str(self.out / CHECKPOINT_NAME)}
 
     def train_step(self, batch) -> torch.Tensor:
-        """One optimiser step on a batch; returns the detached loss."""
+        """One optimiser step on a batch; returns the detached loss. A step whose gradients are
+        not finite (NaN / Inf: a NaN label, or a learning rate that diverges) leaves the weights
+        as they were; NONFINITE_PATIENCE such steps in a row raise TrainingDiverged."""
         loss = self.task.loss(batch)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if self.config.grad_clip > 0:
             torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.config.grad_clip)
-        self.optimizer.step()
+        if gradients_are_finite(self.model):
+            self.optimizer.step()
+            self.nonfinite_steps = 0
+        else:
+            self.optimizer.zero_grad(set_to_none=True)
+            self.nonfinite_steps += 1
+            if self.nonfinite_steps >= NONFINITE_PATIENCE:
+                raise TrainingDiverged(f"the loss was not finite for {self.nonfinite_steps} steps in a row (up to "
+                                       f"step {self.step}); the weights were not changed by those steps. Check the "
+                                       "labels for NaN / Inf values, or lower --lr")
         self.scheduler.step()
         self.step += 1
         self.batch_in_epoch += 1
@@ -281,8 +299,8 @@ class Trainer:
         if not self.env.is_main:
             return
         if not math.isfinite(mean_loss):
-            tqdm.write(f"[train] warning: loss is {mean_loss} at step {self.step}; lower --lr",
-                       file=sys.stderr)
+            tqdm.write(f"[train] warning: loss is {mean_loss} at step {self.step} (those steps were skipped): "
+                       "NaN / Inf labels, or lower --lr", file=sys.stderr)
         lr = self.scheduler.get_last_lr()[0]
         self.log.write(step=self.step, epoch=self.step / self.sampler.steps_per_epoch, lr=lr,
                        train_loss=mean_loss, images_per_s=speed,
@@ -360,6 +378,11 @@ def initial_weights(config: TrainConfig) -> torch.nn.Module:
     except CheckpointError as err:
         raise ConfigError(f"--init-weights: {err}") from None
     return model.float()
+
+
+def gradients_are_finite(model: torch.nn.Module) -> bool:
+    """True when every gradient of the model's parameters is finite (or absent)."""
+    return all(bool(torch.isfinite(p.grad).all()) for p in model.parameters() if p.grad is not None)
 
 
 def check_run_folder(out: Path, config: TrainConfig) -> None:

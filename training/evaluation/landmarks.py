@@ -11,6 +11,10 @@ from training import metrics
 from training.sample import HandAnnotation, Sample
 
 
+NON_FINITE = 1e6
+"""Coordinate given to every keypoint of a prediction that held NaN or Infinity: counts as wrong."""
+
+
 def scored_hands(sample: Sample) -> list[HandAnnotation]:
     """The labelled hands of a sample with at least one visible keypoint (those the metrics score)."""
     return [hand for hand in sample.hands if hand.visible.any()]
@@ -25,9 +29,16 @@ class KeypointRecords:
     visible: list = field(default_factory=list)
     boxes: list = field(default_factory=list)
     sizes: list = field(default_factory=list)
+    non_finite: int = 0
 
     def add(self, pred: np.ndarray, hand: HandAnnotation, image_size: tuple[int, int]) -> None:
-        """Append one hand: pred (21, 2) pixels, its HandAnnotation, the image's (width, height)."""
+        """Append one hand: pred (21, 2) pixels, its HandAnnotation, the image's (width, height).
+        A prediction holding NaN or Infinity counts as wrong everywhere (NON_FINITE) and is
+        counted in non_finite."""
+        pred = np.asarray(pred, dtype=np.float64)
+        if not np.isfinite(pred).all():
+            self.non_finite += 1
+            pred = np.full_like(pred, NON_FINITE)
         self.pred.append(pred)
         self.gt.append(hand.keypoints)
         self.visible.append(hand.visible)
@@ -48,6 +59,7 @@ def landmark_report(records: KeypointRecords, threshold: float) -> dict:
     per_keypoint = metrics.per_keypoint_pck(pred, gt, visible, threshold, metrics.box_scale(boxes))
     return {
         "hands": int(len(pred)),
+        "non_finite_predictions": records.non_finite,
         "visible_keypoints": int(visible.sum()),
         "paper": {
             "sse": metrics.paper_sse(pred, gt, visible, sizes),
