@@ -15,7 +15,20 @@ import numpy as np
 
 from runtime.errors import OutputError
 
+MIN_VIDEO_SIDE = 2
+"""Smallest frame side the video encoders take."""
 FOURCC = {".mp4": "mp4v", ".m4v": "mp4v", ".mov": "mp4v", ".avi": "MJPG", ".mkv": "MJPG"}
+
+
+def readable_video(path: Path) -> bool:
+    """True when OpenCV opens the video file at path and decodes its first frame."""
+    if not path.is_file() or path.stat().st_size == 0:
+        return False
+    capture = cv2.VideoCapture(str(path))
+    try:
+        return capture.isOpened() and capture.read()[0]
+    finally:
+        capture.release()
 
 
 class VideoOutput:
@@ -42,17 +55,32 @@ class VideoOutput:
             fourcc = cv2.VideoWriter_fourcc(*FOURCC[self.path.suffix.lower()])
             self._writer = cv2.VideoWriter(str(self.path), fourcc, self.fps, self._size)
             if not self._writer.isOpened():
-                raise OutputError(f"{self.path}: OpenCV cannot write this video (check the folder is writable)")
+                raise OutputError(f"{self.path}: {self._why_not_opened()}")
         if (frame.shape[1], frame.shape[0]) != self._size:
             frame = cv2.resize(frame, self._size, interpolation=cv2.INTER_AREA)
         self._writer.write(frame)
         self.frames += 1
 
+    def _why_not_opened(self) -> str:
+        """Why OpenCV refused to open the writer: the folder, or the frame size."""
+        if not os.access(self.path.parent, os.W_OK):
+            return "cannot write this video: its folder is not writable; choose another --output"
+        width, height = self._size
+        return (f"OpenCV cannot encode {width}x{height} frames as {FOURCC[self.path.suffix.lower()]} video "
+                f"(frames must be at least {MIN_VIDEO_SIDE}x{MIN_VIDEO_SIDE}); write --json only, or use larger frames")
+
     def close(self) -> None:
-        """Finish the file (writes the container index); safe to call twice."""
-        if self._writer is not None:
-            self._writer.release()
-            self._writer = None
+        """Finish the file (writes the container index) and read it back; safe to call twice.
+
+        OutputError when the finished file holds no readable frame although frames were
+        written (a full disk, a write error the encoder did not report)."""
+        if self._writer is None:
+            return
+        self._writer.release()
+        self._writer = None
+        if self.frames and not readable_video(self.path):
+            raise OutputError(f"{self.path}: the video was not written properly ({self.frames} frames sent, the file "
+                              "cannot be read back; is the disk full?)")
 
 
 class JsonLinesOutput:

@@ -49,3 +49,36 @@ def test_camera_cli_on_dev_full_is_one_line_and_exit_2(exported_models):
                           text=True, timeout=120, cwd=Path(__file__).resolve().parent.parent)
     assert done.returncode == 2
     assert "No space left on device" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_video_that_cannot_be_read_back_is_an_error(tmp_path):
+    import numpy as np
+    from runtime.outputs import VideoOutput
+
+    out = VideoOutput(tmp_path / "clip.mp4", 30.0)
+    for _ in range(3):
+        out.write(np.full((48, 64, 3), 120, np.uint8))
+    class FullDiskWriter:
+        """Finishes the real writer, then leaves what a full filesystem leaves behind: nothing."""
+
+        def __init__(self, inner):
+            self.inner = inner
+
+        def release(self):
+            self.inner.release()
+            (tmp_path / "clip.mp4").write_bytes(b"")
+
+    out._writer = FullDiskWriter(out._writer)
+    with pytest.raises(OutputError, match="3 frames sent, the file cannot be read back"):
+        out.close()
+    good = VideoOutput(tmp_path / "good.mp4", 30.0)
+    good.write(np.full((48, 64, 3), 120, np.uint8))
+    good.close()
+
+
+def test_frames_too_small_to_encode_name_the_size_not_the_folder(tmp_path):
+    import numpy as np
+    from runtime.outputs import VideoOutput
+
+    with pytest.raises(OutputError, match="cannot encode 1x1 frames"):
+        VideoOutput(tmp_path / "tiny.mp4", 30.0).write(np.zeros((1, 1, 3), np.uint8))
