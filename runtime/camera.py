@@ -101,11 +101,14 @@ class Outputs:
     banner: str | None
 
     def close(self) -> None:
-        for out in (self.video, self.jsonl):
-            if out:
-                out.close()
+        """Close the JSON Lines file, the window, then the video (which may raise OutputError
+        when it cannot be read back: the other outputs are closed by then)."""
+        if self.jsonl:
+            self.jsonl.close()
         if self.show:
             cv2.destroyAllWindows()
+        if self.video:
+            self.video.close()
 
 
 def show_frame(canvas: np.ndarray, outputs: Outputs) -> bool:
