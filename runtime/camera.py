@@ -12,8 +12,9 @@ of images are unrelated frames: the pipeline forgets its hands before each one.
 
 Bad input (a camera that does not open, a file that is not a video or an image, a bad
 frame, missing model files, an output that is an input or another output) prints a clear
-message and exits with code 2. Ctrl-C (SIGINT)
-or SIGTERM stops after the current frame and closes every output file properly.
+message and exits with code 2. Ctrl-C (SIGINT) or SIGTERM stops after the current frame,
+closes every output file properly and exits with 128 + the signal (130, 143), so a script
+can tell a partial run from a whole one.
 """
 
 from __future__ import annotations
@@ -197,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
     for label, out in (("video", outputs.video), ("json", outputs.jsonl)):
         if out:
             _say(f"{label}: {out.path} ({out.frames if label == 'video' else out.lines} frames)")
-    return 0
+    return 128 + stop.signum if stop.stopped else 0
 
 
 @run_cli

@@ -71,7 +71,6 @@ def test_video_source_with_max_frames(exported_models, tmp_path):
 
 
 def test_demo_source_without_gui_writes_files(exported_models, tmp_path):
-    pytest.importorskip("training.synth.sequence")
     result = cli("--source", "demo", "--exports", exported_models, "--max-frames", "3", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "no window" in result.stderr and "RANDOM" in result.stderr.upper()
@@ -138,7 +137,6 @@ def test_bad_frames_exit_2(exported_models, tmp_path, monkeypatch, capsys, frame
 
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])
 def test_sigint_leaves_readable_outputs(exported_models, tmp_path, stop_signal):
-    pytest.importorskip("training.synth.sequence")
     env = dict(os.environ, PYTHONPATH=str(REPO))
     out_video, out_json = tmp_path / "run.mp4", tmp_path / "run.jsonl"
     process = subprocess.Popen([sys.executable, "-m", "runtime.camera", "--source", "demo", "--exports",
@@ -157,7 +155,7 @@ def test_sigint_leaves_readable_outputs(exported_models, tmp_path, stop_signal):
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 0, stderr
+    assert process.returncode == 128 + stop_signal, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
     records = json_lines(out_json)
     assert len(records) >= 3 and [r["frame"] for r in records] == list(range(len(records)))

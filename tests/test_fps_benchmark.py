@@ -30,7 +30,6 @@ def check_report(report):
 
 
 def test_demo_with_ground_truth_boxes(exported_models, tmp_path):
-    pytest.importorskip("training.synth.sequence")
     result = fps("--exports", exported_models, "--frames", "6", "--warmup", "2", "--json", tmp_path / "r.json")
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "r.json").read_text())
