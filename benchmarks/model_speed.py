@@ -1,6 +1,6 @@
 """Latency of each exported FastHand ONNX model alone, on onnxruntime's CPU provider.
 
-    python benchmarks/model_speed.py --models exports --threads 2 --runs 200 [--int8] [--json out.json]
+    python benchmarks/model_speed.py --exports exports --threads 2 --runs 200 [--int8] [--json out.json]
 
 For each file: one session (intra-op threads ``--threads``, inter-op 1, full graph
 optimisation), ``--warmup`` untimed runs, then ``--runs`` timed runs of session.run on

@@ -182,7 +182,7 @@ class ModelSession:
         path = str(path)
         if not os.path.isfile(path):
             raise ModelFileError(f"model file {path} does not exist: run `make export` "
-                                 "(python -m export --out exports) first, or pass the right --models folder")
+                                 "(python -m export --out exports) first, or pass the right --exports folder")
         self.path = path
         self.requested_provider = config.provider
         self.threads = config.intra_op_threads
