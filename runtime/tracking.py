@@ -99,8 +99,8 @@ class BoxRules:
     """FastHand's RegionRules: regions are axis-aligned boxes (4,) float32 in frame pixels.
 
     margin: growth of the landmark box on each side (the landmarks file's box_margin).
-    A detection that is the same hand as a followed one (is_same_hand) is dropped; the
-    followed hands come first, then the new detections, at most max_hands in all.
+    The followed hands come first, then the new detections, best first, at most max_hands
+    in all; a detection that is the same hand (is_same_hand) as one already taken is dropped.
     """
 
     margin: float
@@ -113,9 +113,13 @@ class BoxRules:
         return confident_landmark_box(landmarks, self.margin, frame_size)
 
     def merge(self, detected: list[Track], followed: list[Track], max_hands: int) -> list[Track]:
-        followed_boxes = np.array([t.region for t in followed], dtype=np.float32).reshape(-1, 4)
-        new = [t for t in detected if not is_same_hand(t.region, followed_boxes)]
-        return (followed + new)[:max_hands]
+        kept = list(followed)
+        for track in detected:
+            if len(kept) >= max_hands:
+                break
+            if not is_same_hand(track.region, np.array([t.region for t in kept], dtype=np.float32).reshape(-1, 4)):
+                kept.append(track)
+        return kept[:max_hands]
 
     def is_duplicate(self, region, kept: list) -> bool:
         return overlaps_any(region, kept, SAME_HAND_IOU)
