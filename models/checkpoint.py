@@ -28,6 +28,8 @@ from runtime.errors import InputError
 FORMAT = "fasthand-weights-v1"
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
 """Default folder of shipped weights (models/weights/)."""
+TRAINING_STATE_NAME = "checkpoint.pt"
+"""File name of a training run's resume state (training/loops/state.py), which is not a weights file."""
 
 
 class CheckpointError(InputError, RuntimeError):
@@ -56,6 +58,12 @@ def save_weights(path: str | os.PathLike, model: nn.Module, kind: str, meta: dic
     return write_atomically(path, lambda handle: torch.save(payload, handle))
 
 
+def resume_state_message(path: Path) -> str:
+    """What to say when a training run's resume state is given where weights belong."""
+    return (f"{path} is a training run's resume state, not a weights file: give the run's <network>.pt or "
+            f"<network>-best.pt beside it, or shipped weights from {WEIGHTS_DIR}")
+
+
 def read_checkpoint(path: str | os.PathLike, mmap: bool = False) -> dict:
     """The raw checkpoint dict of a fasthand-weights-v1 file (tensors not converted).
 
@@ -68,10 +76,14 @@ def read_checkpoint(path: str | os.PathLike, mmap: bool = False) -> dict:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True, mmap=mmap)
     except Exception as exc:  # torch raises several types for damaged files
+        if path.name == TRAINING_STATE_NAME:
+            raise CheckpointError(resume_state_message(path)) from None
         raise CheckpointError(f"weights file {path} is truncated or corrupt ({type(exc).__name__}: "
                               f"{str(exc).splitlines()[0] if str(exc) else 'no detail'}); "
                               f"re-copy or re-save it") from exc
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        if path.name == TRAINING_STATE_NAME or (isinstance(payload, dict) and "optimizer" in payload):
+            raise CheckpointError(resume_state_message(path))
         raise CheckpointError(f"{path} is not a {FORMAT} weights file; save weights with "
                               f"models.checkpoint.save_weights")
     missing = [key for key in ("kind", "arch", "state_dict", "meta") if key not in payload]

@@ -8,6 +8,7 @@ picks the source for a CLI argument ("demo", a camera index, a file or a folder)
 
 from __future__ import annotations
 
+import logging
 import zipfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,9 +19,13 @@ import numpy as np
 from runtime.demo_clip import DEMO_DIR, LABELS_NAME, VIDEO_NAME, DemoFrame, load_labels
 from runtime.errors import SourceError
 
+log = logging.getLogger("fasthand")
+
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff", ".ppm", ".pgm")
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv", ".flv")
 DEFAULT_FPS = 30.0
+TRUNCATED_FRACTION = 0.9
+"""A video that gives fewer than this fraction of the frames its container announces is reported."""
 DEMO_FRAMES = 300
 
 
@@ -111,14 +116,20 @@ class VideoSource(FrameSource):
         self.fps = fps if 0 < fps < 1000 else DEFAULT_FPS
 
     def __iter__(self) -> Iterator[np.ndarray]:
+        announced, read = int(self._capture.get(cv2.CAP_PROP_FRAME_COUNT)), 0
         if self._first is not None:
             first, self._first = self._first, None
+            read += 1
             yield first
         while True:
             ok, frame = self._capture.read()
             if not ok:
-                return
+                break
+            read += 1
             yield frame
+        if read < announced * TRUNCATED_FRACTION:
+            log.warning("%s: read %d frames, the file announces %d: it is truncated or damaged", self.path, read,
+                        announced)
 
     def close(self) -> None:
         self._capture.release()

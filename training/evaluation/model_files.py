@@ -48,8 +48,10 @@ class Models:
         return [stage.session for stage in (self.estimator, self.detector) if stage is not None]
 
 
-def export_checkpoint(path: Path, folder: Path) -> Path:
-    """Export a fasthand-weights .pt file to an ONNX file in ``folder``; returns its path."""
+def export_checkpoint(path: Path, folder: Path, flag: str) -> Path:
+    """Export a fasthand-weights .pt file given as --flag to an ONNX file in ``folder``;
+    returns its path. InputError, naming the user's file, when --landmarks / --detector
+    gets weights of the other kind."""
     from export.exporter import FILE_NAMES, ExportSettings, export_all
     from export.parity import ParityError
     from models.checkpoint import CheckpointError, read_checkpoint
@@ -58,6 +60,8 @@ def export_checkpoint(path: Path, folder: Path) -> Path:
         kind = read_checkpoint(path)["kind"]
         if kind not in FILE_NAMES:
             raise InputError(f"{path} holds weights of unknown kind {kind!r}")
+        if flag in FILE_NAMES and kind != flag:
+            raise InputError(f"--{flag} {path} holds {kind} weights, not {flag} weights: pass it as --{kind}")
         (report,) = export_all(ExportSettings(out=folder, weights={kind: path}, parity_count=1), kinds=(kind,))
     except CheckpointError as exc:
         raise InputError(str(exc)) from None
@@ -83,7 +87,7 @@ def onnx_path(flag: str, path: Path, scratch: Path) -> Path:
                        "or fix the path")
     if path.suffix not in (".onnx", ".pt", ".pth"):
         raise InputError(f"--{flag} {path}: expected an exported .onnx file or a .pt checkpoint")
-    return path if path.suffix == ".onnx" else export_checkpoint(path, scratch / flag)
+    return path if path.suffix == ".onnx" else export_checkpoint(path, scratch / flag, flag)
 
 
 def resolve_models(names: ModelNames, scratch: Path) -> ModelFiles:

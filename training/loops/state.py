@@ -16,10 +16,11 @@ import numpy as np
 import torch
 
 from models.atomic_file import write_atomically
+from models.checkpoint import TRAINING_STATE_NAME
 from runtime.errors import InputError
 from training.train_config import RESUME_MAY_CHANGE, TrainConfig
 
-CHECKPOINT_NAME = "checkpoint.pt"
+CHECKPOINT_NAME = TRAINING_STATE_NAME
 
 
 class ResumeError(InputError, ValueError):
