@@ -143,7 +143,10 @@ def frame_loop(source, pipeline, outputs: Outputs, max_frames: int | None, stop:
         fps, last = (0.9 * fps + 0.1 * rate if totals else rate), now
         totals.append(result.time_ms["total"])
         if outputs.jsonl:
-            outputs.jsonl.write(result.to_json())
+            record = result.to_json()
+            if source.frame_name is not None:
+                record["image"] = source.frame_name
+            outputs.jsonl.write(record)
         if outputs.video or outputs.show:
             canvas = draw_result(frame.copy(), result, fps=fps, warning=outputs.banner)
             if outputs.video:
@@ -193,6 +196,9 @@ def run(args: argparse.Namespace) -> int:
             stop.signum = signal.SIGINT
     if stop.stopped:
         _say("interrupted: stopped cleanly, outputs closed")
+    if source.skipped:
+        _say(f"skipped {len(source.skipped)} images that cannot be decoded: {', '.join(source.skipped[:5])}"
+             + (" ..." if len(source.skipped) > 5 else ""))
     median = float(np.median(totals)) if totals else float("nan")
     _say(f"{len(totals)} frames, median {median:.2f} ms per frame in the pipeline, provider {pipeline.provider}")
     for label, out in (("video", outputs.video), ("json", outputs.jsonl)):

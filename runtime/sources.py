@@ -36,6 +36,10 @@ class FrameSource:
     fps: float = DEFAULT_FPS
     sequential: bool = True
     """True when consecutive frames show the same scene over time (tracking applies)."""
+    frame_name: str | None = None
+    """The file the last frame came from, for sources of image files (None for videos and cameras)."""
+    skipped: tuple[str, ...] | list[str] = ()
+    """Files the source could not decode and left out (folder sources)."""
 
     def __iter__(self) -> Iterator[np.ndarray]:
         raise NotImplementedError
@@ -146,11 +150,15 @@ class ImageSource(FrameSource):
         self._image = read_image(self.path)
 
     def __iter__(self) -> Iterator[np.ndarray]:
+        self.frame_name = self.path.name
         yield self._image
 
 
 class FolderSource(FrameSource):
-    """The images of a folder in file name order (not recursive), treated as unrelated photos."""
+    """The images of a folder in file name order (not recursive), treated as unrelated photos.
+
+    An image that cannot be decoded is skipped with a warning and counted in ``skipped``
+    (a list of file names), so one bad file does not stop the folder."""
 
     sequential = False
 
@@ -165,8 +173,16 @@ class FolderSource(FrameSource):
             raise SourceError(f"{self.path}: folder has no images (looked for {', '.join(IMAGE_SUFFIXES)}){hint}")
 
     def __iter__(self) -> Iterator[np.ndarray]:
+        self.skipped: list[str] = []
         for file in self.files:
-            yield read_image(file)
+            try:
+                image = read_image(file)
+            except SourceError as exc:
+                self.skipped.append(file.name)
+                log.warning("skipped %s", exc)
+                continue
+            self.frame_name = file.name
+            yield image
 
 
 class DemoSource(FrameSource):

@@ -186,11 +186,13 @@ def test_folder_images_are_not_tracked_across(exported_models, tmp_path):
     frames.mkdir()
     for i in range(3):
         cv2.imwrite(str(frames / f"{i}.png"), np.full((120, 160, 3), 90, np.uint8))
-    code = camera.main(["--source", str(frames), "--exports", str(exported_models), "--headless", "--detection-threshold", "0",
-                        "--max-hands", "1", "--json", str(tmp_path / "o.jsonl")])
+    (frames / "3.png").write_bytes(b"\x89PNG broken")
+    code = camera.main(["--source", str(frames), "--exports", str(exported_models), "--headless",
+                        "--detection-threshold", "0", "--max-hands", "1", "--json", str(tmp_path / "o.jsonl")])
     assert code == 0
-    ids = [r["hands"][0]["track_id"] for r in json_lines(tmp_path / "o.jsonl")]
-    assert len(set(ids)) == 3, "each photo of a folder starts without tracks"
+    records = json_lines(tmp_path / "o.jsonl")
+    assert len({r["hands"][0]["track_id"] for r in records}) == 3, "each photo of a folder starts without tracks"
+    assert [r["image"] for r in records] == ["0.png", "1.png", "2.png"], "the broken 3.png is skipped"
 
 
 def test_thresholds_default_to_the_model_files_and_can_be_given(exported_models, tmp_path, capsys):

@@ -95,3 +95,18 @@ def test_demo_source_with_corrupt_labels_says_how_to_remake_them(tmp_path):
     (tmp_path / "labels.npz").write_bytes(b"PK\x03\x04 not a zip")
     with pytest.raises(SourceError, match="demo labels cannot be read.*make demo-clip"):
         DemoSource(3, folder=tmp_path)
+
+
+def test_a_folder_skips_an_undecodable_image_and_names_each_frame(tmp_path, caplog):
+    import logging
+
+    for name in ("a.png", "c.png"):
+        cv2.imwrite(str(tmp_path / name), np.full((20, 30, 3), 100, np.uint8))
+    (tmp_path / "b.jpg").write_bytes(b"\xff\xd8\xff\xe0 truncated jpeg")
+    source = FolderSource(tmp_path)
+    names = []
+    with caplog.at_level(logging.WARNING, logger="fasthand"):
+        for frame in source:
+            names.append(source.frame_name)
+    assert names == ["a.png", "c.png"] and source.skipped == ["b.jpg"]
+    assert "b.jpg" in caplog.text and "cannot decode" in caplog.text
