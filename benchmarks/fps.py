@@ -52,7 +52,7 @@ import numpy as np
 import onnxruntime as ort
 
 from runtime import options
-from runtime.errors import InputError, OutputError, run_cli
+from runtime.errors import EXIT_INTERRUPTED, InputError, OutputError, run_cli
 from runtime.frame_format import as_bgr_frame
 from runtime.output_paths import check_outputs
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
@@ -233,8 +233,14 @@ def benchmark(args) -> dict:
     cache_mb = sum(f.nbytes for f in frames) / 2 ** 20
     order = list(itertools.islice(itertools.cycle(range(len(frames))), args.frames))
 
-    start = time.perf_counter()
-    timed = [run_frame(pipeline, frames[i], boxes[i], use_labels) for i in order]
+    start, timed, interrupted = time.perf_counter(), [], False
+    try:
+        for i in order:
+            timed.append(run_frame(pipeline, frames[i], boxes[i], use_labels))
+    except KeyboardInterrupt:
+        if not timed:
+            raise
+        interrupted = True
     wall = time.perf_counter() - start
     records, hands = [t for t, _ in timed], [n for _, n in timed]
 
@@ -254,6 +260,7 @@ def benchmark(args) -> dict:
         "mode": "boxes-from-labels" if use_labels else "detector-boxes",
         "frame_size": [width, height],
         "frames": len(records),
+        "interrupted": interrupted,
         "distinct_frames": len(frames),
         "warmup": args.warmup,
         "max_hands": args.max_hands,
@@ -432,6 +439,9 @@ def main(argv: list[str] | None = None) -> int:
                                                for name in (DETECTOR_FILE, LANDMARKS_FILE)}}, {"--json": args.json})
     report = compare(args) if args.models else benchmark(args)
     print(format_compare(report) if args.models else format_report(report))
+    if report.get("interrupted"):
+        print(f"interrupted by Ctrl-C: the figures are of the {report['frames']} frames timed before it",
+              file=sys.stderr)
     if args.json:
         try:
             Path(args.json).parent.mkdir(parents=True, exist_ok=True)
@@ -439,7 +449,7 @@ def main(argv: list[str] | None = None) -> int:
         except OSError as exc:
             raise OutputError(f"cannot write --json {args.json} ({exc.strerror or exc}); choose another path") from None
         print(f"written: {args.json}")
-    return 0
+    return EXIT_INTERRUPTED if report.get("interrupted") else 0
 
 
 if __name__ == "__main__":
