@@ -50,7 +50,7 @@ from tqdm import tqdm
 
 from benchmarks.stills import Unreadable, plan_stills, read_stills
 from runtime import options
-from runtime.output_paths import check_outputs
+from runtime.output_paths import check_outputs, check_writable
 from runtime.pipeline_choice import LABELS, MODEL_NAMES, make_pipeline
 from runtime.errors import FastHandError, InputError, run_cli
 from runtime.peer.model_sets import DEFAULT_PEER, PEER_NAMES
@@ -343,6 +343,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     check_outputs({f"--exports {name}": Path(args.exports) / name for name in (DETECTOR_FILE, LANDMARKS_FILE)},
                   {"--json": args.json})
+    check_writable("--json", args.json)
     report = evaluate(args)
     print("detection threshold: " + ", ".join(f"{LABELS[m]} {t:g}" for m, t in report["detection_threshold"].items()))
     if "labelled" in report:

@@ -54,7 +54,7 @@ import onnxruntime as ort
 from runtime import options
 from runtime.errors import EXIT_INTERRUPTED, InputError, OutputError, run_cli
 from runtime.frame_format import as_bgr_frame
-from runtime.output_paths import check_outputs
+from runtime.output_paths import check_outputs, check_writable
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
 from runtime.pipeline_choice import LABELS, make_pipeline
 from runtime.protocol import thresholds_text
@@ -437,6 +437,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--warmup must be at least 0")
     check_outputs({"--source": args.source, **{f"--exports {name}": Path(args.exports) / name
                                                for name in (DETECTOR_FILE, LANDMARKS_FILE)}}, {"--json": args.json})
+    check_writable("--json", args.json)
     report = compare(args) if args.models else benchmark(args)
     print(format_compare(report) if args.models else format_report(report))
     if report.get("interrupted"):

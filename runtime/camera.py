@@ -32,7 +32,7 @@ import cv2
 import numpy as np
 
 from runtime import options
-from runtime.output_paths import check_outputs
+from runtime.output_paths import check_outputs, check_writable
 from runtime.pipeline_choice import make_pipeline
 from runtime.drawing import draw_result
 from runtime.errors import run_cli
@@ -177,6 +177,8 @@ def run(args: argparse.Namespace) -> int:
     check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
                                                for role, path in described.files.items()}},
                   {"--output": args.output, "--json": args.json})
+    check_writable("--output", args.output)
+    check_writable("--json", args.json)
     mode = "tracking" if described.tracking else "detector on every frame"
     _say(f"model: {described.label} ({mode}, {described.thresholds_text()}), provider: {described.provider} "
          f"(requested {args.provider})")

@@ -62,3 +62,25 @@ def check_outputs(inputs: Mapping[str, PathLike | None], outputs: Mapping[str, P
             if inside(in_path, folder):
                 raise OutputError(f"{flag} {folder} holds {in_flag} {in_path}: writing there could overwrite the "
                                   f"input; choose a folder outside it")
+
+
+def check_writable(flag: str, path: PathLike | None) -> None:
+    """OutputError unless the file at path can be created or appended to (its folders are
+    made; a file created only for the test is removed). Checked before the work starts, so a
+    long run never fails at its end for an output path. None / "" is skipped."""
+    if not path:
+        return
+    target = Path(path)
+    blocking = next((p for p in target.parents if p.exists() and not p.is_dir()), None)
+    if blocking is not None:
+        raise OutputError(f"{flag} {target}: {blocking} is a file, not a folder; choose another {flag} path")
+    existed = target.exists()
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with open(target, "ab"):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{flag} {target} cannot be written ({exc.strerror or exc}); "
+                          f"choose another {flag} path") from None
+    if not existed:
+        target.unlink()

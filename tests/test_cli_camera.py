@@ -169,9 +169,9 @@ def test_unwritable_outputs_exit_2(exported_models, tmp_path, capsys):
     assert "unsupported video type" in capsys.readouterr().err
     (tmp_path / "file").write_text("x")
     assert camera.main(args + ["--json", str(tmp_path / "file" / "o.jsonl")]) == 2
-    assert "cannot write the JSON Lines file" in capsys.readouterr().err
+    assert "is a file, not a folder" in capsys.readouterr().err
     assert camera.main(args + ["--output", str(tmp_path / "file" / "o.mp4")]) == 2
-    assert "cannot create the video's folder" in capsys.readouterr().err
+    assert "is a file, not a folder" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(camera.gui_available(), reason="this OpenCV can open windows")

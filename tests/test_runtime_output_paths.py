@@ -75,3 +75,17 @@ def test_training_never_writes_over_its_init_weights(tmp_path):
     config = TrainConfig.from_dict({"task": "landmarks", "init_weights": str(weights), "overwrite": True})
     with pytest.raises(OutputError, match="--init-weights"):
         check_run_folder(tmp_path, config)
+
+
+def test_unwritable_outputs_are_found_before_any_work(tmp_path):
+    from runtime.output_paths import check_writable
+
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(OutputError, match="is a file, not a folder"):
+        check_writable("--json", tmp_path / "file" / "r.json")
+    check_writable("--json", tmp_path / "new" / "r.json")
+    assert not (tmp_path / "new" / "r.json").exists()
+    kept = tmp_path / "kept.json"
+    kept.write_text("old")
+    check_writable("--json", kept)
+    assert kept.read_text() == "old"
