@@ -8,7 +8,9 @@ unlabelled real images.
 Labelled data (--data SPEC, training/datasets specs): every image is an unrelated still, so
 each pipeline is reset() and runs in full on it, detector included. The hands it finds are
 matched to the labelled hands by training.metrics.greedy_match on boxes (IoU >= --match-iou);
-a labelled hand without a match counts as wrong at every keypoint. Per model and dataset:
+a labelled hand without a match counts as wrong at every keypoint (the evaluation library's
+training/evaluation/full_pipeline.py, which also gives training.evaluate's pipeline figure).
+Per model and dataset:
 hands, hands found (recall), PCK@0.2 of the labelled box, the paper's PCK@0.2 of the image
 size, AUC of PCK over 0..30 px (misses count as wrong in these three) and EPE in pixels over
 the found hands (training/metrics.py). Two passes per model:
@@ -36,7 +38,6 @@ dataset spec, missing exports or peer models, unwritable --json).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,13 +49,17 @@ import numpy as np
 from tqdm import tqdm
 
 from benchmarks.stills import Unreadable, plan_stills, read_stills
-from runtime.backends import LABELS, MODEL_NAMES, make_pipeline
-from runtime.errors import FastHandError
-from runtime.peer.fetch import DEFAULT_PEER, PEER_MODELS_DIR, PEER_NAMES
+from runtime import options
+from runtime.output_paths import check_outputs, check_writable
+from runtime.pipeline_choice import LABELS, MODEL_NAMES, make_pipeline
+from runtime.errors import FastHandError, InputError, run_cli
+from runtime.peer.model_sets import DEFAULT_PEER, PEER_NAMES
 from runtime.pipeline import DETECTOR_FILE, LANDMARKS_FILE
-from runtime.session import PROVIDER_NAMES
 from training import metrics
-from training.evaluate import MISSED, BadInput, KeypointRecords, json_safe, open_data, read_samples
+from training.evaluation.data import EvalData, open_data, read_samples
+from training.evaluation.full_pipeline import MATCH_IOU, found_score, record_process, record_still
+from training.evaluation.landmarks import KeypointRecords, scored_hands
+from training.evaluation.report import json_safe, write_json
 
 PEER_PASSES = ("palm_region", "tracked_region")
 PASSES = {"fasthand": ("pipeline", "true_box"), **{name: PEER_PASSES for name in PEER_NAMES}}
@@ -63,20 +68,7 @@ REFERENCE = DEFAULT_PEER
 """The model whose hands are the reference of the agreement on unlabelled stills."""
 PEER_THRESHOLD = 0.5
 """Least palm score of the peer (PeerPipeline's default)."""
-EXIT_BAD_INPUT = 2
 PCK = f"pck@{metrics.PAPER_SIGMA:g}"
-
-
-def parse_models(text: str) -> list[str]:
-    """"fasthand,mediapipe" -> ["fasthand", "mediapipe"]; BadInput for unknown or repeated names."""
-    names = [name.strip() for name in text.split(",") if name.strip()]
-    unknown = [name for name in names if name not in MODEL_NAMES]
-    if not names or unknown:
-        raise BadInput(f"--models {text!r}: unknown model {', '.join(unknown) or '(none given)'}; "
-                       f"use a comma-separated list of {', '.join(MODEL_NAMES)}")
-    if len(set(names)) != len(names):
-        raise BadInput(f"--models {text!r}: a model is named twice")
-    return names
 
 
 def model_folder(name: str, args: argparse.Namespace) -> Path:
@@ -85,71 +77,32 @@ def model_folder(name: str, args: argparse.Namespace) -> Path:
 
 
 def open_pipeline(name: str, args: argparse.Namespace):
-    """HandPipeline (exports) or PeerPipeline (peer models); BadInput naming the make target when files are missing."""
+    """HandPipeline (exports) or PeerPipeline (peer models); InputError naming the make target when files are missing."""
     folder = model_folder(name, args)
     if name == "fasthand":
         missing = [f for f in (DETECTOR_FILE, LANDMARKS_FILE) if not (folder / f).is_file()]
         if missing:
-            raise BadInput(f"FastHand exports not found ({', '.join(str(folder / f) for f in missing)} missing): "
+            raise InputError(f"FastHand exports not found ({', '.join(str(folder / f) for f in missing)} missing): "
                            "run `make export` (python -m export --out exports) or pass --exports DIR")
     try:
-        threshold = args.fasthand_threshold if name == "fasthand" else PEER_THRESHOLD
+        threshold = args.detection_threshold if name == "fasthand" else PEER_THRESHOLD
         return make_pipeline(name, str(folder), provider=args.provider, max_hands=args.max_hands,
                              detection_threshold=threshold)
     except FastHandError as exc:
-        raise BadInput(f"{LABELS[name]}: {exc}") from None
+        raise InputError(f"{LABELS[name]}: {exc}") from None
 
 
 def model_entry(name: str, pipeline, folder: Path) -> dict:
     """What the report says about one pipeline: label, model folder, provider, weights."""
-    entry = {"label": LABELS[name], "folder": str(folder), "provider": pipeline.provider,
-             "weights_warnings": list(pipeline.weights_warnings)}
-    if name == "fasthand":
-        entry["checkpoints"] = {s.info.kind: s.info.training.get("checkpoint")
-                                for s in (pipeline.detector_session, pipeline.landmark_session)}
-    return entry
-
-
-def matched_landmarks(hands, found, min_iou: float) -> list[np.ndarray | None]:
-    """For each labelled hand, the (21, 2) landmarks of the found hand greedy_match gives it, or None."""
-    boxes = np.array([h.box for h in found], dtype=np.float64).reshape(-1, 4)
-    matches = metrics.greedy_match([h.box for h in hands], boxes, min_iou)
-    return [None if m is None else found[m].landmarks[:, :2].astype(np.float64) for m in matches]
-
-
-def record_found(records: KeypointRecords, hands, found, image_size: tuple[int, int], min_iou: float) -> None:
-    """Add each labelled hand to records with its matched landmarks (MISSED everywhere when unmatched).
-
-    hands: HandAnnotation list; found: runtime Hand list (box (4,), landmarks (21, 3));
-    image_size: (width, height).
-    """
-    for hand, pred in zip(hands, matched_landmarks(hands, found, min_iou)):
-        records.add(np.full((21, 2), MISSED) if pred is None else pred, hand, image_size)
-
-
-def score(records: KeypointRecords) -> dict:
-    """Headline metrics of one pass; missed hands count as wrong in the PCK and AUC figures."""
-    if not records.pred:
-        return {"hands": 0, "hands_found": 0, "recall": None, f"{PCK}_box": None, f"paper_{PCK}": None,
-                f"auc_pck_0_{metrics.AUC_MAX_PX:g}px": None, "epe_px_found_hands": None}
-    pred, gt, visible, boxes, sizes = records.arrays()
-    found = np.all(pred < MISSED, axis=(1, 2))
-    return {
-        "hands": int(len(pred)),
-        "hands_found": int(found.sum()),
-        "recall": float(found.mean()),
-        f"{PCK}_box": metrics.box_pck(pred, gt, visible, boxes),
-        f"paper_{PCK}": metrics.paper_pck(pred, gt, visible, sizes),
-        f"auc_pck_0_{metrics.AUC_MAX_PX:g}px": metrics.pck_auc(pred, gt, visible),
-        "epe_px_found_hands": metrics.epe_px(pred[found], gt[found], visible[found]) if found.any() else None,
-    }
+    described = pipeline.describe()
+    return {"label": described.label, "folder": str(folder), "provider": described.provider,
+            "weights_warnings": list(described.warnings), "checkpoints": described.checkpoints}
 
 
 def run_fasthand(pipeline, image: np.ndarray, hands, records: dict, min_iou: float) -> None:
     """Both FastHand passes on one still: the full pipeline, then the landmark network on the labelled boxes."""
     size = image.shape[1], image.shape[0]
-    pipeline.reset()
-    record_found(records["pipeline"], hands, pipeline.process(image).hands, size, min_iou)
+    record_still(pipeline, image, hands, records["pipeline"], min_iou)
     if hands:
         pipeline.reset()
         result = pipeline.process_with_boxes(image, np.stack([h.box for h in hands]))
@@ -159,28 +112,27 @@ def run_fasthand(pipeline, image: np.ndarray, hands, records: dict, min_iou: flo
 
 def run_peer(pipeline, image: np.ndarray, hands, records: dict, min_iou: float) -> None:
     """Both peer passes on one still: palm region, then the region tracked from the first pass."""
-    size = image.shape[1], image.shape[0]
-    pipeline.reset()
-    for name in PEER_PASSES:
-        record_found(records[name], hands, pipeline.process(image).hands, size, min_iou)
+    first, second = PEER_PASSES
+    record_still(pipeline, image, hands, records[first], min_iou)
+    record_process(pipeline, image, hands, records[second], min_iou)
 
 
 RUNNERS = {"fasthand": run_fasthand, **{name: run_peer for name in PEER_NAMES}}
 
 
-def evaluate_labelled(pipelines: dict, datasets: list, min_iou: float) -> dict:
-    """{spec: {"samples", model: {"headline", pass: score}}} over open_data's (spec, dataset, count) list."""
+def evaluate_labelled(pipelines: dict, datasets: list[EvalData], min_iou: float) -> dict:
+    """{spec: {"samples", model: {"headline", pass: found_score}}} over the datasets."""
     report = {}
-    with tqdm(total=sum(n for _, _, n in datasets), desc="labelled", unit="image") as bar:
-        for spec, dataset, count in datasets:
+    with tqdm(total=sum(d.count for d in datasets), desc="labelled", unit="image") as bar:
+        for data in datasets:
             records = {m: {p: KeypointRecords() for p in PASSES[m]} for m in pipelines}
-            for sample in read_samples(spec, dataset, count):
-                hands = [hand for hand in sample.hands if hand.visible.any()]
+            for sample in read_samples(data):
+                hands = scored_hands(sample)
                 for name, pipeline in pipelines.items():
                     RUNNERS[name](pipeline, sample.image, hands, records[name], min_iou)
                 bar.update()
-            report[spec] = {"samples": count, **{
-                m: {"headline": HEADLINE[m], **{p: score(r) for p, r in records[m].items()}}
+            report[data.spec] = {"samples": data.count, **{
+                m: {"headline": HEADLINE[m], **{p: found_score(r) for p, r in records[m].items()}}
                 for m in pipelines}}
     return report
 
@@ -261,7 +213,7 @@ def evaluate_unlabelled(pipelines: dict, args: argparse.Namespace) -> dict:
     try:
         refs = plan_stills(args.unlabelled, args.video_step, args.limit_per_source, unreadable)
     except ValueError as exc:
-        raise BadInput(f"--unlabelled: {exc}") from None
+        raise InputError(f"--unlabelled: {exc}") from None
     tallies: dict[str, SourceTally] = {}
     for still in tqdm(read_stills(refs, unreadable), total=len(refs), desc="unlabelled", unit="still"):
         found = {}
@@ -332,21 +284,19 @@ def unlabelled_table(report: dict) -> list[str]:
 
 
 def check_args(args: argparse.Namespace) -> list[str]:
-    """The model names; BadInput for arguments that cannot work."""
-    models = parse_models(args.models)
+    """The model names; InputError for arguments that cannot work."""
+    models = args.models
     if not args.data and args.unlabelled is None:
-        raise BadInput("nothing to measure: pass --data SPEC (e.g. labels:../shared/data/real_val) "
+        raise InputError("nothing to measure: pass --data SPEC (e.g. labels:../shared/data/real_val) "
                        "and/or --unlabelled DIR")
     if not 0.0 < args.match_iou <= 1.0:
-        raise BadInput(f"--match-iou must be in (0, 1], got {args.match_iou}")
-    if args.fasthand_threshold is not None and not 0.0 <= args.fasthand_threshold <= 1.0:
-        raise BadInput(f"--fasthand-threshold must be in [0, 1], got {args.fasthand_threshold}")
+        raise InputError(f"--match-iou must be in (0, 1], got {args.match_iou}")
     for flag, value, least in (("--limit", args.limit, 0), ("--limit-per-source", args.limit_per_source, 0),
-                               ("--video-step", args.video_step, 1), ("--max-hands", args.max_hands, 1)):
+                               ("--video-step", args.video_step, 1)):
         if value < least:
-            raise BadInput(f"{flag} must be at least {least}, got {value}")
+            raise InputError(f"{flag} must be at least {least}, got {value}")
     if args.unlabelled is not None and not args.unlabelled.is_dir():
-        raise BadInput(f"--unlabelled {args.unlabelled}: no such folder (give a folder of images and videos)")
+        raise InputError(f"--unlabelled {args.unlabelled}: no such folder (give a folder of images and videos)")
     return models
 
 
@@ -370,21 +320,16 @@ def evaluate(args: argparse.Namespace) -> dict:
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="benchmarks/accuracy.py", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--models", default=f"fasthand,{DEFAULT_PEER}",
-                        help=f"comma-separated pipelines to measure, of {','.join(MODEL_NAMES)} "
-                             f"(default fasthand,{DEFAULT_PEER})")
+    options.add_models(parser, f"fasthand,{DEFAULT_PEER}")
     parser.add_argument("--data", action="append", default=[], metavar="SPEC",
                         help="labelled dataset spec (repeatable), e.g. labels:../shared/data/real_val")
     parser.add_argument("--unlabelled", type=Path, default=None, metavar="DIR",
                         help="folder tree of unlabelled images and videos (agreement between the models)")
-    parser.add_argument("--exports", default="exports", help="folder with FastHand's ONNX files (default exports)")
-    parser.add_argument("--peer-models", default=PEER_MODELS_DIR, help="folder with the peers' model files")
-    parser.add_argument("--provider", default="cpu", choices=PROVIDER_NAMES, help="onnxruntime provider")
-    parser.add_argument("--fasthand-threshold", type=float, default=None,
-                        help="least FastHand detector score (default: the calibrated value in the detector "
-                             "file (0.5 when it has none))")
-    parser.add_argument("--max-hands", type=int, default=2, help="most hands per image (default 2)")
-    parser.add_argument("--match-iou", type=float, default=0.3, help="least box IoU of a match (default 0.3)")
+    options.add_folders(parser)
+    options.add_provider(parser, fallback=False, fp16=False)
+    options.add_detection(parser, tracking=False)
+    parser.add_argument("--match-iou", type=float, default=MATCH_IOU,
+                        help=f"least box IoU of a match (default {MATCH_IOU:g})")
     parser.add_argument("--limit", type=int, default=0, help="first N samples of each dataset (0 = all)")
     parser.add_argument("--video-step", type=int, default=15, help="every Nth video frame is a still (default 15)")
     parser.add_argument("--limit-per-source", type=int, default=200,
@@ -393,25 +338,20 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    try:
-        report = evaluate(args)
-    except BadInput as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    check_outputs({f"--exports {name}": Path(args.exports) / name for name in (DETECTOR_FILE, LANDMARKS_FILE)},
+                  {"--json": args.json})
+    check_writable("--json", args.json)
+    report = evaluate(args)
     print("detection threshold: " + ", ".join(f"{LABELS[m]} {t:g}" for m, t in report["detection_threshold"].items()))
     if "labelled" in report:
         print("\n".join(labelled_table(report["labelled"])))
     if "unlabelled" in report:
         print("\n".join(unlabelled_table(report["unlabelled"])))
     if args.json:
-        try:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(report, indent=2) + "\n")
-        except OSError as exc:
-            print(f"error: cannot write --json {args.json}: {exc.strerror or exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
+        write_json(args.json, report, f"--json {args.json}")
         print(f"wrote {args.json}", file=sys.stderr)
     return 0
 

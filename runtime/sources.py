@@ -1,4 +1,4 @@
-"""Frame sources: camera, video file, image file, folder of images and the synthetic demo.
+"""Frame sources: camera, video file, image file, folder of images and the demo clip.
 
 Each source is an iterable of HxWx3 uint8 BGR frames with ``name``, ``fps`` (frames per
 second to write videos at) and ``close()``; it is also a context manager. Sources that
@@ -8,19 +8,25 @@ picks the source for a CLI argument ("demo", a camera index, a file or a folder)
 
 from __future__ import annotations
 
+import logging
+import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from runtime.demo_clip import DEMO_DIR, LABELS_NAME, VIDEO_NAME, DemoFrame, load_labels
 from runtime.errors import SourceError
+
+log = logging.getLogger("fasthand")
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff", ".ppm", ".pgm")
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv", ".flv")
 DEFAULT_FPS = 30.0
+TRUNCATED_FRACTION = 0.9
+"""A video that gives fewer than this fraction of the frames its container announces is reported."""
 DEMO_FRAMES = 300
-DEMO_SIZE = (640, 480)
 
 
 class FrameSource:
@@ -30,6 +36,10 @@ class FrameSource:
     fps: float = DEFAULT_FPS
     sequential: bool = True
     """True when consecutive frames show the same scene over time (tracking applies)."""
+    frame_name: str | None = None
+    """The file the last frame came from, for sources of image files (None for videos and cameras)."""
+    skipped: tuple[str, ...] | list[str] = ()
+    """Files the source could not decode and left out (folder sources)."""
 
     def __iter__(self) -> Iterator[np.ndarray]:
         raise NotImplementedError
@@ -110,14 +120,20 @@ class VideoSource(FrameSource):
         self.fps = fps if 0 < fps < 1000 else DEFAULT_FPS
 
     def __iter__(self) -> Iterator[np.ndarray]:
+        announced, read = int(self._capture.get(cv2.CAP_PROP_FRAME_COUNT)), 0
         if self._first is not None:
             first, self._first = self._first, None
+            read += 1
             yield first
         while True:
             ok, frame = self._capture.read()
             if not ok:
-                return
+                break
+            read += 1
             yield frame
+        if read < announced * TRUNCATED_FRACTION:
+            log.warning("%s: read %d frames, the file announces %d: it is truncated or damaged", self.path, read,
+                        announced)
 
     def close(self) -> None:
         self._capture.release()
@@ -134,11 +150,15 @@ class ImageSource(FrameSource):
         self._image = read_image(self.path)
 
     def __iter__(self) -> Iterator[np.ndarray]:
+        self.frame_name = self.path.name
         yield self._image
 
 
 class FolderSource(FrameSource):
-    """The images of a folder in file name order (not recursive), treated as unrelated photos."""
+    """The images of a folder in file name order (not recursive), treated as unrelated photos.
+
+    An image that cannot be decoded is skipped with a warning and counted in ``skipped``
+    (a list of file names), so one bad file does not stop the folder."""
 
     sequential = False
 
@@ -153,30 +173,54 @@ class FolderSource(FrameSource):
             raise SourceError(f"{self.path}: folder has no images (looked for {', '.join(IMAGE_SUFFIXES)}){hint}")
 
     def __iter__(self) -> Iterator[np.ndarray]:
+        self.skipped: list[str] = []
         for file in self.files:
-            yield read_image(file)
+            try:
+                image = read_image(file)
+            except SourceError as exc:
+                self.skipped.append(file.name)
+                log.warning("skipped %s", exc)
+                continue
+            self.frame_name = file.name
+            yield image
 
 
 class DemoSource(FrameSource):
-    """The synthetic demo sequence of the data engine: no file, no camera needed.
+    """The demo clip shipped with the runtime (runtime/demo/): no camera needed.
 
-    ``samples()`` yields the training.sample.Sample records (image plus labelled hands).
+    num_frames frames of a rendered hand moving smoothly; past the clip's end it plays
+    again from its first frame. ``samples()`` yields the frames with their true labels.
     """
 
     name = "demo"
 
-    def __init__(self, num_frames: int = DEMO_FRAMES, seed: int = 0, size: tuple[int, int] = DEMO_SIZE) -> None:
+    def __init__(self, num_frames: int = DEMO_FRAMES, folder: Path = DEMO_DIR) -> None:
+        if num_frames < 0:
+            raise SourceError(f"the demo source needs num_frames >= 0, got {num_frames}")
+        self.num_frames = num_frames
+        self.video_path, labels_path = Path(folder) / VIDEO_NAME, Path(folder) / LABELS_NAME
+        missing = [str(p) for p in (self.video_path, labels_path) if not p.is_file()]
+        if missing:
+            raise SourceError(f"the demo clip is missing ({', '.join(missing)}): reinstall fasthand, or in a "
+                              "checkout run `make demo-clip`")
         try:
-            from training.synth.sequence import render_sequence
-        except ImportError as exc:
-            raise SourceError(f"the demo source needs the synthetic data engine (training/synth/sequence.py), "
-                              f"which cannot be imported here ({exc}); use --source PATH or --device N") from None
-        self._render = render_sequence
-        self.num_frames, self.seed, self.size = num_frames, seed, size
+            self.labels = load_labels(labels_path)
+        except (ValueError, OSError, zipfile.BadZipFile) as exc:
+            raise SourceError(f"the demo labels cannot be read ({exc}): run `make demo-clip` again") from None
 
-    def samples(self):
-        """Iterator of training.sample.Sample (image HxWx3 uint8 BGR, hands with boxes and keypoints)."""
-        return self._render(self.num_frames, seed=self.seed, size=self.size)
+    def samples(self) -> Iterator[DemoFrame]:
+        """Iterator of DemoFrame (image HxWx3 uint8 BGR, hands with true boxes and keypoints)."""
+        delivered = 0
+        while delivered < self.num_frames:
+            with VideoSource(self.video_path) as video:
+                for index, image in enumerate(video):
+                    if delivered == self.num_frames:
+                        return
+                    if index >= len(self.labels):
+                        raise SourceError(f"{self.video_path} has more frames than its {len(self.labels)} labels: "
+                                          "run `make demo-clip` again")
+                    yield DemoFrame(image, self.labels.hands(index))
+                    delivered += 1
 
     def __iter__(self) -> Iterator[np.ndarray]:
         for sample in self.samples():

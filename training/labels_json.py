@@ -14,7 +14,7 @@
 
 Any other key is kept out of the Sample but does no harm (real_val has
 "human_labelled" and "label_kind"). Keypoints follow the project order
-(runtime/keypoints.py) and the pixel-centre convention of runtime/framing.py.
+(runtime/keypoints.py) and the pixel-centre convention of runtime/crop_framing.py.
 ``info.json`` beside it says how the set was made (generator, kind, seed, count, config).
 """
 
@@ -28,6 +28,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from models.conventions import BOX_MARGIN
+from runtime.boxes import hand_box
 from training.sample import HANDEDNESS, HandAnnotation, Sample
 
 LABELS_FILE = "labels.json"
@@ -109,18 +111,20 @@ def _parse_hand(hand: object, where: str) -> HandAnnotation:
         raise ValueError(f"{where}: 'keypoints' must be 21 rows of [x, y, visible] ({err})") from None
     if kp.shape != (21, 3):
         raise ValueError(f"{where}: 'keypoints' must be 21 rows of [x, y, visible], got shape {kp.shape}")
+    if not np.isfinite(kp).all():
+        rows = sorted({int(r) for r in np.argwhere(~np.isfinite(kp))[:, 0]})
+        raise ValueError(f"{where}: 'keypoints' rows {rows} hold NaN or Infinity; fix or remove that hand")
     box = hand.get("box")
     if box is None:
-        xy = kp[:, :2]
-        lo, hi = xy.min(axis=0), xy.max(axis=0)
-        pad = (hi - lo) * 0.1
-        box = [*(lo - pad), *(hi + pad)]
+        box = hand_box(kp[:, :2], BOX_MARGIN)
     try:
         box = np.asarray(box, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{where}: 'box' must be [x1, y1, x2, y2]") from None
     if box.shape != (4,):
         raise ValueError(f"{where}: 'box' must be [x1, y1, x2, y2], got shape {box.shape}")
+    if not np.isfinite(box).all():
+        raise ValueError(f"{where}: 'box' {box.tolist()} holds NaN or Infinity; fix it or leave 'box' out")
     handedness = hand.get("handedness", "unknown")
     if handedness not in HANDEDNESS:
         raise ValueError(f"{where}: 'handedness' must be one of {HANDEDNESS}, got {handedness!r}")

@@ -10,7 +10,7 @@ The same command runs on this CPU, one GPU, or many GPUs and machines under torc
 ``<task>-best.pt`` (the weights of the best validation so far) and at the end ``<task>.pt``,
 the compact weights of the last step (models.checkpoint.save_weights; ship either with
 ``python -m training.ship``).
-Every setting is explained in training/config.py and by ``--help``.
+Every setting is explained in training/train_config.py and by ``--help``.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ import math
 import os
 import signal
 import sys
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,20 +31,21 @@ from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from models.checkpoint import CheckpointError, load_weights, save_weights
-from training.config import ConfigError, TrainConfig, parse_config
-from training.datasets import AnnotationError
+from runtime.errors import WorkFailed, run_cli
+from runtime.output_paths import check_outputs
+from runtime.stop_signals import StopSignals
+from training.train_config import ConfigError, TrainConfig, parse_config
 from training.loops.csv_log import CsvLog
-from training.loops.distributed import (DistEnv, barrier, cleanup, load_on_rank0,
-                                        mean_over_processes, setup_distributed)
-from training.loops.examples import DataError
+from training.loops.distributed import DistEnv, barrier, cleanup, load_on_rank0, mean_over_processes, setup_distributed
 from training.loops.sampler import EpochSampler
-from training.loops.sources import split_sources
-from training.loops.state import (CHECKPOINT_NAME, ResumeError, check_same_settings,
-                                  load_checkpoint, restore_rng, rng_state, save_atomic)
+from training.loops.data_specs import split_sources
+from training.loops.state import CHECKPOINT_NAME, ResumeError, check_same_settings, load_checkpoint, restore_rng, rng_state, save_atomic
 from training.loops.tasks import make_task
 from training.plots import plot_training_curves
 
 MAX_AUTO_WORKERS = 8
+NONFINITE_PATIENCE = 20
+"""Steps in a row with non-finite gradients after which training stops (TrainingDiverged)."""
 
 
 def usable_cores() -> int:
@@ -81,29 +81,8 @@ def lr_factor(config: TrainConfig, steps_per_epoch: int):
     return factor
 
 
-class StopFlag:
-    """While entered (single process, main thread), SIGINT / SIGTERM only set ``signum``:
-    the loop then stops after the current step and writes a checkpoint. A second signal
-    gets the previous behaviour (kill / KeyboardInterrupt). Handlers are restored on exit."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled and threading.current_thread() is threading.main_thread()
-        self.signum: int | None = None
-        self._previous: dict = {}
-
-    def __enter__(self) -> "StopFlag":
-        if self.enabled:
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self._previous[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
-
-    def _handle(self, signum, frame) -> None:
-        self.signum = signum
-        signal.signal(signum, self._previous[signum])
+class TrainingDiverged(WorkFailed):
+    """The loss stayed non-finite (NaN / Inf) for NONFINITE_PATIENCE steps (exit code 1)."""
 
 
 @dataclass
@@ -213,6 +192,7 @@ class Trainer:
         self.scheduler = torch.optim.lr_scheduler.LambdaLR(
             self.optimizer, lr_factor(config, self.sampler.steps_per_epoch))
         self.epoch, self.batch_in_epoch, self.step, self.metrics, self.best = 0, 0, 0, {}, {}
+        self.nonfinite_steps = 0
         if checkpoint is not None:
             self.restore(checkpoint)
         if env.distributed:
@@ -289,13 +269,24 @@ class Trainer:
                 "config": c.to_dict(), "checkpoint": str(self.out / CHECKPOINT_NAME)}
 
     def train_step(self, batch) -> torch.Tensor:
-        """One optimiser step on a batch; returns the detached loss."""
+        """One optimiser step on a batch; returns the detached loss. A step whose gradients are
+        not finite (NaN / Inf: a NaN label, or a learning rate that diverges) leaves the weights
+        as they were; NONFINITE_PATIENCE such steps in a row raise TrainingDiverged."""
         loss = self.task.loss(batch)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if self.config.grad_clip > 0:
             torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.config.grad_clip)
-        self.optimizer.step()
+        if gradients_are_finite(self.model):
+            self.optimizer.step()
+            self.nonfinite_steps = 0
+        else:
+            self.optimizer.zero_grad(set_to_none=True)
+            self.nonfinite_steps += 1
+            if self.nonfinite_steps >= NONFINITE_PATIENCE:
+                raise TrainingDiverged(f"the loss was not finite for {self.nonfinite_steps} steps in a row (up to "
+                                       f"step {self.step}); the weights were not changed by those steps. Check the "
+                                       "labels for NaN / Inf values, or lower --lr")
         self.scheduler.step()
         self.step += 1
         self.batch_in_epoch += 1
@@ -308,8 +299,8 @@ class Trainer:
         if not self.env.is_main:
             return
         if not math.isfinite(mean_loss):
-            tqdm.write(f"[train] warning: loss is {mean_loss} at step {self.step}; lower --lr",
-                       file=sys.stderr)
+            tqdm.write(f"[train] warning: loss is {mean_loss} at step {self.step} (those steps were skipped): "
+                       "NaN / Inf labels, or lower --lr", file=sys.stderr)
         lr = self.scheduler.get_last_lr()[0]
         self.log.write(step=self.step, epoch=self.step / self.sampler.steps_per_epoch, lr=lr,
                        train_loss=mean_loss, images_per_s=speed,
@@ -326,7 +317,7 @@ class Trainer:
         env = self.env
         if env.is_main:
             print(self.describe(), file=sys.stderr)
-        with StopFlag(enabled=not env.distributed) as stop:
+        with StopSignals(enabled=not env.distributed) as stop:
             self.run_epochs(stop)
         if stop.signum is None and self.validated_at != self.step:
             self.validate()
@@ -339,7 +330,7 @@ class Trainer:
             return TrainResult(self.metrics, self.step, stop.signum)
         return TrainResult(self.metrics, self.step)
 
-    def run_epochs(self, stop: StopFlag) -> None:
+    def run_epochs(self, stop: StopSignals) -> None:
         """The training loop proper: epochs of steps, each epoch ending in validation and
         a checkpoint; returns at config.epochs, config.max_steps or a stop signal."""
         c, env = self.config, self.env
@@ -389,9 +380,17 @@ def initial_weights(config: TrainConfig) -> torch.nn.Module:
     return model.float()
 
 
+def gradients_are_finite(model: torch.nn.Module) -> bool:
+    """True when every gradient of the model's parameters is finite (or absent)."""
+    return all(bool(torch.isfinite(p.grad).all()) for p in model.parameters() if p.grad is not None)
+
+
 def check_run_folder(out: Path, config: TrainConfig) -> None:
     """ConfigError when --out cannot hold this run: it or a folder above it is a file, or it
-    holds another run (a checkpoint.pt) that neither --resume nor --overwrite names."""
+    holds another run (a checkpoint.pt) that neither --resume nor --overwrite names;
+    OutputError when a file the run writes is its --init-weights."""
+    written = (CHECKPOINT_NAME, f"{config.task}.pt", f"{config.task}-best.pt")
+    check_outputs({"--init-weights": config.init_weights}, {f"--out {name}": out / name for name in written})
     blocking = next((p for p in (out, *out.parents) if p.exists() and not p.is_dir()), None)
     if blocking is not None:
         raise ConfigError(f"--out {out}: {blocking} is a file, not a folder; give a folder for the run")
@@ -419,27 +418,13 @@ def train(config: TrainConfig, train_source=None, val_source=None, command: str 
         cleanup(env)
 
 
-def error_message(err: Exception) -> str:
-    """The useful line of an error; DataLoader workers wrap theirs in a traceback text."""
-    text = str(err)
-    return text.strip().splitlines()[-1] if "Traceback" in text else text
-
-
+@run_cli
 def main(argv: list[str] | None = None) -> int:
     """CLI entry point; returns the exit status: 0 done, 2 unusable input, 128 + signal
     number when SIGINT / SIGTERM stopped the run (its checkpoint is written)."""
     argv = sys.argv[1:] if argv is None else argv
-    try:
-        config = parse_config(argv)
-        result = train(config, command="python -m training.train " + " ".join(argv))
-    except (ConfigError, DataError, ResumeError, AnnotationError, FileNotFoundError) as err:
-        print(f"error: {error_message(err)}", file=sys.stderr)
-        return 2
-    except RuntimeError as err:
-        if "--device" not in str(err):
-            raise
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    config = parse_config(argv)
+    result = train(config, command="python -m training.train " + " ".join(argv))
     return 128 + result.stopped_by_signal if result.stopped_by_signal else 0
 
 

@@ -12,17 +12,18 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from models.config import HEATMAP_SIZE
-from runtime.framing import crop_to_heatmap, invert_affine
-from training.augment import (CROP_SIZE, CropAugment, FrameAugment, detector_example,
-                              landmark_example, mosaic_example)
+from models.conventions import HEATMAP_SIZE
+from runtime.errors import InputError
+from runtime.crop_framing import crop_to_heatmap, invert_affine
+from training.augment import CROP_SIZE, detector_example, landmark_example, mosaic_example
+from training.train_config import CropAugment, FrameAugment
 from training.sample import Sample
 
 MAX_HANDLESS_SKIP = 32
 """A landmark item whose sample has no hand moves on to the next sample, this many times at most."""
 
 
-class DataError(ValueError):
+class DataError(InputError, ValueError):
     """A data source cannot be used for training; the message says why."""
 
 

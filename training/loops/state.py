@@ -16,12 +16,14 @@ import numpy as np
 import torch
 
 from models.atomic_file import write_atomically
-from training.config import RESUME_MAY_CHANGE, TrainConfig
+from models.checkpoint import TRAINING_STATE_NAME
+from runtime.errors import InputError
+from training.train_config import RESUME_MAY_CHANGE, TrainConfig
 
-CHECKPOINT_NAME = "checkpoint.pt"
+CHECKPOINT_NAME = TRAINING_STATE_NAME
 
 
-class ResumeError(ValueError):
+class ResumeError(InputError, ValueError):
     """The checkpoint to resume from is missing, unreadable or from different settings."""
 
 
@@ -69,7 +71,7 @@ def load_checkpoint(path: Path) -> dict:
 
 def check_same_settings(saved: dict, config: TrainConfig) -> None:
     """ResumeError listing the settings that differ from the checkpoint's (except those a
-    resumed run may change: training.config.RESUME_MAY_CHANGE). A setting the checkpoint
+    resumed run may change: training.train_config.RESUME_MAY_CHANGE). A setting the checkpoint
     lacks (added to TrainConfig after it was written) counts as its default value."""
     current = config.to_dict()
     defaults = TrainConfig().to_dict()

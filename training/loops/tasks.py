@@ -2,7 +2,7 @@
 validation pass becomes a metric.
 
 Both tasks take batches of uint8 RGB images (B, 3, 256, 256), normalise them as
-models/config.py says ((pixel - mean) / std) and feed the network in channels_last
+models/conventions.py says ((pixel - mean) / std) and feed the network in channels_last
 when asked. ``train_module`` is what the optimiser steps through (and what DDP wraps);
 ``model`` is the plain network that checkpoints and shipped weights hold.
 """
@@ -21,17 +21,16 @@ from torch import nn
 from torch.utils.data import Dataset
 from tqdm import tqdm
 
-from models.config import HEATMAP_SIZE, INPUT_SIZE, PIXEL_MEAN, PIXEL_STD
+from models.conventions import HEATMAP_SIZE, INPUT_SIZE, PIXEL_MEAN, PIXEL_STD
 from models.detector import decode_boxes, encode_boxes
 from models.registry import build_model
 from runtime.detector import decode_detections
-from runtime.framing import apply_affine, heatmap_to_crop
+from runtime.crop_framing import apply_affine, heatmap_to_crop
 from runtime.heatmaps import decode_heatmaps
 from runtime.letterbox import fit_letterbox
 from training import metrics
 from training.anchors_match import match_batch
-from training.augment import CropAugment, FrameAugment
-from training.config import TrainConfig
+from training.train_config import TrainConfig
 from training.loops.examples import DetectorExamples, LandmarkExamples, collate_detector
 from training.losses import (box_regression_loss, focal_loss, hard_negative_mining_loss,
                              heatmap_mse)
@@ -95,7 +94,7 @@ def progress(loader, config: TrainConfig):
 
 
 class RawDetector(nn.Module):
-    """Wraps a HandDetector so that forward() returns forward_raw() (deltas, logits):
+    """Wraps a DetectorNet so that forward() returns forward_raw() (deltas, logits):
     DDP synchronises gradients only through forward()."""
 
     def __init__(self, detector: nn.Module) -> None:
@@ -121,11 +120,7 @@ class LandmarkTask:
         self.collate = None
 
     def train_dataset(self, source) -> Dataset:
-        c = self.config
-        augment = CropAugment(scale=c.aug_scale, rotation=c.aug_rotation, shift=c.aug_shift,
-                              flip=c.aug_flip, color=c.aug_color, blur=c.aug_blur,
-                              camera=c.aug_camera)
-        return LandmarkExamples(source, c.seed, augment)
+        return LandmarkExamples(source, self.config.seed, self.config.crop_augment)
 
     def val_dataset(self, source) -> Dataset:
         return LandmarkExamples(source, self.config.seed, None)
@@ -184,14 +179,7 @@ class DetectorTask:
         self.collate = collate_detector
 
     def train_dataset(self, source) -> Dataset:
-        c = self.config
-        augment = FrameAugment(crop_min=c.det_crop_min, crop_max=c.det_crop_max,
-                               plain_prob=c.det_plain_prob, min_visible=c.det_min_visible,
-                               flip=c.aug_flip, color=c.aug_color, blur=c.aug_blur,
-                               camera=c.aug_camera, zoom_prob=c.det_zoom_prob,
-                               zoom_fill=(c.det_zoom_fill_min, c.det_zoom_fill_max),
-                               mosaic_prob=c.det_mosaic_prob)
-        return DetectorExamples(source, c.seed, augment)
+        return DetectorExamples(source, self.config.seed, self.config.frame_augment)
 
     def val_dataset(self, source) -> Dataset:
         return DetectorExamples(source, self.config.seed, None)
