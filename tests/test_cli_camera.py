@@ -204,3 +204,47 @@ def test_thresholds_default_to_the_model_files_and_can_be_given(exported_models,
     assert "detection threshold 0.7, tracking confidence 0.2" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         camera.main(args + ["--tracking-confidence", "1.5"])
+
+
+class FailingCamera:
+    """A cv2.VideoCapture stand-in that delivers `frames` frames, then nothing (an unplugged camera)."""
+
+    def __init__(self, index, frames=4):
+        self.left = frames
+
+    def isOpened(self):
+        return True
+
+    def set(self, prop, value):
+        return True
+
+    def get(self, prop):
+        return 30.0
+
+    def read(self):
+        self.left -= 1
+        return (True, np.full((96, 128, 3), 70, np.uint8)) if self.left >= 0 else (False, None)
+
+    def release(self):
+        pass
+
+
+def test_a_camera_lost_mid_stream_closes_the_outputs_and_exits_2(exported_models, tmp_path, capsys, monkeypatch):
+    from runtime import sources
+
+    class Cv2WithFailingCamera:
+        """runtime.sources' view of OpenCV: the real module, but cameras are FailingCameras."""
+
+        VideoCapture = FailingCamera
+
+        def __getattr__(self, name):
+            return getattr(cv2, name)
+
+    monkeypatch.setattr(sources, "cv2", Cv2WithFailingCamera())
+    out_json = tmp_path / "cam.jsonl"
+    code = camera.main(["--device", "0", "--exports", str(exported_models), "--headless", "--json", str(out_json),
+                        "--output", str(tmp_path / "cam.avi")])
+    assert code == 2 and "stopped delivering frames" in capsys.readouterr().err
+    assert len(json_lines(out_json)) == 4
+    capture = cv2.VideoCapture(str(tmp_path / "cam.avi"))
+    assert capture.isOpened() and capture.read()[0], "the video was closed properly"
