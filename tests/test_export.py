@@ -17,7 +17,8 @@ FILES = {"detector": "fasthand_detector.onnx", "landmarks": "fasthand_landmarks.
 COMMON_KEYS = {"fasthand.kind", "fasthand.version", "input_name", "input_size", "layout",
                "color_order", "normalization", "output_layout", "training", "weights_warning"}
 EXPECTED_KEYS = {
-    "landmarks": COMMON_KEYS | {"keypoint_names", "heatmap_size", "crop_scale", "heatmap_sigma", "tracking_confidence"},
+    "landmarks": COMMON_KEYS | {"keypoint_names", "heatmap_size", "crop_scale", "heatmap_sigma", "tracking_confidence",
+                                "box_margin"},
     "detector": COMMON_KEYS | {"letterbox", "score_threshold"},
 }
 
@@ -69,6 +70,7 @@ def test_landmark_metadata_values(exported_metadata):
     assert len(names) == 21 and names[0] == "wrist" and names[20] == "pinky_tip"
     assert json.loads(meta["heatmap_size"]) == [64, 64]
     assert float(meta["crop_scale"]) == 1.5 and float(meta["heatmap_sigma"]) > 0
+    assert float(meta["box_margin"]) == 0.1
 
 
 def test_detector_metadata_values(exported_metadata):
