@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.model_speed import time_model  # noqa: E402
 from benchmarks.train_speed import step_seconds  # noqa: E402
 from export.onnx_export import save_single_file, to_onnx_proto  # noqa: E402
-from models import config  # noqa: E402
+from models import conventions  # noqa: E402
 from models.complexity import count_macs, count_parameters  # noqa: E402
 from models.detector import DetectorNet  # noqa: E402
 from runtime.errors import InputError, run_cli
@@ -40,13 +40,13 @@ def measure_width(width: float, folder: Path, threads: int, runs: int, train_ste
     """Figures of one width: parameters, MACs, ONNX median ms, training images/s."""
     torch.manual_seed(0)
     model = DetectorNet(width=width).eval()
-    example = torch.zeros(1, 3, config.INPUT_SIZE, config.INPUT_SIZE)
+    example = torch.zeros(1, 3, conventions.INPUT_SIZE, conventions.INPUT_SIZE)
     path = folder / f"detector_w{width:g}.onnx"
-    save_single_file(to_onnx_proto(model, config.DETECTOR_OUTPUTS), path)
+    save_single_file(to_onnx_proto(model, conventions.DETECTOR_OUTPUTS), path)
     latency = time_model(path, threads, runs, warmup=20, spin=False)
     torch.set_num_threads(threads)
     train = model.train().to(memory_format=torch.channels_last)
-    batch = torch.rand(TRAIN_BATCH, 3, config.INPUT_SIZE, config.INPUT_SIZE).contiguous(memory_format=torch.channels_last)
+    batch = torch.rand(TRAIN_BATCH, 3, conventions.INPUT_SIZE, conventions.INPUT_SIZE).contiguous(memory_format=torch.channels_last)
     seconds = statistics.median(step_seconds(train, batch, bf16=False, steps=train_steps)) if train_steps else None
     return {"width": width, "parameters": count_parameters(model), "macs": count_macs(model.eval(), example),
             "onnx_median_ms": latency["median_ms"], "onnx_cpu_median_ms": latency["cpu_median_ms"],

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from runtime import camera
+from runtime.sources import FrameSource
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -53,7 +54,8 @@ def test_image_source(exported_models, tmp_path, capsys):
                         "--output", str(tmp_path / "o.mp4"), "--json", str(tmp_path / "o.jsonl")])
     assert code == 0
     records = json_lines(tmp_path / "o.jsonl")
-    assert len(records) == 1 and set(records[0]) == {"frame", "time_ms", "hands"}
+    assert len(records) == 1 and set(records[0]) == {"frame", "time_ms", "hands", "image"}
+    assert records[0]["image"] == "hand.jpg"
     assert video_frame_count(tmp_path / "o.mp4") == 1
     assert "provider: cpu" in capsys.readouterr().err
 
@@ -115,7 +117,7 @@ def test_closed_camera_and_missing_models_exit_2_without_traceback(exported_mode
 @pytest.mark.parametrize("frame, fragment", [(np.zeros((0, 0, 3), np.uint8), "empty"),
                                              (np.zeros((8, 8, 2), np.uint8), "shape")])
 def test_bad_frames_exit_2(exported_models, tmp_path, monkeypatch, capsys, frame, fragment):
-    class BadSource:
+    class BadSource(FrameSource):
         name, fps, sequential = "bad", 10.0, True
 
         def __iter__(self):

@@ -94,7 +94,7 @@ def test_pipeline_figure_is_the_accuracy_benchmarks_fasthand_figure(exported_mod
     assert main(["--exports", str(exported_models), "--data", tiny_labels, "--out", str(out),
                  "--detection-threshold", "0.9"]) == 0
     pipeline = json.loads((out / "report.json").read_text())["pipeline"]
-    assert accuracy.main(["--exports", "fasthand", "--exports", str(exported_models), "--data", tiny_labels,
+    assert accuracy.main(["--models", "fasthand", "--exports", str(exported_models), "--data", tiny_labels,
                           "--json", str(tmp_path / "accuracy.json")]) == 0
     benchmark = json.loads((tmp_path / "accuracy.json").read_text())["labelled"][tiny_labels]["fasthand"]["pipeline"]
     assert benchmark == {key: pipeline[key] for key in benchmark}

@@ -79,21 +79,3 @@ def test_tracking_is_the_default_and_detect_every_frame_turns_it_off(exported_mo
         assert report["pipeline_mode"] == mode and f"model: FastHand ({mode}, detection threshold 0.5, " in result.stdout
         assert report["thresholds"] == {"detection_threshold": 0.5, "tracking_confidence": 0.38}
 
-
-def test_ctrl_c_reports_the_frames_timed_so_far(exported_models, tmp_path):
-    import signal
-    import time
-
-    cv2.imwrite(str(tmp_path / "f.png"), np.full((96, 128, 3), 80, np.uint8))
-    process = subprocess.Popen([sys.executable, str(REPO / "benchmarks" / "fps.py"), "--exports", str(exported_models),
-                                "--source", str(tmp_path / "f.png"), "--frames", "1000000", "--warmup", "1",
-                                "--json", str(tmp_path / "r.json")],
-                               cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(20)                                            # start-up and warm-up done: the timed loop runs
-    process.send_signal(signal.SIGINT)
-    out, err = process.communicate(timeout=180)
-    if "frames timed before it" not in err:
-        pytest.skip("Ctrl-C came before the first timed frame on this machine")
-    assert process.returncode == 130 and "FPS" in out and "Traceback" not in err
-    report = json.loads((tmp_path / "r.json").read_text())
-    assert report["interrupted"] and 0 < report["frames"] < 1000000

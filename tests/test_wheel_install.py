@@ -68,7 +68,7 @@ def test_wheel_in_a_fresh_venv_without_torch_runs_the_demo(exported_models, tmp_
 
     out = tmp_path / "demo.jsonl"
     done = run([python, "-m", "runtime.camera", "--source", "demo", "--headless", "--json", out,
-                "--max-frames", FRAMES, "--models", exported_models], tmp_path, 300)
+                "--max-frames", FRAMES, "--exports", exported_models], tmp_path, 300)
     assert done.returncode == 0, done.stderr[-2000:]
     records = [json.loads(line) for line in out.read_text().splitlines()]
     assert [r["frame"] for r in records] == list(range(FRAMES))
