@@ -83,8 +83,8 @@ class CampaignConfig:
 LANDMARK_OPTIONS = ["--epochs", "1000", "--epoch-size", "4096", "--batch-size", "32", "--lr", "1.5e-4",
                     "--warmup-steps", "100", "--lr-decay-after", "0", "--lr-decay", "0.97",
                     "--invisible-weight", "0.5", "--aug-camera", "0.3", "--cpu-amp", "--ema-decay", "0.998"]
-DETECTOR_OPTIONS = ["--epochs", "1000", "--epoch-size", "4000", "--batch-size", "16", "--lr", "1e-4",
-                    "--warmup-steps", "100", "--lr-decay-after", "0", "--lr-decay", "0.97",
+DETECTOR_OPTIONS = ["--epochs", "1000", "--epoch-size", "4000", "--batch-size", "16", "--lr", "3e-4",
+                    "--warmup-steps", "200", "--lr-decay-after", "0", "--lr-decay", "0.97",
                     "--aug-camera", "0.3", "--det-zoom-prob", "0.25", "--det-mosaic-prob", "0.15",
                     "--ema-decay", "0.998"]
 
