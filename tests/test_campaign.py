@@ -36,6 +36,9 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     assert "--max-steps 7" in text and command[-1] == "--resume"
     landmarks = " ".join(train_command("landmarks", config, tmp_path / "lm.pt"))
     assert "--cpu-amp" in landmarks and "backgrounds:" not in landmarks.split("--val-data", 1)[1]
+    assert "--negative-share" not in landmarks
+    joint = " ".join(train_command("landmarks", config, tmp_path / "lm.pt", hand_heads=True))
+    assert "--negative-share 0.2" in joint and f"--data backgrounds:{tmp_path / 'bg'}@0.05" in joint
 
 
 def test_the_clock_stops_a_job_that_runs_too_long(tmp_path):

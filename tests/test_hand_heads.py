@@ -10,7 +10,8 @@ import torch
 
 from models.checkpoint import load_weights, save_weights
 from models.landmark_net import LandmarkNet, LandmarkOutputs
-from training.hand_heads.crops import UNKNOWN, hand_crops, right_label, slid_off
+from training.hand_heads.crops import UNKNOWN, hand_crops, right_label
+from training.negative_crops import slid_off
 from training.hand_heads.fit import auc
 from training.sample import HandAnnotation, Sample
 

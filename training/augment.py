@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from models.conventions import INPUT_SIZE
+from models.conventions import INPUT_SIZE, NUM_KEYPOINTS
 from runtime.crop_framing import (CROP_SCALE, CropRegion, apply_affine, frame_to_crop_matrix,
                              invert_affine, region_from_box)
 from runtime.letterbox import Letterbox, Letterboxer
@@ -163,26 +163,43 @@ def jittered_region(box: np.ndarray, rng: np.random.Generator | None,
     return CropRegion(region.cx + float(dx), region.cy + float(dy), side, angle)
 
 
+def warped_crop(image: np.ndarray, box: np.ndarray, rng: np.random.Generator | None,
+                aug: CropAugment) -> tuple[np.ndarray, np.ndarray, bool]:
+    """The landmark crop of box (4,) in ``image`` (H x W x 3 uint8 BGR): the jittered crop
+    region, maybe flipped, warped with a plain bilinear warp as runtime/landmarks.py crop_hand
+    does it, then colour, blur and camera effects. Returns ((256, 256, 3) uint8 RGB crop,
+    (2, 3) float64 frame -> crop matrix, whether it was flipped). rng None: the runtime's crop."""
+    matrix = frame_to_crop_matrix(jittered_region(box, rng, aug), CROP_SIZE)
+    flipped = rng is not None and rng.random() < aug.flip
+    if flipped:
+        matrix = compose_affine(horizontal_flip_matrix(CROP_SIZE), matrix)
+    crop = cv2.warpAffine(image, matrix, (CROP_SIZE, CROP_SIZE), flags=cv2.INTER_LINEAR,
+                          borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    if rng is not None:
+        crop = camera_effects(random_blur(color_jitter(crop, rng, aug.color), rng, aug.blur),
+                              rng, aug.camera)
+    return np.ascontiguousarray(crop[..., ::-1]), matrix, flipped
+
+
 def landmark_example(image: np.ndarray, hand: HandAnnotation, rng: np.random.Generator | None,
                      aug: CropAugment = CropAugment()) -> LandmarkExample:
     """Crop one hand out of ``image`` (H x W x 3 uint8 BGR) for the landmark network.
 
     With rng None the crop is the runtime's (region_from_box, no jitter, no flip).
     """
-    matrix = frame_to_crop_matrix(jittered_region(hand.box, rng, aug), CROP_SIZE)
-    handedness = hand.handedness
-    if rng is not None and rng.random() < aug.flip:
-        matrix = compose_affine(horizontal_flip_matrix(CROP_SIZE), matrix)
-        handedness = SWAPPED_HANDEDNESS[handedness]
-    # Plain bilinear warp, as runtime/landmarks.py crop_hand does it.
-    crop = cv2.warpAffine(image, matrix, (CROP_SIZE, CROP_SIZE), flags=cv2.INTER_LINEAR,
-                          borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-    if rng is not None:
-        crop = camera_effects(random_blur(color_jitter(crop, rng, aug.color), rng, aug.blur),
-                              rng, aug.camera)
+    crop, matrix, flipped = warped_crop(image, hand.box, rng, aug)
+    handedness = SWAPPED_HANDEDNESS[hand.handedness] if flipped else hand.handedness
     keypoints = apply_affine(matrix, hand.keypoints).astype(np.float32)
-    return LandmarkExample(np.ascontiguousarray(crop[..., ::-1]), keypoints,
-                           hand.visible.copy(), handedness, matrix)
+    return LandmarkExample(crop, keypoints, hand.visible.copy(), handedness, matrix)
+
+
+def handless_example(image: np.ndarray, box: np.ndarray, rng: np.random.Generator | None,
+                     aug: CropAugment = CropAugment()) -> LandmarkExample:
+    """The crop of a box (4,) that shows no hand (training/negative_crops.py), augmented like
+    a hand's: every keypoint at 0 and not visible, handedness "unknown"."""
+    crop, matrix, _ = warped_crop(image, box, rng, aug)
+    return LandmarkExample(crop, np.zeros((NUM_KEYPOINTS, 2), np.float32), np.zeros(NUM_KEYPOINTS, bool),
+                           "unknown", matrix)
 
 
 def letterbox_matrix(box: Letterbox) -> np.ndarray:

@@ -159,6 +159,16 @@ class TrainConfig:
                                            "(1 for visible ones)")
     pck_threshold: float = setting(0.2, "validation PCK threshold, fraction of max(w, h) of "
                                         "the ground-truth hand box")
+    hand_heads_weight: float = setting(1e-3, "weight of the presence and handedness "
+                                             "cross-entropies of a landmark network with hand heads "
+                                             "(arch hand_heads, or init weights that have them) "
+                                             "against the heatmap loss (their gradients on the trunk "
+                                             "are about 2000x the heatmap loss's at weight 1); 0 "
+                                             "leaves the heads as they are")
+    negative_share: float = setting(0.0, "share of landmark training crops that show no hand "
+                                         "(slid off a hand, or windows of hand-free samples such "
+                                         "as backgrounds:): their presence target is 0 and "
+                                         "their heatmaps are not trained; needs hand heads")
 
     # --- augmentation (--aug-* and --det-* options, see CropAugment / FrameAugment) ---
     crop_augment: CropAugment = field(default_factory=CropAugment,
@@ -209,12 +219,12 @@ class TrainConfig:
                 raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {values[name]}")
         non_negative = ("lr_decay_after", "warmup_steps", "weight_decay", "grad_clip", "epoch_size", "val_size",
                         "max_steps", "invisible_weight", "heatmap_foreground_weight", "aug_scale", "aug_rotation", "aug_shift",
-                        "aug_color", "threads", "checkpoint_every", "box_weight", "focal_gamma")
+                        "aug_color", "threads", "checkpoint_every", "box_weight", "focal_gamma", "hand_heads_weight")
         for name in non_negative:
             if values[name] < 0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be >= 0, got {values[name]}")
         for name in ("aug_flip", "aug_blur", "aug_camera", "det_plain_prob", "det_min_visible",
-                     "det_zoom_prob", "det_mosaic_prob", "iou_positive", "focal_alpha"):
+                     "det_zoom_prob", "det_mosaic_prob", "iou_positive", "focal_alpha", "negative_share"):
             if not 0.0 <= values[name] <= 1.0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be in [0, 1], got {values[name]}")
         if not 0.0 <= self.ema_decay < 1.0:

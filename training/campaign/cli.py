@@ -60,6 +60,11 @@ def has_hand_heads(weights: Path) -> bool:
     return bool(read_checkpoint(weights, mmap=True)["arch"].get("hand_heads"))
 
 
+def trains_heads(kind: str, weights: Path) -> bool:
+    """Whether the campaign trains hand heads with this network: landmark weights that have them."""
+    return kind == "landmarks" and has_hand_heads(weights)
+
+
 def retrain_hand_heads(config: CampaignConfig, weights: Path, log: Path) -> None:
     """Train the hand heads of newly shipped landmark weights again on their new trunk
     (training.hand_heads) and put the result in their place; the heads fine-tuning carried
@@ -108,7 +113,7 @@ def write_sheets(config: CampaignConfig, folder: Path, say=print) -> list[Path]:
     """Contact sheets of both networks' training inputs in the campaign's mix (training.sheets)."""
     written, weights = [], shipped_weights(config)
     for kind in config.networks:
-        argv = train_command(kind, config, weights[kind])[3:]
+        argv = train_command(kind, config, weights[kind], trains_heads(kind, weights[kind]))[3:]
         written.append(write_sheet(parse_config(argv), folder / f"train_{kind}.png"))
         say(f"[campaign] wrote {written[-1]}")
     return written
@@ -125,8 +130,9 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
     log = config.run_dir / "steps.log"
     started = time.time()
     if not config.skip_training:
-        jobs = [TrainingJob(kind, train_command(kind, config, start_weights[kind]),
-                            config.run_dir / f"train_{kind}.log") for kind in config.networks]
+        jobs = [TrainingJob(kind, train_command(kind, config, start_weights[kind], trains_heads(kind, start_weights[kind])),
+                            config.run_dir / f"train_{kind}.log")
+                for kind in config.networks]
         codes = run_until(jobs, started + config.minutes * 60.0, say)
         for kind, code in codes.items():
             if code != 0:

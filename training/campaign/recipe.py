@@ -2,9 +2,10 @@
 
 Data sets (all specs of training/datasets/registry.py):
 - training: synthetic hands composited onto the ``train`` split of real backgrounds,
-  teacher-labelled real footage (``make distill``: DISTILLED/train) and, for the
-  detector, those real hands pasted onto the backgrounds at every scale (``paste:``) and
-  the hand-free background photos as negatives;
+  teacher-labelled real footage (``make distill``: DISTILLED/train), the hand-free
+  background photos as negatives (for the landmark network's presence head, with crops
+  slid off the real hands) and, for the detector, those real hands pasted onto the
+  backgrounds at every scale (``paste:``);
 - selection (chooses snapshots, ship decisions and thresholds): DISTILLED/val, whole
   sources never trained on, and the ``val`` split of the backgrounds, on which every
   detection is a false hand that counts against the detector's AP;
@@ -83,15 +84,22 @@ class CampaignConfig:
 LANDMARK_OPTIONS = ["--epochs", "1000", "--epoch-size", "4096", "--batch-size", "32", "--lr", "1.5e-4",
                     "--warmup-steps", "100", "--lr-decay-after", "0", "--lr-decay", "0.97",
                     "--invisible-weight", "0.5", "--aug-camera", "0.3", "--cpu-amp", "--ema-decay", "0.998"]
+JOINT_HEADS_OPTIONS = ["--hand-heads-weight", "1e-3", "--negative-share", "0.2"]
+"""Added for landmark weights with hand heads: the heads train with the trunk, on crops of
+which a fifth of the real ones are slid off the hand (and the background photos of the mix)."""
 DETECTOR_OPTIONS = ["--epochs", "1000", "--epoch-size", "4000", "--batch-size", "16", "--lr", "3e-4",
                     "--warmup-steps", "200", "--lr-decay-after", "0", "--lr-decay", "0.97",
                     "--aug-camera", "0.3", "--det-zoom-prob", "0.25", "--det-mosaic-prob", "0.15",
                     "--ema-decay", "0.998"]
 
 
-def training_data(kind: str, config: CampaignConfig) -> list[str]:
-    """The weighted --data specs of one network's training mix."""
+def training_data(kind: str, config: CampaignConfig, hand_heads: bool = False) -> list[str]:
+    """The weighted --data specs of one network's training mix (hand_heads: the landmark
+    network's heads train too, on hand-free photos among the rest)."""
     real = f"labels:{config.distilled / 'train'}"
+    if kind == "landmarks" and hand_heads:
+        return [f"synth-crops:10000000:{config.seed}:{config.backgrounds}@0.475", f"{real}@0.475",
+                f"backgrounds:{config.backgrounds}@0.05"]
     if kind == "landmarks":
         return [f"synth-crops:10000000:{config.seed}:{config.backgrounds}@0.5", f"{real}@0.5"]
     return [f"synth-frames:10000000:{config.seed}:{config.backgrounds}@0.3", f"{real}@0.35",
@@ -99,16 +107,19 @@ def training_data(kind: str, config: CampaignConfig) -> list[str]:
             f"backgrounds:{config.backgrounds}@0.15"]
 
 
-def train_command(kind: str, config: CampaignConfig, init_weights: Path) -> list[str]:
-    """The ``python -m training.train`` command of one network (argv list)."""
+def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_heads: bool = False) -> list[str]:
+    """The ``python -m training.train`` command of one network (argv list); hand_heads: the
+    landmark init_weights have hand heads, which then train with the trunk."""
     command = [config.python, "-m", "training.train", kind]
-    for spec in training_data(kind, config):
+    for spec in training_data(kind, config, hand_heads):
         command += ["--data", spec]
     for spec in config.selection_specs(kind):
         command += ["--val-data", spec]
     command += ["--val-size", "100000",
                 "--init-weights", str(init_weights), "--out", str(config.run_dir / kind)]
     command += LANDMARK_OPTIONS if kind == "landmarks" else DETECTOR_OPTIONS
+    if kind == "landmarks" and hand_heads:
+        command += JOINT_HEADS_OPTIONS
     command += ["--seed", str(config.seed), "--threads", str(config.threads), "--workers", str(config.workers), "--no-progress"]
     if config.max_steps:
         command += ["--max-steps", str(config.max_steps)]

@@ -5,8 +5,9 @@ file's crop_scale, 256x256), possibly mirrored, with two labels:
 
 - presence 1 (the box of a labelled hand, jittered as tracking and detection boxes are:
   side scaled by up to POSITIVE_SCALE, centre moved by up to POSITIVE_SHIFT sides) or 0
-  (the box slid NEGATIVE_SHIFT sides off the hand, barely covered by any labelled hand's
-  box and mostly inside the image: a track that drifted; or a window of a hand-free photo);
+  (training/negative_crops.py: the box slid off the hand, barely covered by any labelled
+  hand's box and mostly inside the image: a track that drifted; or a window of a hand-free
+  photo);
 - right: 1 for a right hand, 0 for a left one, -1 where unknown or there is no hand. A
   mirrored crop of a right hand shows a left hand, so mirroring half of the positives
   also balances the two classes.
@@ -20,17 +21,11 @@ import numpy as np
 
 from models.conventions import CROP_SCALE, INPUT_SIZE
 from runtime.landmarks import crop_hand
-from training.calibrate import inside_fraction
+from training.negative_crops import background_window, slid_off
 from training.sample import Sample
 
 POSITIVE_SCALE = 1.2
 POSITIVE_SHIFT = 0.15
-NEGATIVE_SHIFT = (0.8, 1.6)
-NEGATIVE_MIN_INSIDE = 0.5
-NEGATIVE_MAX_COVER = 0.05
-"""Most of a negative box a labelled hand's box may cover."""
-BACKGROUND_SIDE = (0.1, 0.6)
-"""Window sides on hand-free photos, as fractions of the photo's shorter side."""
 UNKNOWN = -1
 
 
@@ -61,30 +56,6 @@ def jittered(box: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.concatenate([centre - size / 2, centre + size / 2]).astype(np.float32)
 
 
-def covered_fraction(box: np.ndarray, hands: np.ndarray) -> float:
-    """The largest share of box (4,) that one of the boxes hands (M, 4) covers (0 for none)."""
-    if not len(hands):
-        return 0.0
-    low, high = np.maximum(box[:2], hands[:, :2]), np.minimum(box[2:], hands[:, 2:])
-    inter = np.clip(high - low, 0, None).prod(axis=1)
-    return float(inter.max() / max(float(np.prod(box[2:] - box[:2])), 1e-9))
-
-
-def slid_off(box: np.ndarray, image_size: tuple[int, int], hands: np.ndarray,
-             rng: np.random.Generator, tries: int = 8) -> np.ndarray | None:
-    """box (4,) slid NEGATIVE_SHIFT sides in a random direction so that it shows no labelled
-    hand (hands (M, 4)) and lies mostly in the image; None when no try succeeds."""
-    size = box[2:] - box[:2]
-    for _ in range(tries):
-        angle, distance = rng.uniform(0, 2 * np.pi), rng.uniform(*NEGATIVE_SHIFT)
-        offset = distance * size.max() * np.array([np.cos(angle), np.sin(angle)])
-        moved = (box + np.concatenate([offset, offset])).astype(np.float32)
-        if (inside_fraction(moved, image_size) >= NEGATIVE_MIN_INSIDE
-                and covered_fraction(moved, hands) < NEGATIVE_MAX_COVER):
-            return moved
-    return None
-
-
 def hand_crops(sample: Sample, rng: np.random.Generator, mirror_share: float = 0.5) -> list[CropLabel]:
     """One positive and (where it fits) one slid-off negative per labelled hand of sample."""
     height, width = sample.image.shape[:2]
@@ -104,12 +75,8 @@ def hand_crops(sample: Sample, rng: np.random.Generator, mirror_share: float = 0
 def background_crops(sample: Sample, rng: np.random.Generator, count: int) -> list[CropLabel]:
     """count random square windows of a hand-free photo (presence 0)."""
     height, width = sample.image.shape[:2]
-    labels = []
-    for _ in range(count):
-        side = rng.uniform(*BACKGROUND_SIDE) * min(width, height)
-        x, y = rng.uniform(0, width - side), rng.uniform(0, height - side)
-        labels.append(CropLabel(np.array([x, y, x + side, y + side], np.float32), bool(rng.random() < 0.5), 0, UNKNOWN))
-    return labels
+    return [CropLabel(background_window((width, height), rng), bool(rng.random() < 0.5), 0, UNKNOWN)
+            for _ in range(count)]
 
 
 def crop_pixels(image: np.ndarray, label: CropLabel) -> np.ndarray:

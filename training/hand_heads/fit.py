@@ -11,13 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from torch import nn
 from tqdm import tqdm
 
 from models.landmark_net import HandHeads, LandmarkNet
 from training.evaluation.data import EvalData, read_samples
 from training.hand_heads.crops import UNKNOWN, CropLabel, background_crops, crop_pixels, hand_crops
-from training.loops.tasks import to_input
+from training.loops.tasks import hand_heads_loss, to_input
 
 
 @dataclass
@@ -75,13 +74,7 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
 
 def losses(heads: HandHeads, crops: CodedCrops, index: torch.Tensor) -> torch.Tensor:
     """Presence BCE on the indexed crops plus handedness BCE on those with a known side."""
-    logits = heads(crops.codes[index].float())
-    presence = nn.functional.binary_cross_entropy_with_logits(logits[:, 0], crops.presence[index].float())
-    known = crops.right[index] != UNKNOWN
-    if not known.any():
-        return presence
-    side = nn.functional.binary_cross_entropy_with_logits(logits[known, 1], crops.right[index][known].float())
-    return presence + side
+    return hand_heads_loss(heads(crops.codes[index].float()), crops.presence[index].float(), crops.right[index])
 
 
 @torch.no_grad()

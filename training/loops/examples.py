@@ -15,7 +15,8 @@ from torch.utils.data import Dataset
 from models.conventions import HEATMAP_SIZE
 from runtime.errors import InputError
 from runtime.crop_framing import crop_to_heatmap, invert_affine
-from training.augment import CROP_SIZE, detector_example, landmark_example, mosaic_example
+from training.augment import CROP_SIZE, detector_example, handless_example, landmark_example, mosaic_example
+from training.negative_crops import background_window, slid_off
 from training.train_config import CropAugment, FrameAugment
 from training.sample import Sample
 
@@ -69,22 +70,44 @@ class LandmarkExamples(_Examples):
 
     image (3, 256, 256) uint8 RGB; keypoints (21, 2) float32 heatmap pixels; visible
     (21,) bool; crop_to_frame (2, 3) float64 matrix from crop to source-image pixels;
-    frame_keypoints (21, 2) float32 and box (4,) float32 of the hand in source pixels.
+    frame_keypoints (21, 2) float32 and box (4,) float32 of the hand in source pixels;
+    presence () float32, 1 for a crop of a hand and 0 for one without; right () int64,
+    1 for a right hand as the crop shows it, 0 for a left one, -1 unknown or no hand.
+
+    negative_share (only when augmenting): the share of draws that become crops without a
+    hand (training/negative_crops.py): a box slid off the drawn hand (where one fits, else
+    the hand) or, for a sample without hands, a window of it. With negative_share 0 samples
+    without hands are skipped.
     """
+
+    def __init__(self, source, seed: int = 0, augment: CropAugment | None = None,
+                 negative_share: float = 0.0) -> None:
+        super().__init__(source, seed, augment)
+        self.negative_share = negative_share if augment is not None else 0.0
 
     def __getitem__(self, draw: int) -> dict:
         rng = _draw_rng(self.seed, draw, self.augment is not None)
+        augment = self.augment or CropAugment()
         n = len(self.source)
         for skip in range(MAX_HANDLESS_SKIP):
             sample = self.source[(draw + skip) % n]
             if sample.hands:
                 break
+            if self.negative_share > 0:
+                height, width = sample.image.shape[:2]
+                return handless_item(sample.image, background_window((width, height), rng), rng, augment)
         else:
             raise DataError(f"{MAX_HANDLESS_SKIP} consecutive samples from index {draw % n} have "
                             "no labelled hand: the landmark network needs hands (use a crops "
                             "or annotated source)")
         hand = sample.hands[int(rng.integers(len(sample.hands))) if rng is not None else 0]
-        example = landmark_example(sample.image, hand, rng, self.augment or CropAugment())
+        if self.negative_share > 0 and rng.random() < self.negative_share:
+            height, width = sample.image.shape[:2]
+            boxes = np.array([h.box for h in sample.hands], np.float32)
+            box = slid_off(hand.box, (width, height), boxes, rng)
+            if box is not None:
+                return handless_item(sample.image, box, rng, augment)
+        example = landmark_example(sample.image, hand, rng, augment)
         return {
             "image": _image_tensor(example.image),
             "keypoints": torch.from_numpy(crop_to_heatmap(example.keypoints, CROP_SIZE,
@@ -93,7 +116,24 @@ class LandmarkExamples(_Examples):
             "crop_to_frame": torch.from_numpy(invert_affine(example.matrix)),
             "frame_keypoints": torch.from_numpy(hand.keypoints.copy()),
             "box": torch.from_numpy(hand.box.copy()),
+            "presence": torch.tensor(1.0),
+            "right": torch.tensor(RIGHT_LABELS[example.handedness]),
         }
+
+
+RIGHT_LABELS = {"right": 1, "left": 0, "unknown": -1}
+"""A crop's handedness -> its ``right`` label."""
+
+
+def handless_item(image: np.ndarray, box: np.ndarray, rng: np.random.Generator, augment: CropAugment) -> dict:
+    """The item of a crop of box (4,) without a hand: every keypoint invisible, presence 0."""
+    example = handless_example(image, box, rng, augment)
+    zeros = torch.zeros((len(example.visible), 2), dtype=torch.float32)
+    return {"image": _image_tensor(example.image), "keypoints": zeros,
+            "visible": torch.from_numpy(example.visible),
+            "crop_to_frame": torch.from_numpy(invert_affine(example.matrix)),
+            "frame_keypoints": zeros.clone(), "box": torch.from_numpy(box.copy()),
+            "presence": torch.tensor(0.0), "right": torch.tensor(-1)}
 
 
 class DetectorExamples(_Examples):

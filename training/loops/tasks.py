@@ -30,7 +30,7 @@ from runtime.heatmaps import decode_heatmaps
 from runtime.letterbox import fit_letterbox
 from training import metrics
 from training.anchors_match import match_batch
-from training.train_config import TrainConfig
+from training.train_config import ConfigError, TrainConfig
 from training.loops.examples import DetectorExamples, LandmarkExamples, collate_detector
 from training.losses import (box_regression_loss, focal_loss, hard_negative_mining_loss,
                              heatmap_mse)
@@ -105,9 +105,25 @@ class RawDetector(nn.Module):
         return self.detector.forward_raw(x)
 
 
+class AllLandmarkOutputs(nn.Module):
+    """Wraps a LandmarkNet with hand heads so that forward() returns forward_all() (heatmaps,
+    hand logits): DDP synchronises gradients only through forward()."""
+
+    def __init__(self, network: nn.Module) -> None:
+        super().__init__()
+        self.network = network
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.network.forward_all(x)
+
+
 class LandmarkTask:
     """Heatmap regression of the 21 landmarks; validation metric PCK@pck_threshold of the
-    ground-truth box size, measured in source-image pixels with the runtime's decoder."""
+    ground-truth box size, measured in source-image pixels with the runtime's decoder.
+
+    A network with hand heads (and hand_heads_weight > 0) trains them with the trunk: binary
+    cross-entropy of presence on every crop (negative_share of them show no hand, and train
+    no heatmap) and of handedness on the crops of a hand whose side is known."""
 
     name = "landmarks"
     metric_name = "PCK@0.2"
@@ -116,37 +132,54 @@ class LandmarkTask:
         self.config, self.device = config, device
         self.metric_name = f"PCK@{config.pck_threshold:g}"
         self.model = build_model("landmarks", **config.arch)
-        self.train_module = self.model
+        self.train_heads = self.model.hand_heads is not None and config.hand_heads_weight > 0
+        if config.negative_share > 0 and not self.train_heads:
+            raise ConfigError("--negative-share needs hand heads that train: a network with "
+                              "--arch '{\"hand_heads\": true}' (or --init-weights that have them) "
+                              "and --hand-heads-weight > 0")
+        self.train_module = AllLandmarkOutputs(self.model) if self.train_heads else self.model
         self.collate = None
 
     def train_dataset(self, source) -> Dataset:
-        return LandmarkExamples(source, self.config.seed, self.config.crop_augment)
+        return LandmarkExamples(source, self.config.seed, self.config.crop_augment, self.config.negative_share)
 
     def val_dataset(self, source) -> Dataset:
         return LandmarkExamples(source, self.config.seed, None)
 
     def _predict_and_loss(self, module: nn.Module, batch: dict, training: bool):
-        """(float32 heatmaps (B, 21, 64, 64), loss); bfloat16 autocast only when ``training``."""
+        """(float32 heatmaps (B, 21, 64, 64), hand logits (B, 2) or None, loss); bfloat16
+        autocast only when ``training``. module is train_module or the plain network."""
         x = to_input(batch["image"], self.device, self.config.channels_last)
+        logits = None
         with autocast(self.device, self.config) if training else nullcontext():
-            pred = module(x).float()
+            if self.train_heads:
+                pred, logits = module(x) if module is self.train_module else module.forward_all(x)
+                logits = logits.float()
+            else:
+                pred = module(x)
+            pred = pred.float()
         keypoints = batch["keypoints"].to(self.device)
-        visible = batch["visible"].to(self.device)
+        presence = batch["presence"].to(self.device)
         target = gaussian_heatmaps(keypoints, pred.shape[-1], self.config.heatmap_sigma)
-        weights = keypoint_weights(visible, self.config.invisible_weight)
-        return pred, heatmap_mse(pred, target, weights, self.config.heatmap_foreground_weight)
+        weights = keypoint_weights(batch["visible"].to(self.device), self.config.invisible_weight) * presence[:, None]
+        loss = heatmap_mse(pred, target, weights, self.config.heatmap_foreground_weight)
+        if logits is not None:
+            loss = loss + self.config.hand_heads_weight * hand_heads_loss(logits, presence, batch["right"].to(self.device))
+        return pred, logits, loss
 
     def loss(self, batch: dict) -> torch.Tensor:
         """Scalar training loss of one batch (through train_module)."""
-        return self._predict_and_loss(self.train_module, batch, training=True)[1]
+        return self._predict_and_loss(self.train_module, batch, training=True)[2]
 
     @torch.no_grad()
     def validate(self, loader) -> dict:
-        """{"val_loss", "val_metric", "epe_px", "auc"} over the validation loader (eval mode)."""
+        """{"val_loss", "val_metric", "epe_px", "auc"} over the validation loader (eval mode),
+        and "handedness_agreement" (share of hands of known side whose side the heads give)
+        when the hand heads train."""
         self.model.eval()
-        losses, preds, gts, visible, boxes = [], [], [], [], []
+        losses, preds, gts, visible, boxes, sides, known_right = [], [], [], [], [], [], []
         for batch in progress(loader, self.config):
-            pred, loss = self._predict_and_loss(self.model, batch, training=False)
+            pred, logits, loss = self._predict_and_loss(self.model, batch, training=False)
             losses.append(float(loss) * len(pred))
             heatmaps = pred.cpu().numpy()
             for i in range(len(heatmaps)):
@@ -156,13 +189,31 @@ class LandmarkTask:
             gts.append(batch["frame_keypoints"].numpy())
             visible.append(batch["visible"].numpy())
             boxes.append(batch["box"].numpy())
+            if logits is not None:
+                known = batch["right"].numpy() >= 0
+                sides.append(logits[:, 1].cpu().numpy()[known] >= 0)
+                known_right.append(batch["right"].numpy()[known] == 1)
         self.model.train()
         pred_xy, gt_xy = np.stack(preds), np.concatenate(gts)
         vis, box = np.concatenate(visible), np.concatenate(boxes)
-        return {"val_loss": sum(losses) / len(pred_xy),
-                "val_metric": metrics.box_pck(pred_xy, gt_xy, vis, box, self.config.pck_threshold),
-                "epe_px": metrics.epe_px(pred_xy, gt_xy, vis),
-                "auc": metrics.pck_auc(pred_xy, gt_xy, vis)}
+        figures = {"val_loss": sum(losses) / len(pred_xy),
+                   "val_metric": metrics.box_pck(pred_xy, gt_xy, vis, box, self.config.pck_threshold),
+                   "epe_px": metrics.epe_px(pred_xy, gt_xy, vis),
+                   "auc": metrics.pck_auc(pred_xy, gt_xy, vis)}
+        if sides and len(np.concatenate(sides)):
+            figures["handedness_agreement"] = float((np.concatenate(sides) == np.concatenate(known_right)).mean())
+        return figures
+
+
+def hand_heads_loss(logits: torch.Tensor, presence: torch.Tensor, right: torch.Tensor) -> torch.Tensor:
+    """Presence binary cross-entropy on every crop plus handedness binary cross-entropy on
+    the crops of a hand of known side. logits (B, 2) float [presence, right hand]; presence
+    (B,) float 0 / 1; right (B,) int64 1 right, 0 left, -1 unknown or no hand. Returns a scalar."""
+    loss = nn.functional.binary_cross_entropy_with_logits(logits[:, 0], presence)
+    known = right >= 0
+    if known.any():
+        loss = loss + nn.functional.binary_cross_entropy_with_logits(logits[known, 1], right[known].float())
+    return loss
 
 
 class DetectorTask:
