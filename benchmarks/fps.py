@@ -193,7 +193,7 @@ def open_pipeline(args, model: str, tracking: bool):
     folder = args.exports if model == "fasthand" else args.peer_models
     threshold = args.detection_threshold if model == "fasthand" else None
     return make_pipeline(model, folder, provider=args.provider, max_hands=args.max_hands, fp16=args.fp16,
-                         tracking=tracking, detection_threshold=threshold)
+                         tracking=tracking, detection_threshold=threshold, tracking_crop=args.tracking_crop)
 
 
 def engine_text(engine: dict) -> str:

@@ -179,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
                              detection_threshold=args.detection_threshold, allow_fallback=args.allow_fallback,
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
                              tracking_confidence=args.tracking_confidence, smoothing=args.smoothing,
-                             gestures=args.gestures)
+                             gestures=args.gestures, tracking_crop=args.tracking_crop)
     described = pipeline.describe()
     check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
                                                for role, path in described.files.items()}},

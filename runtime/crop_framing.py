@@ -15,6 +15,7 @@ so its centre lies at crop coordinate s*h + (s - 1) / 2.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,6 +64,21 @@ def frame_to_crop_matrix(region: CropRegion, crop_size: int) -> np.ndarray:
     centre_crop = (crop_size - 1) / 2.0
     offset = np.array([centre_crop, centre_crop]) - rot @ np.array([region.cx, region.cy])
     return np.hstack([rot, offset[:, None]])
+
+
+def hand_rotation(wrist, finger) -> float:
+    """Rotation (radians in [-pi, pi)) that makes the wrist -> finger direction point up: the
+    rotation of a crop whose matrix rotates frame axes by [[c, s], [-s, c]] (MediaPipe's
+    convention; a CropRegion's angle_deg is minus it in degrees)."""
+    angle = math.pi / 2 - math.atan2(-(float(finger[1]) - float(wrist[1])), float(finger[0]) - float(wrist[0]))
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def landmarks_rotation(landmarks) -> float:
+    """hand_rotation of 21 landmarks (21, 2+) frame pixels: from the wrist towards the middle of
+    the middle-finger MCP and the midpoint of the index and ring MCPs, as MediaPipe turns its crops."""
+    points = np.asarray(landmarks, dtype=np.float64)[:, :2]
+    return hand_rotation(points[0], ((points[5] + points[13]) / 2 + points[9]) / 2)
 
 
 def invert_affine(matrix: np.ndarray) -> np.ndarray:

@@ -9,6 +9,7 @@
     --detection-threshold T   least detector score (default: the calibrated value in the file)
     --tracking-confidence C   least confidence of a followed hand (default: the file's)
     --tracking / --no-tracking   follow hands, or run the detector on every frame
+    --tracking-crop {box,rotated}   crop followed hands upright along their own axes
     --smoothing {off,default,strong}   landmark smoothing of followed hands on video
     --gestures {off,digits,asl,commands}   name each hand's gesture (default off)
 
@@ -24,6 +25,7 @@ import argparse
 
 from runtime.landmark_filter import SMOOTHING_PRESETS
 from runtime.gestures import GESTURE_SETS, GESTURES_OFF
+from runtime.pipeline import DEFAULT_TRACKING_CROP, TRACKING_CROPS
 from runtime.pipeline_choice import MODEL_NAMES
 from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.session import PROVIDER_NAMES
@@ -99,8 +101,8 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
 
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:
-    """--max-hands, --detection-threshold and (tracking=True) --tracking-confidence and
-    --tracking / --no-tracking."""
+    """--max-hands, --detection-threshold and (tracking=True) --tracking-confidence,
+    --tracking / --no-tracking and --tracking-crop."""
     parser.add_argument("--max-hands", type=at_least_one, default=DEFAULT_MAX_HANDS,
                         help=f"most hands per frame (default {DEFAULT_MAX_HANDS})")
     parser.add_argument("--detection-threshold", "--threshold", "--fasthand-threshold", "--score-threshold",
@@ -118,6 +120,10 @@ def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> 
                              "--max-hands hands are followed (default); --no-tracking runs the detector on "
                              "every frame")
     parser.add_argument("--detect-every-frame", dest="tracking", action="store_false", help=argparse.SUPPRESS)
+    parser.add_argument("--tracking-crop", choices=TRACKING_CROPS, default=DEFAULT_TRACKING_CROP,
+                        help="FastHand's crop of a followed hand: 'box', its axis-aligned landmark box, or "
+                             "'rotated', turned so that the wrist -> middle finger axis is upright "
+                             f"(default {DEFAULT_TRACKING_CROP}; docs/stability.md)")
 
 
 def add_smoothing(parser: argparse.ArgumentParser, default: str = "default") -> None:

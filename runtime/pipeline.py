@@ -32,10 +32,15 @@ from runtime.session import ModelSession, SessionConfig
 from runtime.stabilizer import HISTORY, BoxStabilizer
 from runtime.stage_timer import StageTimer
 from runtime.model_info import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE, TRACKING_CONFIDENCE
-from runtime.tracking import BoxRules, HandTracker, Track
+from runtime.tracking import BoxRules, HandTracker, Track, TurnedBox, region_bounds
 from runtime.two_stage import RegionLandmarks, TwoStagePipeline
 
 log = logging.getLogger("fasthand")
+
+TRACKING_CROPS = ("box", "rotated")
+"""How a followed hand is cropped: its axis-aligned landmark box (the paper's), or turned so
+that its wrist -> middle-finger axis is upright (MediaPipe's)."""
+DEFAULT_TRACKING_CROP = "box"
 
 
 def _model_path(explicit, models_dir, filename: str) -> Path:
@@ -64,7 +69,9 @@ class HandPipeline(TwoStagePipeline):
     calibrated tracking_confidence of the landmarks file, else runtime/model_info.py
     TRACKING_CONFIDENCE). smoothing: landmark smoothing of followed hands, "off",
     "default", "strong" (runtime/landmark_filter.py) or a SmoothingConfig; frame_rate: the
-    video's frames per second, for smoothing.
+    video's frames per second, for smoothing. tracking_crop: "box" (a followed hand's
+    axis-aligned landmark box) or "rotated" (that box along the hand's own axes, turned
+    upright; runtime/tracking.py TurnedBox); detections are cropped upright either way.
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /
@@ -76,10 +83,12 @@ class HandPipeline(TwoStagePipeline):
     def __init__(self, models_dir="exports", *, detector_path=None, landmarks_path=None, provider="cpu",
                  max_hands=2, detection_threshold=None, nms_iou=0.45, allow_fallback=False, fp16=False,
                  stabilize=True, tracking=True, tracking_confidence=None, smoothing="off",
-                 frame_rate=DEFAULT_FRAME_RATE) -> None:
+                 frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP) -> None:
         super().__init__(smoothing, frame_rate)
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
+        if tracking_crop not in TRACKING_CROPS:
+            raise ValueError(f"tracking_crop must be one of {', '.join(TRACKING_CROPS)}, got {tracking_crop!r}")
         if tracking_confidence is not None and not 0.0 <= tracking_confidence <= 1.0:
             raise ValueError(f"tracking_confidence is a landmark confidence in [0, 1], got {tracking_confidence}")
         config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback)
@@ -93,7 +102,9 @@ class HandPipeline(TwoStagePipeline):
         self.estimator = LandmarkEstimator(self.landmark_session)
         self.stabilizer = BoxStabilizer(history=HISTORY if stabilize else 0)
         info = self.landmark_session.info
-        self.tracker = HandTracker(BoxRules(info.box_margin, report_unsure_detections=not info.hand_outputs),
+        self.tracking_crop = tracking_crop
+        self.tracker = HandTracker(BoxRules(info.box_margin, report_unsure_detections=not info.hand_outputs,
+                                            turned=tracking_crop == "rotated"),
                                    max_hands, self.tracking_confidence)
         self.tracking = tracking
         self.max_hands = max_hands
@@ -136,12 +147,19 @@ class HandPipeline(TwoStagePipeline):
         self.stabilizer.reset()
 
     def settle(self, tracks: list[Track]) -> list[Track]:
-        """The tracks with their stabilised boxes and the stabilizer's track ids."""
-        boxes = np.array([t.region for t in tracks], dtype=np.float32).reshape(-1, 4)
-        stable = self.stabilizer.update(boxes, [t.score for t in tracks], [t.track_id for t in tracks])
-        return [replace(t, track_id=s.track_id, region=s.box) for t, s in zip(tracks, stable)]
+        """The tracks with their stabilised regions (boxes, or with the rotated tracking crop
+        TurnedBoxes whose angle is smoothed too) and the stabilizer's track ids."""
+        turned = [t.region if isinstance(t.region, TurnedBox) else TurnedBox(t.region, 0.0) for t in tracks]
+        boxes = np.array([t.box for t in turned], dtype=np.float32).reshape(-1, 4)
+        stable = self.stabilizer.update(boxes, [t.score for t in tracks], [t.track_id for t in tracks],
+                                        [t.angle_deg for t in turned])
+        rotated = self.tracking_crop == "rotated"
+        return [replace(t, track_id=s.track_id, region=TurnedBox(s.box, s.angle) if rotated else s.box)
+                for t, s in zip(tracks, stable)]
 
     def crop(self, frame: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
+        if isinstance(region, TurnedBox):
+            return self.estimator.preprocess(frame, region.box, region.angle_deg)
         return self.estimator.preprocess(frame, region)
 
     def infer(self, tensor: np.ndarray) -> LandmarkOutputs:
@@ -154,7 +172,8 @@ class HandPipeline(TwoStagePipeline):
         return RegionLandmarks(points, region_confidence(outputs, points), handedness, outputs.presence)
 
     def hand(self, track: Track, found: RegionLandmarks) -> Hand:
-        return Hand(track.region, track.score, track.track_id, found.landmarks, found.handedness, found.presence)
+        return Hand(region_bounds(track.region), track.score, track.track_id, found.landmarks, found.handedness,
+                    found.presence)
 
     def process_with_boxes(self, frame, boxes, scores=None) -> FrameResult:
         """Like process, but with given hand boxes (N, 4) in frame pixels instead of the detector's.

@@ -8,7 +8,7 @@ from runtime.landmark_filter import DEFAULT_FRAME_RATE
 from runtime.gestures import GESTURES_OFF, GesturePipeline, open_gestures
 from runtime.peer.model_sets import MODEL_SETS, PEER_MODELS_DIR, PEER_NAMES
 from runtime.peer.pipeline import PeerPipeline
-from runtime.pipeline import HandPipeline
+from runtime.pipeline import DEFAULT_TRACKING_CROP, HandPipeline
 
 MODEL_NAMES = ("fasthand",) + PEER_NAMES
 DEFAULT_MODELS_DIR = {"fasthand": "exports", **{name: PEER_MODELS_DIR for name in PEER_NAMES}}
@@ -19,7 +19,7 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
                   detection_threshold: float | None = None, allow_fallback: bool = False, fp16: bool = False,
                   stabilize: bool = True, tracking: bool = True, tracking_confidence: float | None = None,
                   smoothing: str = "off", frame_rate: float | None = None,
-                  gestures: str = GESTURES_OFF):
+                  gestures: str = GESTURES_OFF, tracking_crop: str = DEFAULT_TRACKING_CROP):
     """A HandPipeline or PeerPipeline: either implements runtime/protocol.py Pipeline.
 
     model: one of MODEL_NAMES. models_dir None = the model's default folder (exports,
@@ -27,7 +27,8 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     landmarks and skip the detector while max_hands are followed; False = detector on every
     frame) to both. detection_threshold
     None = the model's default (for fasthand the calibrated value in its detector file);
-    tracking_confidence (None = the landmarks file's value) applies to fasthand only.
+    tracking_confidence (None = the landmarks file's value) and tracking_crop ("box",
+    "rotated": runtime/pipeline.py TRACKING_CROPS) apply to fasthand only.
     smoothing ("off", "default", "strong": runtime/landmark_filter.py) and frame_rate (the
     video's frames per second, None = DEFAULT_FRAME_RATE) apply to both.
     gestures: "off", or a set of runtime/gestures.py whose labels every hand then carries
@@ -42,7 +43,7 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
         common["detection_threshold"] = detection_threshold
     if model == "fasthand":
         pipeline = HandPipeline(folder, stabilize=stabilize, tracking=tracking,
-                                tracking_confidence=tracking_confidence, **common)
+                                tracking_confidence=tracking_confidence, tracking_crop=tracking_crop, **common)
     else:
         pipeline = PeerPipeline(folder, model=model, tracking=tracking, **common)
     return pipeline if gestures == GESTURES_OFF else GesturePipeline(pipeline, open_gestures(gestures))

@@ -39,22 +39,33 @@ def smooth_box(history: np.ndarray) -> np.ndarray:
     return (exponential_weights(len(history)) @ history).astype(np.float32)
 
 
+def smooth_angle(history) -> float:
+    """history: (m,) angles in degrees, newest first -> their weighted circular mean, degrees
+    in (-180, 180] (the direction of the weighted sum of unit vectors)."""
+    radians = np.deg2rad(np.asarray(history, dtype=np.float64).reshape(-1))
+    weights = exponential_weights(len(radians))
+    return float(np.rad2deg(np.arctan2(weights @ np.sin(radians), weights @ np.cos(radians))))
+
+
 @dataclass
 class BoxHistory:
-    """One followed hand: its id and its last detected boxes, newest first."""
+    """One followed hand: its id and its last detected boxes and angles, newest first."""
 
     track_id: int
     boxes: deque = field(default_factory=deque)
+    angles: deque = field(default_factory=deque)
 
 
 @dataclass
 class StableBox:
-    """A stabilised box: box (4,) float32 smoothed, raw_box (4,) float32 as detected, score, track_id."""
+    """A stabilised box: box (4,) float32 smoothed, raw_box (4,) float32 as detected, score,
+    track_id, angle: the smoothed crop angle in degrees (0 for boxes given without one)."""
 
     box: np.ndarray
     raw_box: np.ndarray
     score: float
     track_id: int
+    angle: float = 0.0
 
 
 class BoxStabilizer:
@@ -96,27 +107,32 @@ class BoxStabilizer:
             iou[det, :] = -1
             iou[:, trk] = -1
 
-    def update(self, boxes: np.ndarray, scores, track_ids=None) -> list[StableBox]:
+    def update(self, boxes: np.ndarray, scores, track_ids=None, angles=None) -> list[StableBox]:
         """Add one frame's boxes.
 
         boxes: (N, 4) frame pixels, scores: (N,); track_ids: optional (N,) id of the live
-        track each box continues, or None for boxes to match by IoU (all, by default).
-        Returns N StableBoxes in input order. Tracks without a box in this frame end.
+        track each box continues, or None for boxes to match by IoU (all, by default);
+        angles: optional (N,) crop angles in degrees (runtime/tracking.py TurnedBox), smoothed
+        like the boxes (default 0). Returns N StableBoxes in input order. Tracks without a
+        box in this frame end.
         """
         boxes = np.asarray(boxes, dtype=np.float32).reshape(-1, 4)
         track_ids = [None] * len(boxes) if track_ids is None else list(track_ids)
-        if len(track_ids) != len(boxes):
-            raise ValueError(f"update got {len(boxes)} boxes but {len(track_ids)} track ids")
+        angles = np.zeros(len(boxes)) if angles is None else np.asarray(angles, dtype=np.float64).reshape(-1)
+        if len(track_ids) != len(boxes) or len(angles) != len(boxes):
+            raise ValueError(f"update got {len(boxes)} boxes but {len(track_ids)} track ids and {len(angles)} angles")
         matches = self._match(boxes, track_ids)
         tracks, results = [], []
         for i, box in enumerate(boxes):
             if i in matches:
                 track = matches[i]
             else:
-                track = BoxHistory(self._next_id, deque(maxlen=self.history + 1))
+                track = BoxHistory(self._next_id, deque(maxlen=self.history + 1), deque(maxlen=self.history + 1))
                 self._next_id += 1
             track.boxes.appendleft(box.copy())
+            track.angles.appendleft(float(angles[i]))
             tracks.append(track)
-            results.append(StableBox(smooth_box(np.stack(track.boxes)), box.copy(), float(scores[i]), track.track_id))
+            results.append(StableBox(smooth_box(np.stack(track.boxes)), box.copy(), float(scores[i]), track.track_id,
+                                     smooth_angle(track.angles)))
         self.tracks = tracks
         return results

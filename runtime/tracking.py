@@ -34,6 +34,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from runtime.boxes import box_area, centre_in_any, hand_box, overlaps_any
+from runtime.crop_framing import landmarks_rotation
 
 KEYPOINT_CONFIDENCE = 0.4
 """Landmarks below this confidence are left out of FastHand's next box (when MIN_KEYPOINTS remain)."""
@@ -96,8 +97,55 @@ def is_same_hand(box: np.ndarray, followed: np.ndarray) -> bool:
 
 
 @dataclass(frozen=True)
+class TurnedBox:
+    """A hand's crop turned upright: box (4,) float32 x1, y1, x2, y2 of the hand along its own
+    axes, centred where the hand is in frame pixels, and angle_deg, the CropRegion angle
+    (runtime/crop_framing.py) that turns the wrist -> middle-finger axis upright. crop_hand(
+    frame, box, ..., angle_deg) crops it."""
+
+    box: np.ndarray
+    angle_deg: float
+
+    def bounds(self) -> np.ndarray:
+        """(4,) float32 axis-aligned box of the turned rectangle in frame pixels."""
+        centre, half = (self.box[:2] + self.box[2:]) / 2.0, (self.box[2:] - self.box[:2]) / 2.0
+        theta = np.deg2rad(self.angle_deg)
+        c, s = abs(np.cos(theta)), abs(np.sin(theta))
+        extent = np.array([c * half[0] + s * half[1], s * half[0] + c * half[1]])
+        return np.concatenate([centre - extent, centre + extent]).astype(np.float32)
+
+
+def region_bounds(region) -> np.ndarray:
+    """(4,) float32 axis-aligned frame box of a FastHand region (a box, or a TurnedBox's bounds)."""
+    return region.bounds() if isinstance(region, TurnedBox) else np.asarray(region, dtype=np.float32)
+
+
+def turned_landmark_box(landmarks: np.ndarray, margin: float, frame_size: tuple[int, int]) -> TurnedBox | None:
+    """FastHand's next turned region of a hand: its rotation from the landmarks
+    (crop_framing.landmarks_rotation), and the box of its confident landmarks (as
+    confident_landmark_box picks them) along the turned axes, grown by margin. Returns None
+    when the box's bounds clipped to the frame (width, height) are empty (the hand left it)."""
+    points = np.asarray(landmarks, dtype=np.float64).reshape(-1, 3)
+    rotation = landmarks_rotation(points)
+    c, s = np.cos(rotation), np.sin(rotation)
+    to_hand = np.array([[c, s], [-s, c]])
+    confident = points[:, 2] >= KEYPOINT_CONFIDENCE
+    chosen = points[confident] if confident.sum() >= MIN_KEYPOINTS else points
+    local = hand_box(chosen[:, :2] @ to_hand.T, margin).astype(np.float64)
+    centre = ((local[:2] + local[2:]) / 2.0) @ to_hand
+    half = (local[2:] - local[:2]) / 2.0
+    turned = TurnedBox(np.concatenate([centre - half, centre + half]).astype(np.float32), -float(np.rad2deg(rotation)))
+    bounds = turned.bounds()
+    limit = np.array(frame_size, dtype=np.float64) - 0.5
+    visible = np.minimum(bounds[2:], limit) - np.maximum(bounds[:2], -0.5)
+    return turned if (visible > 0).all() else None
+
+
+@dataclass(frozen=True)
 class BoxRules:
-    """FastHand's RegionRules: regions are axis-aligned boxes (4,) float32 in frame pixels.
+    """FastHand's RegionRules: regions are axis-aligned boxes (4,) float32 in frame pixels, or
+    with turned, a followed hand's region is a TurnedBox (its crop turned upright, as
+    MediaPipe turns its crops; detections stay boxes).
 
     margin: growth of the landmark box on each side (the landmarks file's box_margin).
     The followed hands come first, then the new detections, best first, at most max_hands
@@ -106,11 +154,14 @@ class BoxRules:
 
     margin: float
     report_unsure_detections: bool = True
+    turned: bool = False
 
     def from_detection(self, detection) -> np.ndarray:
         return detection.box
 
-    def from_landmarks(self, landmarks: np.ndarray, frame_size: tuple[int, int]) -> np.ndarray | None:
+    def from_landmarks(self, landmarks: np.ndarray, frame_size: tuple[int, int]) -> np.ndarray | TurnedBox | None:
+        if self.turned:
+            return turned_landmark_box(landmarks, self.margin, frame_size)
         return confident_landmark_box(landmarks, self.margin, frame_size)
 
     def merge(self, detected: list[Track], followed: list[Track], max_hands: int) -> list[Track]:
@@ -118,12 +169,14 @@ class BoxRules:
         for track in detected:
             if len(kept) >= max_hands:
                 break
-            if not is_same_hand(track.region, np.array([t.region for t in kept], dtype=np.float32).reshape(-1, 4)):
+            taken = np.array([region_bounds(t.region) for t in kept], dtype=np.float32).reshape(-1, 4)
+            if not is_same_hand(region_bounds(track.region), taken):
                 kept.append(track)
         return kept[:max_hands]
 
     def is_duplicate(self, region, kept: list) -> bool:
-        return overlaps_any(region, kept, SAME_HAND_IOU)
+        taken = np.array([region_bounds(r) for r in kept], dtype=np.float32).reshape(-1, 4)
+        return overlaps_any(region_bounds(region), taken, SAME_HAND_IOU)
 
 
 class HandTracker:

@@ -12,10 +12,10 @@ from runtime.peer.anchors import palm_anchors
 from runtime.peer.model_sets import peer_model_paths
 from runtime.peer.landmarks import handedness_of, landmarks_to_frame
 from runtime.peer.palm import Palm, decode_palms, letterbox_matrix, palms_to_frame, weighted_nms
-from runtime.peer.roi import (HandRegion, associate, hand_rotation, region_from_landmarks, region_from_palm,
+from runtime.peer.roi import (HandRegion, associate, region_from_landmarks, region_from_palm,
                               region_iou)
 from runtime.tracking import Track
-from runtime.crop_framing import apply_affine, invert_affine
+from runtime.crop_framing import apply_affine, hand_rotation, invert_affine
 
 
 def test_anchor_count_and_layout():

@@ -8,12 +8,13 @@ import pytest
 from runtime import camera
 from runtime.pipeline_choice import make_pipeline
 from runtime.boxes import box_iou
-from runtime.pipeline import HandPipeline
+from runtime.pipeline import DEFAULT_TRACKING_CROP, HandPipeline
 from runtime.results import STAGES, Hand
 from runtime.stabilizer import BoxStabilizer
 from runtime.detector import Detection
 from runtime.model_info import TRACKING_CONFIDENCE
-from runtime.tracking import BoxRules, HandTracker, Track, confident_landmark_box, is_same_hand
+from runtime.tracking import (BoxRules, HandTracker, Track, confident_landmark_box, is_same_hand,
+                              turned_landmark_box)
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -233,3 +234,25 @@ def test_shipped_weights_follow_the_demo_hand_and_lose_it_on_a_blank_frame(train
     blank = np.full_like(demo_frames[0].image, 128)
     assert pipeline.process(blank).hands == [] and spy.calls == 1
     assert pipeline.process(blank).time_ms["detector_model"] > 0 and spy.calls == 2
+
+
+def test_the_rotated_tracking_crop_follows_turned_boxes(exported_models, demo_frames):
+    pipeline = _followed(exported_models, stabilize=False, tracking_crop="rotated")
+    spy = DetectorSpy(pipeline)
+    height, width = demo_frames[0].image.shape[:2]
+    previous = pipeline.process(demo_frames[0].image)
+    for sample in demo_frames[1:]:
+        region = turned_landmark_box(previous.hands[0].landmarks, pipeline.landmark_session.info.box_margin,
+                                     (width, height))
+        previous = pipeline.process(sample.image)
+        np.testing.assert_allclose(previous.hands[0].box, region.bounds(), atol=1e-3)
+    assert spy.calls == 1 and len({h.track_id for h in previous.hands}) == 1
+
+
+def test_tracking_crop_is_one_flag_for_cli_and_api(exported_models):
+    parser = camera.build_parser()
+    assert parser.parse_args([]).tracking_crop == DEFAULT_TRACKING_CROP
+    assert parser.parse_args(["--tracking-crop", "rotated"]).tracking_crop == "rotated"
+    assert make_pipeline("fasthand", str(exported_models), tracking_crop="rotated").tracking_crop == "rotated"
+    with pytest.raises(ValueError, match="tracking_crop"):
+        HandPipeline(exported_models, tracking_crop="sideways")

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from runtime.crop_framing import hand_rotation, landmarks_rotation
 from runtime.tracking import Track
 
 
@@ -57,12 +58,6 @@ def region_iou(a: HandRegion, b: HandRegion) -> float:
     return inter / union if union > 0 else 0.0
 
 
-def hand_rotation(wrist, finger) -> float:
-    """Rotation (radians in [-pi, pi)) that makes the wrist -> finger direction point up."""
-    angle = math.pi / 2 - math.atan2(-(float(finger[1]) - float(wrist[1])), float(finger[0]) - float(wrist[0]))
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
 def transform_region(cx: float, cy: float, width: float, height: float, rotation: float,
                      scale: float, shift_y: float) -> HandRegion:
     """Shift a rotated width x height rectangle by shift_y heights along its own up axis
@@ -86,8 +81,7 @@ def region_from_landmarks(landmarks, scale: float = LANDMARK_SCALE, shift_y: flo
     rectangle is the bounding box of PALM_LANDMARKS in the rotated frame.
     """
     points = np.asarray(landmarks, dtype=np.float64)[:, :2]
-    finger = ((points[5] + points[13]) / 2 + points[9]) / 2
-    rotation = hand_rotation(points[0], finger)
+    rotation = landmarks_rotation(points)
     c, s = math.cos(rotation), math.sin(rotation)
     to_region = np.array([[c, s], [-s, c]])          # frame axes -> region axes (inverse rotation)
     local = points[list(PALM_LANDMARKS)] @ to_region.T
