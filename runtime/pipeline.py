@@ -40,7 +40,9 @@ log = logging.getLogger("fasthand")
 TRACKING_CROPS = ("box", "rotated")
 """How a followed hand is cropped: its axis-aligned landmark box (the paper's), or turned so
 that its wrist -> middle-finger axis is upright (MediaPipe's)."""
-DEFAULT_TRACKING_CROP = "box"
+DEFAULT_TRACKING_CROP = "rotated"
+"""Chosen on turned held-out hands (benchmarks/rotated_hands.py on the distilled val: PCK@0.2 of
+the found hands 0.777 with "box", 0.882 with "rotated", over turns of 0-180 degrees; docs/stability.md)."""
 
 
 def _model_path(explicit, models_dir, filename: str) -> Path:

@@ -218,3 +218,33 @@ def test_cli_with_a_detector_that_finds_no_hand_reports_and_writes_nothing(tmp_p
     assert lm["positives"]["count"] >= 2 and lm["negatives"]["count"] >= 1
     assert lm["positives"]["p5"] <= lm["positives"]["p50"] <= lm["positives"]["p95"]
     assert 0.0 <= lm["chosen"]["threshold"] <= 1.0
+
+
+def test_pipeline_choice_drops_low_presence_detections_and_writes_both_thresholds():
+    from training.calibrate import Gathered, operating_points, pipeline_section
+    from training.evaluation.detections import DetectionRecords
+
+    hand = np.array([10, 10, 50, 50], np.float64)
+    frames = DetectionRecords()
+    # frame 1: the hand (score 0.9, presence 0.8) and a false box scoring high with low presence
+    frames.detections.append(np.array([[*hand, 0.9], [60, 60, 90, 90, 0.95]]))
+    frames.truths.append(hand[None])
+    # frame 2: a hand-free photo with one false box (presence 0.3)
+    frames.detections.append(np.array([[5, 5, 30, 30, 0.92]]))
+    frames.truths.append(np.zeros((0, 4)))
+    gathered = Gathered(frames=frames, presence=[np.array([0.8, 0.1]), np.array([0.3])])
+    section = pipeline_section(gathered, youden=0.62)
+    chosen = section["chosen"]
+    assert chosen["f1"] == pytest.approx(1.0) and 0.3 < chosen["tracking_confidence"] <= 0.8
+    assert chosen["tracking_confidence"] == pytest.approx(0.35)  # the lowest presence threshold of F1 1
+    assert chosen["score_threshold"] <= 0.9
+    assert any(t["tracking_confidence"] == pytest.approx(0.62) for t in section["tried"])
+    assert all(t["tracking_confidence"] <= 0.8 for t in section["tried"])  # above 0.8 no hand is left
+    report = {"data": [{"spec": "labels:x"}], "pipeline": section,
+              "score_threshold": {"frames": 2, "gt_boxes": 1, "detections": 3, "chosen": {}},
+              "tracking_confidence": {"chosen": {"threshold": 0.97}}}
+    points = operating_points(report)
+    assert points["landmarks"]["tracking_confidence"] == chosen["tracking_confidence"]
+    assert points["detector"]["score_threshold"] == chosen["score_threshold"]
+    assert points["landmarks"]["calibrated_on"]["youden_threshold"] == 0.97
+    assert pipeline_section(Gathered(frames=frames), youden=0.5) == {}

@@ -137,7 +137,7 @@ def test_detector_runs_only_until_the_hand_is_followed(exported_models, demo_fra
 
 
 def test_next_box_comes_from_the_landmarks(exported_models, demo_frames):
-    pipeline = _followed(exported_models, stabilize=False)
+    pipeline = _followed(exported_models, stabilize=False, tracking_crop="box")
     previous = pipeline.process(demo_frames[0].image)
     height, width = demo_frames[0].image.shape[:2]
     for sample in demo_frames[1:]:

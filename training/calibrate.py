@@ -16,6 +16,13 @@ Both models run through the runtime (onnxruntime), opened by the evaluation libr
   left, right, up and down (a track that slid off the hand), kept when at least
   MIN_INSIDE of it lies in the image and it overlaps every labelled box by IoU <
   NEGATIVE_MAX_IOU. The threshold kept maximises Youden's J = TPR - FPR.
+* For a landmarks file with hand heads the pipeline reports a new detection only when its
+  crop's presence reaches tracking_confidence too, so both thresholds are chosen together
+  on what the pipeline reports (section "pipeline"): for each presence threshold of
+  PRESENCE_GRID (and Youden's), the detections whose presence is below it are dropped and
+  the score threshold of highest F1 is found; the pair of highest F1 (the lower presence
+  threshold on ties: followed hands are then kept longer) is written. Youden's choice
+  stays in the report, for comparison.
 
 A chosen threshold lies halfway between the score it keeps last and the next lower one.
 --write-weights adds meta["operating_point"] to the weights files the models were exported
@@ -59,6 +66,8 @@ NEGATIVE_MAX_IOU = 0.1
 PERCENTILES = (5, 50, 95)
 MAX_DETECTIONS = 10
 """Detections kept per frame (as training.evaluation.run.EvalConfig's default)."""
+PRESENCE_GRID = tuple(round(0.05 * k, 2) for k in range(1, 20))
+"""Presence thresholds tried by the pipeline calibration of files with hand heads (0.05 - 0.95)."""
 WEIGHT_KINDS = ("detector", "landmarks")
 
 
@@ -86,12 +95,14 @@ class Gathered:
     """What the models gave on the data.
 
     frames: the detector's detections and the labelled boxes per frame; positives /
-    negatives: mean landmark confidence on each hand's box / each negative box.
+    negatives: the tracking signal on each hand's box / each negative box; presence: per
+    frame, (D,) float64 presence of each detection's crop (files with hand heads only).
     """
 
     frames: DetectionRecords = field(default_factory=DetectionRecords)
     positives: list = field(default_factory=list)
     negatives: list = field(default_factory=list)
+    presence: list = field(default_factory=list)
 
 
 def _cut_threshold(values_desc: np.ndarray, index: int) -> float:
@@ -209,7 +220,10 @@ def gather_sample(sample: Sample, models: Models, gathered: Gathered) -> None:
     image = sample.image
     size = image.shape[1], image.shape[0]
     truths = labelled_boxes(sample)
-    gathered.frames.add(models.detector.detect(image)[:MAX_DETECTIONS], sample)
+    found = models.detector.detect(image)[:MAX_DETECTIONS]
+    gathered.frames.add(found, sample)
+    if models.estimator.session.info.hand_outputs:
+        gathered.presence.append(np.array([tracking_signal(models, image, d.box) for d in found], dtype=np.float64))
     for hand in scored_hands(sample):
         gathered.positives.append(tracking_signal(models, image, hand.box))
         gathered.negatives.extend(tracking_signal(models, image, box) for box in negative_boxes(hand.box, size, truths))
@@ -258,14 +272,50 @@ def tracking_section(gathered: Gathered, current: float | None) -> dict:
     return section
 
 
+def pipeline_section(gathered: Gathered, youden: float | None) -> dict:
+    """Both thresholds chosen together on what the pipeline reports (module docstring): the
+    chosen pair's {"score_threshold", "tracking_confidence", "precision", "recall", "f1",
+    ...}, and the figures of every presence threshold tried ("tried"). Empty without
+    presence (files without hand heads)."""
+    if not gathered.presence:
+        return {}
+    frames = gathered.frames
+    grid = sorted(set(PRESENCE_GRID) | ({round(youden, 4)} if youden is not None else set()))
+    tried = []
+    for presence in grid:
+        kept = [dets[p >= presence] for dets, p in zip(frames.detections, gathered.presence)]
+        scores, hits, total = metrics.match_detections(kept, frames.truths, DETECTION_IOU)
+        try:
+            figures = best_f1_threshold(scores, hits, total)
+        except NotCalibrated:
+            continue
+        tried.append({"tracking_confidence": float(presence), "score_threshold": figures.pop("threshold"), **figures})
+    if not tried:
+        return {"error": "no presence threshold leaves a true positive: the pipeline finds none of the hands"}
+    best = max(tried, key=lambda t: (t["f1"], -t["tracking_confidence"]))
+    return {"chosen": best, "tried": tried}
+
+
 def operating_points(report: dict) -> dict[str, dict]:
     """kind -> meta["operating_point"] to write, from a complete report (NotCalibrated if a section failed)."""
-    failed = [f"{key}: {report[key]['error']}" for key in ("score_threshold", "tracking_confidence")
-              if "error" in report[key]]
+    failed = [f"{key}: {report[key]['error']}" for key in ("score_threshold", "tracking_confidence", "pipeline")
+              if "error" in report.get(key, {})]
     if failed:
         raise NotCalibrated("; ".join(failed))
     data = [entry["spec"] for entry in report["data"]]
     det, lm = report["score_threshold"], report["tracking_confidence"]
+    joint = report.get("pipeline", {}).get("chosen")
+    if joint is not None:
+        figures = {k: joint[k] for k in ("precision", "recall", "f1", "true_positives", "detections")}
+        return {
+            "detector": {"score_threshold": joint["score_threshold"],
+                         "calibrated_on": {"data": data, "frames": det["frames"], "gt_boxes": det["gt_boxes"],
+                                           "iou": DETECTION_IOU, "rule": "pipeline F1 with presence", **figures}},
+            "landmarks": {"tracking_confidence": joint["tracking_confidence"],
+                          "calibrated_on": {"data": data, "frames": det["frames"], "gt_boxes": det["gt_boxes"],
+                                            "rule": "pipeline F1 with the detector's score", **figures,
+                                            "youden_threshold": lm["chosen"]["threshold"]}},
+        }
     return {
         "detector": {"score_threshold": det["chosen"]["threshold"],
                      "calibrated_on": {"data": data, "frames": det["frames"], "gt_boxes": det["gt_boxes"],
@@ -331,13 +381,15 @@ def write_operating_points(planned: dict[str, Path], points: dict[str, dict]) ->
 def calibrate(models: Models, datasets: list[EvalData]) -> dict:
     """Run the models over the data; returns the report (see the module docstring)."""
     gathered = gather(models, datasets)
+    tracking = tracking_section(gathered, models.estimator.session.info.tracking_confidence)
     return json_safe({
         "models": {s.info.kind: {"path": s.info.path, "checkpoint": s.info.training.get("checkpoint"),
                                  "weights": s.info.training.get("weights")} for s in models.sessions},
         "data": data_entries(datasets),
         "samples": len(gathered.frames.truths),
         "score_threshold": score_section(gathered, models.detector.session.info.score_threshold),
-        "tracking_confidence": tracking_section(gathered, models.estimator.session.info.tracking_confidence),
+        "tracking_confidence": tracking,
+        "pipeline": pipeline_section(gathered, tracking.get("chosen", {}).get("threshold")),
     })
 
 
@@ -361,8 +413,13 @@ def summary_lines(report: dict) -> list[str]:
         if rates:
             lines.append(f"tracking_confidence {label:7s} {rates['threshold']:.4f}: TPR {_fmt(rates['tpr'])}"
                          f"  FPR {_fmt(rates['fpr'])}  J {_fmt(rates['youden_j'])}")
-    lines += [f"{key}: NOT CALIBRATED: {report[key]['error']}" for key in ("score_threshold", "tracking_confidence")
-              if "error" in report[key]]
+    joint = report.get("pipeline", {}).get("chosen")
+    if joint:
+        lines.append(f"pipeline (presence gate) chosen: score_threshold {joint['score_threshold']:.4f}, "
+                     f"tracking_confidence {joint['tracking_confidence']:.4f}: precision {_fmt(joint['precision'])}"
+                     f"  recall {_fmt(joint['recall'])}  F1 {_fmt(joint['f1'])} (these two are written)")
+    lines += [f"{key}: NOT CALIBRATED: {report[key]['error']}" for key in ("score_threshold", "tracking_confidence", "pipeline")
+              if "error" in report.get(key, {})]
     return lines
 
 
