@@ -40,30 +40,13 @@ with interruptible_imports(__name__):
     from training.sample import Sample
 
 
-def number_list(text: str) -> list[float]:
-    """"0,90,-45" -> [0.0, 90.0, -45.0] (argparse type)."""
-    try:
-        return [float(part) for part in text.split(",") if part.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-
-
-def crop_list(text: str) -> list[str]:
-    """"box,rotated" -> ["box", "rotated"], each one of TRACKING_CROPS (argparse type)."""
-    crops = [part.strip() for part in text.split(",") if part.strip()]
-    unknown = sorted(set(crops) - set(TRACKING_CROPS))
-    if unknown or not crops:
-        raise argparse.ArgumentTypeError(f"unknown crop(s) {unknown}: use {', '.join(TRACKING_CROPS)}")
-    return crops
-
-
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", action="append", required=True, help="labelled dataset spec (repeatable)")
     parser.add_argument("--limit", type=options.at_least_one, default=150, help="images per dataset (default 150)")
-    parser.add_argument("--angles", type=number_list, default=[0.0, 45.0, 90.0, 135.0, 180.0],
+    parser.add_argument("--angles", type=options.comma_separated(float), default=[0.0, 45.0, 90.0, 135.0, 180.0],
                         help="turns of each image, degrees clockwise (default 0,45,90,135,180)")
-    parser.add_argument("--crops", type=crop_list, default=list(TRACKING_CROPS),
+    parser.add_argument("--crops", type=options.comma_separated(choices=TRACKING_CROPS), default=list(TRACKING_CROPS),
                         help=f"tracking crops to compare (default {','.join(TRACKING_CROPS)})")
     parser.add_argument("--frames", type=options.at_least_one, default=4,
                         help="frames of each still video; the last is measured (default 4)")

@@ -49,16 +49,18 @@ with interruptible_imports(__name__):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="benchmarks/stability.py", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--clips", default="demo", help="comma-separated clips: 'demo' or video files (default demo)")
+    parser.add_argument("--clips", type=options.comma_separated(), default=["demo"],
+                        help="comma-separated clips: 'demo' or video files (default demo)")
     options.add_models(parser, "fasthand")
     options.add_folders(parser)
     options.add_provider(parser, fallback=False, fp16=False)
     parser.add_argument("--max-hands", type=options.at_least_one, default=options.DEFAULT_MAX_HANDS,
                         help=f"most hands per frame (default {options.DEFAULT_MAX_HANDS})")
-    parser.add_argument("--smoothing", default=",".join(SMOOTHING_PRESETS),
+    parser.add_argument("--smoothing", type=options.comma_separated(), default=list(SMOOTHING_PRESETS),
                         help=f"comma-separated presets of {', '.join(SMOOTHING_PRESETS)} or MIN_CUTOFF:BETA "
                              "One-Euro settings (default: every preset)")
-    parser.add_argument("--speeds", default="1", help="comma-separated frame steps (default 1)")
+    parser.add_argument("--speeds", type=options.comma_separated(options.at_least_one), default=[1],
+                        help="comma-separated frame steps of at least 1 (default 1)")
     parser.add_argument("--reference", default="mediapipe", help="pipeline the others are compared with on clips "
                                                                  "without labels (default mediapipe)")
     parser.add_argument("--smooth-reference", action="store_true",
@@ -66,14 +68,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-frames", type=options.at_least_one, default=None, help="frames per clip at most")
     parser.add_argument("--json", default=None, help="write the report here")
     return parser
-
-
-def comma_list(text: str, what: str) -> list[str]:
-    """"a,b" -> ["a", "b"]; InputError when there is no item."""
-    items = [item.strip() for item in text.split(",") if item.strip()]
-    if not items:
-        raise InputError(f"{what} {text!r}: give one or more comma-separated items")
-    return items
 
 
 def parse_smoothing(text: str) -> SmoothingConfig | None:
@@ -143,11 +137,8 @@ def figures(tracks: Tracks, truth, reference: Tracks | None) -> dict:
 
 def benchmark(args) -> dict:
     """Every row of the report (module docstring), with the machine's load."""
-    clips = comma_list(args.clips, "--clips")
-    presets = {text: parse_smoothing(text) for text in comma_list(args.smoothing, "--smoothing")}
-    speeds = [int(s) for s in comma_list(args.speeds, "--speeds") if s.isdigit() and int(s) > 0]
-    if not speeds:
-        raise InputError(f"--speeds {args.speeds!r}: give whole frame steps of at least 1, e.g. 1,2,3")
+    clips, speeds = args.clips, args.speeds
+    presets = {text: parse_smoothing(text) for text in args.smoothing}
     pipelines = {model: open_pipeline(args, model) for model in args.models}
     rows = []
     for clip in clips:
@@ -189,7 +180,7 @@ def format_report(report: dict) -> str:
 @run_cli
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    check_outputs({f"--clips {clip}": clip for clip in args.clips.split(",") if clip.strip() != "demo"},
+    check_outputs({f"--clips {clip}": clip for clip in args.clips if clip != "demo"},
                   {"--json": args.json})
     check_writable("--json", args.json)
     report = benchmark(args)

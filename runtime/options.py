@@ -56,14 +56,28 @@ def at_least_one(text: str) -> int:
     return value
 
 
-def model_list(text: str) -> list[str]:
-    """argparse type: "fasthand,mediapipe" -> ["fasthand", "mediapipe"], known and distinct names."""
-    names = [name.strip() for name in text.split(",") if name.strip()]
-    unknown = [name for name in names if name not in MODEL_NAMES]
-    if not names or unknown or len(set(names)) != len(names):
-        raise argparse.ArgumentTypeError(f"{text!r}: give distinct names of {', '.join(MODEL_NAMES)}, "
-                                         "separated by commas")
-    return names
+def comma_separated(item=str, choices=None):
+    """An argparse type for a comma-separated list: "a,b" -> [item("a"), item("b")], at least
+    one entry, all distinct, each one of choices when given; item converts an entry (str,
+    float, int, ...)."""
+    allowed = f" of {', '.join(map(str, choices))}" if choices is not None else ""
+
+    def parse(text: str) -> list:
+        try:
+            values = [item(part.strip()) for part in text.split(",") if part.strip()]
+        except (ValueError, argparse.ArgumentTypeError):
+            values = None
+        if (not values or len(set(values)) != len(values)
+                or (choices is not None and any(value not in choices for value in values))):
+            raise argparse.ArgumentTypeError(f"{text!r}: give distinct {getattr(item, '__name__', 'value')} "
+                                             f"values{allowed}, separated by commas")
+        return values
+
+    return parse
+
+
+model_list = comma_separated(choices=MODEL_NAMES)
+"""argparse type: "fasthand,mediapipe" -> ["fasthand", "mediapipe"], known and distinct names."""
 
 
 def add_model(parser: argparse.ArgumentParser, default: str = "fasthand", aliases: tuple[str, ...] = ()) -> None:

@@ -19,3 +19,9 @@ def test_bad_options_are_refused_with_a_reason(tmp_path, capsys):
     assert "must name a .png" in capsys.readouterr().err
     assert main(["--sheet", str(tmp_path / "x.png"), "landmarks", "--data", "labels:/nonexistent"]) == 2
     assert main(["--sheet", str(tmp_path / "x.png"), "--count", "0", "landmarks", "--data", "synth-crops:4"]) == 2
+
+
+def test_help_names_the_sheet_options_and_points_to_training(capsys):
+    assert main(["--help"]) == 0
+    text = capsys.readouterr().out
+    assert "--sheet" in text and "--count" in text and "training.train" in text

@@ -84,9 +84,17 @@ def write_sheet(config: TrainConfig, path: Path, count: int = 24) -> Path:
 
 @run_cli
 def main(argv: list[str] | None = None) -> int:
-    own = argparse.ArgumentParser(prog="python -m training.sheets", add_help=False)
+    own = argparse.ArgumentParser(prog="python -m training.sheets", add_help=False,
+                                  description="A contact sheet of what a training run trains on: its augmented "
+                                              "inputs with their labels drawn.",
+                                  epilog="Every other option is an option of python -m training.train (see its "
+                                         "--help): the sheet shows that run's training inputs.")
     own.add_argument("--sheet", type=Path, required=True, help="PNG file to write")
     own.add_argument("--count", type=int, default=24, help="training items on the sheet")
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if "-h" in argv or "--help" in argv:
+        own.print_help()
+        return 0
     args, training_argv = own.parse_known_args(argv)
     config = parse_config(training_argv)
     if args.count < 1:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from runtime.model_info import DETECTOR_FILE, LANDMARKS_FILE
 from training.campaign.jobs import run_step
 from training.campaign.recipe import SELECTION_METRIC, CampaignConfig
 
@@ -72,8 +73,8 @@ def video_figures(config: CampaignConfig, out: Path, log: Path) -> dict:
 def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path) -> dict:
     """Every report figure of the exported pair in config.exports: set name -> figures."""
     specs = config.report_specs()
-    landmarks = ["--landmarks", str(config.exports / "fasthand_landmarks.onnx")]
-    detector = ["--detector", str(config.exports / "fasthand_detector.onnx")]
+    landmarks = ["--landmarks", str(config.exports / LANDMARKS_FILE)]
+    detector = ["--detector", str(config.exports / DETECTOR_FILE)]
     both = ["--exports", str(config.exports)]
     figures: dict[str, dict] = {}
     for name, spec in specs.items():
