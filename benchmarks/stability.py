@@ -56,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     options.add_provider(parser, fallback=False, fp16=False)
     parser.add_argument("--max-hands", type=options.at_least_one, default=options.DEFAULT_MAX_HANDS,
                         help=f"most hands per frame (default {options.DEFAULT_MAX_HANDS})")
+    options.add_tracking_crop(parser)
     parser.add_argument("--smoothing", type=options.comma_separated(), default=list(SMOOTHING_PRESETS),
                         help=f"comma-separated presets of {', '.join(SMOOTHING_PRESETS)} or MIN_CUTOFF:BETA "
                              "One-Euro settings (default: every preset)")
@@ -104,7 +105,8 @@ def clip_frames(spec: str, max_frames: int | None) -> tuple[list[np.ndarray], li
 def open_pipeline(args, model: str):
     """One pipeline of --models in tracking mode, without smoothing."""
     folder = args.exports if model == "fasthand" else args.peer_models
-    return make_pipeline(model, folder, provider=args.provider, max_hands=args.max_hands)
+    return make_pipeline(model, folder, provider=args.provider, max_hands=args.max_hands,
+                         tracking_crop=args.tracking_crop)
 
 
 def run_pipeline(pipeline, frames: list[np.ndarray], label: str) -> list[FrameResult]:
@@ -156,7 +158,8 @@ def benchmark(args) -> dict:
                     rows.append({"clip": clip, "speed": speed, "model": model, "smoothing": name,
                                  **figures(smoothed_tracks(results, config, fps), truth,
                                            reference if model != args.reference else None)})
-    return {"rows": rows, "load_average_1min": os.getloadavg()[0], "cpus": os.cpu_count()}
+    return {"rows": rows, "tracking_crop": args.tracking_crop, "load_average_1min": os.getloadavg()[0],
+            "cpus": os.cpu_count()}
 
 
 def format_report(report: dict) -> str:

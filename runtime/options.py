@@ -134,6 +134,11 @@ def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> 
                              "--max-hands hands are followed (default); --no-tracking runs the detector on "
                              "every frame")
     parser.add_argument("--detect-every-frame", dest="tracking", action="store_false", help=argparse.SUPPRESS)
+    add_tracking_crop(parser)
+
+
+def add_tracking_crop(parser: argparse.ArgumentParser) -> None:
+    """--tracking-crop {box,rotated}: how FastHand crops a followed hand (args.tracking_crop)."""
     parser.add_argument("--tracking-crop", choices=TRACKING_CROPS, default=DEFAULT_TRACKING_CROP,
                         help="FastHand's crop of a followed hand: 'box', its axis-aligned landmark box, or "
                              "'rotated', turned so that the wrist -> middle finger axis is upright "

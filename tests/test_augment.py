@@ -181,3 +181,21 @@ def test_camera_effects_keep_shape_and_darken_in_low_light():
     assert camera_effects(image, np.random.default_rng(0), 0.0) is image
     dim = low_light(image, np.random.default_rng(1))
     assert dim.shape == image.shape and dim.mean() < 0.6 * image.mean()
+
+
+@pytest.mark.parametrize("turn", [0.0, 70.0, 180.0, -110.0])
+def test_upright_crops_stand_the_hand_up_whatever_its_turn(turn):
+    from tests.test_turned_crops import posed
+    from training.augment import landmark_example
+
+    points = posed(turn, centre=(160.0, 120.0))
+    hand = HandAnnotation(keypoints=points[:, :2].astype(np.float32), visible=np.ones(21, bool),
+                          box=np.array([*points[:, :2].min(axis=0), *points[:, :2].max(axis=0)], np.float32))
+    still = CropAugment(scale=0.0, rotation=0.0, shift=0.0, flip=0.0, color=0.0, blur=0.0, upright=1.0)
+    example = landmark_example(np.zeros((240, 320, 3), np.uint8), hand, np.random.default_rng(0), still)
+    wrist, middle = example.keypoints[0], example.keypoints[9]
+    assert middle[1] < wrist[1] and abs(middle[0] - wrist[0]) < 0.2 * (wrist[1] - middle[1])
+    plain = landmark_example(np.zeros((240, 320, 3), np.uint8), hand, np.random.default_rng(0),
+                             CropAugment(scale=0.0, rotation=0.0, shift=0.0, flip=0.0, color=0.0, blur=0.0))
+    if turn == 180.0:
+        assert plain.keypoints[9, 1] > plain.keypoints[0, 1]  # without it the hand stays upside down

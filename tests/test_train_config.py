@@ -104,7 +104,9 @@ def test_cpu_amp_landmark_step_gives_float32_heatmaps_and_a_finite_loss():
              "high_channels": [8, 8], "decoder_channels": [8, 8, 8], "repeats": 1}
     task = LandmarkTask(TrainConfig(cpu_amp=True, arch=small), torch.device("cpu"))
     batch = {"image": torch.randint(0, 256, (2, 3, 256, 256), dtype=torch.uint8),
-             "keypoints": torch.rand(2, 21, 2) * 256, "visible": torch.ones(2, 21, dtype=torch.bool)}
-    pred, loss = task._predict_and_loss(task.model, batch, training=True)
+             "keypoints": torch.rand(2, 21, 2) * 256, "visible": torch.ones(2, 21, dtype=torch.bool),
+             "presence": torch.ones(2), "right": torch.tensor([1, -1])}
+    pred, logits, loss = task._predict_and_loss(task.model, batch, training=True)
+    assert logits is None
     assert pred.dtype == torch.float32 and pred.shape == (2, 21, 64, 64)
     assert torch.isfinite(loss)

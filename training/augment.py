@@ -29,10 +29,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from models.conventions import INPUT_SIZE, NUM_KEYPOINTS
+from models.conventions import BOX_MARGIN, INPUT_SIZE, NUM_KEYPOINTS
 from runtime.crop_framing import (CROP_SCALE, CropRegion, apply_affine, frame_to_crop_matrix,
                              invert_affine, region_from_box)
 from runtime.letterbox import Letterbox, Letterboxer
+from runtime.tracking import turned_landmark_box
 from training.train_config import CropAugment, FrameAugment
 from training.sample import HandAnnotation, Sample
 from training.synth.degrade import DegradeConfig, degrade
@@ -152,24 +153,26 @@ def camera_effects(image: np.ndarray, rng: np.random.Generator, prob: float) -> 
 
 
 def jittered_region(box: np.ndarray, rng: np.random.Generator | None,
-                    aug: CropAugment) -> CropRegion:
-    """The crop region of a hand box (region_from_box with CROP_SCALE), randomly jittered."""
-    region = region_from_box(box, CROP_SCALE)
+                    aug: CropAugment, angle_deg: float = 0.0) -> CropRegion:
+    """The crop region of a hand box (region_from_box with CROP_SCALE, turned by angle_deg),
+    randomly jittered."""
+    region = region_from_box(box, CROP_SCALE, angle_deg)
     if rng is None:
         return region
     side = region.side * float(np.exp(rng.uniform(-np.log1p(aug.scale), np.log1p(aug.scale))))
     dx, dy = rng.uniform(-aug.shift, aug.shift, size=2) * region.side
-    angle = float(rng.uniform(-aug.rotation, aug.rotation))
+    angle = region.angle_deg + float(rng.uniform(-aug.rotation, aug.rotation))
     return CropRegion(region.cx + float(dx), region.cy + float(dy), side, angle)
 
 
 def warped_crop(image: np.ndarray, box: np.ndarray, rng: np.random.Generator | None,
-                aug: CropAugment) -> tuple[np.ndarray, np.ndarray, bool]:
-    """The landmark crop of box (4,) in ``image`` (H x W x 3 uint8 BGR): the jittered crop
-    region, maybe flipped, warped with a plain bilinear warp as runtime/landmarks.py crop_hand
-    does it, then colour, blur and camera effects. Returns ((256, 256, 3) uint8 RGB crop,
-    (2, 3) float64 frame -> crop matrix, whether it was flipped). rng None: the runtime's crop."""
-    matrix = frame_to_crop_matrix(jittered_region(box, rng, aug), CROP_SIZE)
+                aug: CropAugment, angle_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray, bool]:
+    """The landmark crop of box (4,) turned by angle_deg in ``image`` (H x W x 3 uint8 BGR):
+    the jittered crop region, maybe flipped, warped with a plain bilinear warp as
+    runtime/landmarks.py crop_hand does it, then colour, blur and camera effects. Returns
+    ((256, 256, 3) uint8 RGB crop, (2, 3) float64 frame -> crop matrix, whether it was
+    flipped). rng None: the runtime's crop."""
+    matrix = frame_to_crop_matrix(jittered_region(box, rng, aug, angle_deg), CROP_SIZE)
     flipped = rng is not None and rng.random() < aug.flip
     if flipped:
         matrix = compose_affine(horizontal_flip_matrix(CROP_SIZE), matrix)
@@ -185,9 +188,17 @@ def landmark_example(image: np.ndarray, hand: HandAnnotation, rng: np.random.Gen
                      aug: CropAugment = CropAugment()) -> LandmarkExample:
     """Crop one hand out of ``image`` (H x W x 3 uint8 BGR) for the landmark network.
 
-    With rng None the crop is the runtime's (region_from_box, no jitter, no flip).
+    With rng None the crop is the runtime's (region_from_box, no jitter, no flip). With
+    probability aug.upright it is turned like the runtime's rotated tracking crop
+    (runtime/tracking.py turned_landmark_box of the visible keypoints) before the jitter.
     """
-    crop, matrix, flipped = warped_crop(image, hand.box, rng, aug)
+    box, angle = hand.box, 0.0
+    if rng is not None and aug.upright > 0 and rng.random() < aug.upright:
+        height, width = image.shape[:2]
+        turned = turned_landmark_box(np.column_stack([hand.keypoints, hand.visible]), BOX_MARGIN, (width, height))
+        if turned is not None:
+            box, angle = turned.box, turned.angle_deg
+    crop, matrix, flipped = warped_crop(image, box, rng, aug, angle)
     handedness = SWAPPED_HANDEDNESS[hand.handedness] if flipped else hand.handedness
     keypoints = apply_affine(matrix, hand.keypoints).astype(np.float32)
     return LandmarkExample(crop, keypoints, hand.visible.copy(), handedness, matrix)

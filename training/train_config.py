@@ -55,6 +55,9 @@ class CropAugment(SharedAugment):
                                  "(log-uniform)")
     rotation: float = setting(30.0, "crop rotated by an angle uniform in +-this, degrees")
     shift: float = setting(0.1, "crop centre moved by up to this fraction of its side")
+    upright: float = setting(0.0, "probability that a crop is first turned so that the hand's "
+                                  "wrist -> middle-finger axis points up, as the runtime's "
+                                  "rotated tracking crop turns it (else around the upright box)")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -223,7 +226,7 @@ class TrainConfig:
         for name in non_negative:
             if values[name] < 0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be >= 0, got {values[name]}")
-        for name in ("aug_flip", "aug_blur", "aug_camera", "det_plain_prob", "det_min_visible",
+        for name in ("aug_flip", "aug_blur", "aug_camera", "aug_upright", "det_plain_prob", "det_min_visible",
                      "det_zoom_prob", "det_mosaic_prob", "iou_positive", "focal_alpha", "negative_share"):
             if not 0.0 <= values[name] <= 1.0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be in [0, 1], got {values[name]}")
