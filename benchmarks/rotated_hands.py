@@ -119,7 +119,8 @@ def table(results: dict, angles: list[float]) -> str:
     for crop, by_angle in results.items():
         for angle in angles:
             f = by_angle[angle]
-            lines.append(f"| {crop} | {angle:g} | {f['hands']} | {f['found']:.3f} | {f['pck_found']:.3f} | {f['pck']:.3f} |")
+            lines.append(f"| {crop} | {angle:g} | {f['hands']} | {f['found']:.3f} | {f['pck_found']:.3f} "
+                         f"| {f['pck']:.3f} |")
         mean = {key: float(np.mean([by_angle[a][key] for a in angles])) for key in ("found", "pck_found", "pck")}
         lines.append(f"| {crop} | mean | {sum(by_angle[a]['hands'] for a in angles)} | {mean['found']:.3f} | "
                      f"{mean['pck_found']:.3f} | {mean['pck']:.3f} |")
@@ -140,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     print(table(results, args.angles))
     if args.json:
         report = {"data": args.data, "limit": args.limit, "frames": args.frames, "angles": args.angles,
-                  "exports": str(args.exports), "results": {c: {f"{a:g}": v for a, v in r.items()} for c, r in results.items()}}
+                  "exports": str(args.exports),
+                  "results": {c: {f"{a:g}": v for a, v in r.items()} for c, r in results.items()}}
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=2) + "\n")
         print(f"wrote {args.json}")

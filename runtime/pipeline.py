@@ -9,10 +9,10 @@
 Two modes. Tracking (the default, for video): a hand's crop in the next frame comes from
 its landmarks (runtime/tracking.py BoxRules; turned upright along the hand with the default
 tracking_crop "rotated"), and the detector runs only while fewer than max_hands hands are
-followed (at the start, or after a hand's confidence fell below tracking_confidence); "detector" and "detector_model" are 0 on frames
-without detection. tracking=False runs the detector on every frame. Either way the
-stabilizer smooths the boxes and keeps track ids. The frame loop is runtime/two_stage.py's,
-shared with the MediaPipe peers.
+followed (at the start, or after a hand's confidence fell below tracking_confidence);
+"detector" and "detector_model" are 0 on frames without detection. tracking=False runs
+the detector on every frame. Either way the stabilizer smooths the boxes and keeps track
+ids. The frame loop is runtime/two_stage.py's, shared with the MediaPipe peers.
 """
 
 from __future__ import annotations

@@ -418,8 +418,8 @@ def summary_lines(report: dict) -> list[str]:
         lines.append(f"pipeline (presence gate) chosen: score_threshold {joint['score_threshold']:.4f}, "
                      f"tracking_confidence {joint['tracking_confidence']:.4f}: precision {_fmt(joint['precision'])}"
                      f"  recall {_fmt(joint['recall'])}  F1 {_fmt(joint['f1'])} (these two are written)")
-    lines += [f"{key}: NOT CALIBRATED: {report[key]['error']}" for key in ("score_threshold", "tracking_confidence", "pipeline")
-              if "error" in report.get(key, {})]
+    lines += [f"{key}: NOT CALIBRATED: {report[key]['error']}"
+              for key in ("score_threshold", "tracking_confidence", "pipeline") if "error" in report.get(key, {})]
     return lines
 
 

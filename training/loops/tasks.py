@@ -164,7 +164,8 @@ class LandmarkTask:
         weights = keypoint_weights(batch["visible"].to(self.device), self.config.invisible_weight) * presence[:, None]
         loss = heatmap_mse(pred, target, weights, self.config.heatmap_foreground_weight)
         if logits is not None:
-            loss = loss + self.config.hand_heads_weight * hand_heads_loss(logits, presence, batch["right"].to(self.device))
+            right = batch["right"].to(self.device)
+            loss = loss + self.config.hand_heads_weight * hand_heads_loss(logits, presence, right)
         return pred, logits, loss
 
     def loss(self, batch: dict) -> torch.Tensor:
