@@ -85,10 +85,17 @@ def confident_landmark_box(landmarks: np.ndarray, margin: float, frame_size: tup
     box_margin; frame_size: (width, height) to clip to. Returns (4,) float32 x1, y1, x2,
     y2, or None when the clipped box is empty (the hand left the frame).
     """
+    box = hand_box(box_points(landmarks, min_confidence, min_points), margin, frame_size)
+    return box if box_area(box)[0] > 0 else None
+
+
+def box_points(landmarks: np.ndarray, min_confidence: float = KEYPOINT_CONFIDENCE,
+               min_points: int = MIN_KEYPOINTS) -> np.ndarray:
+    """The landmarks (21, 3) [x, y, confidence] a next box is made of: (K, 3) float64, those
+    whose confidence is at least min_confidence when there are min_points of them, else all."""
     points = np.asarray(landmarks, dtype=np.float64).reshape(-1, 3)
     confident = points[:, 2] >= min_confidence
-    box = hand_box(points[confident] if confident.sum() >= min_points else points, margin, frame_size)
-    return box if box_area(box)[0] > 0 else None
+    return points[confident] if confident.sum() >= min_points else points
 
 
 def is_same_hand(box: np.ndarray, followed: np.ndarray) -> bool:
@@ -125,20 +132,15 @@ def turned_landmark_box(landmarks: np.ndarray, margin: float, frame_size: tuple[
     (crop_framing.landmarks_rotation), and the box of its confident landmarks (as
     confident_landmark_box picks them) along the turned axes, grown by margin. Returns None
     when the box's bounds clipped to the frame (width, height) are empty (the hand left it)."""
-    points = np.asarray(landmarks, dtype=np.float64).reshape(-1, 3)
-    rotation = landmarks_rotation(points)
+    rotation = landmarks_rotation(np.asarray(landmarks, dtype=np.float64).reshape(-1, 3))
     c, s = np.cos(rotation), np.sin(rotation)
     to_hand = np.array([[c, s], [-s, c]])
-    confident = points[:, 2] >= KEYPOINT_CONFIDENCE
-    chosen = points[confident] if confident.sum() >= MIN_KEYPOINTS else points
-    local = hand_box(chosen[:, :2] @ to_hand.T, margin).astype(np.float64)
+    local = hand_box(box_points(landmarks)[:, :2] @ to_hand.T, margin).astype(np.float64)
     centre = ((local[:2] + local[2:]) / 2.0) @ to_hand
     half = (local[2:] - local[:2]) / 2.0
     turned = TurnedBox(np.concatenate([centre - half, centre + half]).astype(np.float32), -float(np.rad2deg(rotation)))
-    bounds = turned.bounds()
-    limit = np.array(frame_size, dtype=np.float64) - 0.5
-    visible = np.minimum(bounds[2:], limit) - np.maximum(bounds[:2], -0.5)
-    return turned if (visible > 0).all() else None
+    in_frame = hand_box(turned.bounds().reshape(2, 2), 0.0, frame_size)
+    return turned if box_area(in_frame)[0] > 0 else None
 
 
 @dataclass(frozen=True)
