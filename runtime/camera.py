@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--source", default=None, help="video file, image file, folder of images, or 'demo'")
     options.add_model(parser)
     options.add_folders(parser)
-    options.add_provider(parser)
+    options.add_provider(parser, threads=True)
     options.add_detection(parser)
     options.add_smoothing(parser)
     options.add_gestures(parser)
@@ -179,7 +179,8 @@ def run(args: argparse.Namespace) -> int:
                              detection_threshold=args.detection_threshold, allow_fallback=args.allow_fallback,
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
                              tracking_confidence=args.tracking_confidence, smoothing=args.smoothing,
-                             gestures=args.gestures, tracking_crop=args.tracking_crop)
+                             gestures=args.gestures, tracking_crop=args.tracking_crop,
+                             intra_op_threads=args.threads)
     described = pipeline.describe()
     check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
                                                for role, path in described.files.items()}},

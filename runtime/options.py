@@ -45,15 +45,25 @@ def unit_interval(text: str) -> float:
     return value
 
 
-def at_least_one(text: str) -> int:
-    """argparse type: an integer of at least 1."""
+def _whole_number(text: str, least: int) -> int:
+    """An integer of at least ``least`` from text, else argparse.ArgumentTypeError."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is less than 1")
+    if value < least:
+        raise argparse.ArgumentTypeError(f"{value} is less than {least}")
     return value
+
+
+def at_least_one(text: str) -> int:
+    """argparse type: an integer of at least 1."""
+    return _whole_number(text, 1)
+
+
+def at_least_zero(text: str) -> int:
+    """argparse type: an integer of at least 0."""
+    return _whole_number(text, 0)
 
 
 def comma_separated(item=str, choices=None):
@@ -105,13 +115,18 @@ def add_folders(parser: argparse.ArgumentParser) -> None:
                         help=f"folder with the peers' model files, `make peer-models` (default {PEER_MODELS_DIR})")
 
 
-def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16: bool = True) -> None:
-    """--provider and, where the command supports them, --allow-fallback and --fp16."""
+def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16: bool = True,
+                 threads: bool = False) -> None:
+    """--provider and, where the command supports them, --allow-fallback, --fp16 and --threads."""
     parser.add_argument("--provider", choices=PROVIDER_NAMES, default="cpu", help="onnxruntime provider (default cpu)")
     if fallback:
         parser.add_argument("--allow-fallback", action="store_true", help="run on CPU if the GPU provider cannot load")
     if fp16:
         parser.add_argument("--fp16", action="store_true", help="TensorRT half precision (--provider tensorrt)")
+    if threads:
+        parser.add_argument("--threads", type=at_least_zero, default=0,
+                            help="CPU threads per network (default 0: the engine's default, one per physical "
+                                 "core; 1 keeps each network on the calling thread, best beside other busy processes)")
 
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:

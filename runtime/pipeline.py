@@ -74,6 +74,8 @@ class HandPipeline(TwoStagePipeline):
     video's frames per second, for smoothing. tracking_crop: "box" (a followed hand's
     axis-aligned landmark box) or "rotated" (that box along the hand's own axes, turned
     upright; runtime/tracking.py TurnedBox); detections are cropped upright either way.
+    intra_op_threads: CPU threads of each network's session (0: onnxruntime's default, one
+    per physical core; 1 runs each network on the calling thread).
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /
@@ -85,7 +87,7 @@ class HandPipeline(TwoStagePipeline):
     def __init__(self, models_dir="exports", *, detector_path=None, landmarks_path=None, provider="cpu",
                  max_hands=2, detection_threshold=None, nms_iou=0.45, allow_fallback=False, fp16=False,
                  stabilize=True, tracking=True, tracking_confidence=None, smoothing="off",
-                 frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP) -> None:
+                 frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP, intra_op_threads=0) -> None:
         super().__init__(smoothing, frame_rate)
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
@@ -93,7 +95,10 @@ class HandPipeline(TwoStagePipeline):
             raise ValueError(f"tracking_crop must be one of {', '.join(TRACKING_CROPS)}, got {tracking_crop!r}")
         if tracking_confidence is not None and not 0.0 <= tracking_confidence <= 1.0:
             raise ValueError(f"tracking_confidence is a landmark confidence in [0, 1], got {tracking_confidence}")
-        config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback)
+        if intra_op_threads < 0:
+            raise ValueError(f"intra_op_threads must be 0 (onnxruntime's default) or more, got {intra_op_threads}")
+        config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback,
+                               intra_op_threads=intra_op_threads)
         self.detector_session = ModelSession(_model_path(detector_path, models_dir, DETECTOR_FILE), config, "detector")
         self.landmark_session = ModelSession(_model_path(landmarks_path, models_dir, LANDMARKS_FILE), config, "landmarks")
         self.detection_threshold = _first_given(detection_threshold, self.detector_session.info.score_threshold,
@@ -184,7 +189,7 @@ class HandPipeline(TwoStagePipeline):
         Every box gives a hand; the followed hands are forgotten (the next process call
         detects).
         """
-        timer = StageTimer()
+        timer = StageTimer(self.stage_clock)
         frame, notes = self.check_frame(frame)
         boxes = np.asarray(boxes, dtype=np.float32).reshape(-1, 4)
         scores = np.ones(len(boxes), dtype=np.float32) if scores is None else np.asarray(scores, dtype=np.float32)

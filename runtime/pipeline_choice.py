@@ -19,7 +19,8 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
                   detection_threshold: float | None = None, allow_fallback: bool = False, fp16: bool = False,
                   stabilize: bool = True, tracking: bool = True, tracking_confidence: float | None = None,
                   smoothing: str = "off", frame_rate: float | None = None,
-                  gestures: str = GESTURES_OFF, tracking_crop: str = DEFAULT_TRACKING_CROP):
+                  gestures: str = GESTURES_OFF, tracking_crop: str = DEFAULT_TRACKING_CROP,
+                  intra_op_threads: int = 0):
     """A HandPipeline or PeerPipeline: either implements runtime/protocol.py Pipeline.
 
     model: one of MODEL_NAMES. models_dir None = the model's default folder (exports,
@@ -32,13 +33,14 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     smoothing ("off", "default", "strong": runtime/landmark_filter.py) and frame_rate (the
     video's frames per second, None = DEFAULT_FRAME_RATE) apply to both.
     gestures: "off", or a set of runtime/gestures.py whose labels every hand then carries
-    (the pipeline comes wrapped in a GesturePipeline).
+    (the pipeline comes wrapped in a GesturePipeline). intra_op_threads: CPU threads of
+    each network (0: the engine's default), for both.
     """
     if model not in MODEL_NAMES:
         raise ValueError(f"unknown model {model!r}: use one of {MODEL_NAMES}")
     folder = models_dir if models_dir is not None else DEFAULT_MODELS_DIR[model]
     common = dict(provider=provider, max_hands=max_hands, allow_fallback=allow_fallback, fp16=fp16,
-                  smoothing=smoothing, frame_rate=frame_rate or DEFAULT_FRAME_RATE)
+                  smoothing=smoothing, frame_rate=frame_rate or DEFAULT_FRAME_RATE, intra_op_threads=intra_op_threads)
     if detection_threshold is not None:
         common["detection_threshold"] = detection_threshold
     if model == "fasthand":

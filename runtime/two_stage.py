@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import logging
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,7 @@ import numpy as np
 from runtime.frame_format import as_bgr_frame
 from runtime.landmark_filter import DEFAULT_FRAME_RATE, LandmarkSmoother, SmoothingConfig, smoothing_config
 from runtime.results import FrameResult, Hand, Handedness
-from runtime.stage_timer import StageTimer
+from runtime.stage_timer import CLOCKS, StageTimer
 from runtime.tracking import HandTracker, Track
 
 log = logging.getLogger("fasthand")
@@ -66,11 +67,13 @@ class TwoStagePipeline(ABC):
 
     smoothing: a runtime/landmark_filter.py preset name ("off", "default", "strong"), a
     SmoothingConfig or None (off); frame_rate: frames per second of the video (reset()
-    changes it).
+    changes it). stage_clock: the clock of each frame's time_ms (runtime/stage_timer.py
+    CLOCKS; wall time unless a benchmark sets another).
     """
 
     tracker: HandTracker
     tracking: bool = True
+    stage_clock: Callable[[], float] = staticmethod(CLOCKS["wall"])
 
     def __init__(self, smoothing: str | SmoothingConfig | None = "off",
                  frame_rate: float = DEFAULT_FRAME_RATE) -> None:
@@ -124,7 +127,7 @@ class TwoStagePipeline(ABC):
     def region_landmarks(self, frame: np.ndarray, region, timer: StageTimer | None = None) -> RegionLandmarks:
         """The landmark stage on one region of a checked BGR frame: crop, model, decode
         (each timed into timer when one is given)."""
-        timer = timer or StageTimer()
+        timer = timer or StageTimer(self.stage_clock)
         with timer.stage("crop"):
             tensor, matrix = self.crop(frame, region)
         with timer.stage("landmark_model"):
@@ -147,7 +150,7 @@ class TwoStagePipeline(ABC):
 
     def process(self, frame) -> FrameResult:
         """Find the hands and landmarks in one frame (HxWx3 uint8 BGR; grayscale/BGRA converted)."""
-        timer = StageTimer()
+        timer = StageTimer(self.stage_clock)
         frame, notes = self.check_frame(frame)
         if frame.shape[:2] != self._frame_shape:
             self._frame_shape = frame.shape[:2]

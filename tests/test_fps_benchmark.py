@@ -80,6 +80,25 @@ def test_tracking_is_the_default_and_detect_every_frame_turns_it_off(exported_mo
         assert report["thresholds"] == {"detection_threshold": 0.5, "tracking_confidence": 0.38}
 
 
+def test_cpu_clock_with_one_thread_and_resized_frames(exported_models, tmp_path):
+    result = fps("--exports", exported_models, "--frames", "4", "--warmup", "1", "--threads", "1", "--clock", "cpu",
+                 "--resize", "320x240", "--no-tracking", "--json", tmp_path / "r.json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    check_report(report)
+    assert report["clock"] == "cpu" and report["frame_size"] == [320, 240]
+    assert report["engines"]["landmarks"]["threads"] == 1 and "stage (ms, cpu)" in result.stdout
+    assert report["hands_per_frame"] == 1.0
+    assert report["stages_ms"]["landmark_model"]["median"] > 0
+
+
+@pytest.mark.parametrize("argv, message", [(("--clock", "cpu"), "give --threads 1"),
+                                           (("--resize", "640"), "is not WIDTHxHEIGHT"),
+                                           (("--resize", "8x8"), "at least 16 pixels")])
+def test_clock_and_resize_errors(exported_models, argv, message):
+    result = fps("--exports", exported_models, "--frames", "2", *argv)
+    assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr
+
 
 def test_ctrl_c_reports_the_frames_timed_so_far(exported_models, tmp_path, monkeypatch, capsys):
     # In-process and clock-free: the real SIGINT is raised after the 1 warm-up frame and 5 timed

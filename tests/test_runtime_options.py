@@ -47,6 +47,16 @@ def test_bad_values_are_argument_errors(argv, capsys):
     assert stop.value.code == 2 and argv[0] in capsys.readouterr().err
 
 
+def test_threads_are_offered_where_asked_and_must_not_be_negative(capsys):
+    assert not hasattr(parser(options.add_provider).parse_args([]), "threads")
+    built = argparse.ArgumentParser()
+    options.add_provider(built, threads=True)
+    assert built.parse_args([]).threads == 0 and built.parse_args(["--threads", "1"]).threads == 1
+    with pytest.raises(SystemExit):
+        built.parse_args(["--threads", "-1"])
+    assert "--threads" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("text", ["fasthand,openpose", "fasthand,fasthand", ","])
 def test_model_lists_must_name_distinct_known_pipelines(text):
     with pytest.raises(argparse.ArgumentTypeError):
