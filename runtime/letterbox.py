@@ -16,8 +16,29 @@ import cv2
 import numpy as np
 
 AREA_SHRINK = 3
-"""Frames shrunk more than this factor are resized with INTER_AREA (no aliasing), others with
-INTER_LINEAR (several times faster; 640x480 -> 256x192 takes about 0.1 ms)."""
+"""A last resize that shrinks more than this factor uses INTER_AREA (no aliasing), others
+INTER_LINEAR (several times faster)."""
+
+
+def shrink(frame: np.ndarray, width: int, height: int) -> np.ndarray:
+    """frame (HxWxC uint8) resized to width x height without aliasing, fast.
+
+    While the image has even sides and is at least twice the target on both, it is halved
+    with INTER_AREA (OpenCV's exact 2x2 mean, a fast path: with the pixel-centre convention a
+    halving maps x to (x + 0.5) / 2 - 0.5, so the geometry stays that of one resize); the
+    last step is one resize to the target, INTER_AREA when it still shrinks more than
+    AREA_SHRINK, else INTER_LINEAR. A 1920x1080 frame thus becomes 256x144 through 960x540
+    and 480x270, about 6x less CPU than one INTER_AREA resize (benchmarks/fps.py --resize).
+    """
+    image = frame
+    rows, cols = image.shape[:2]
+    while rows % 2 == 0 and cols % 2 == 0 and cols >= 2 * width and rows >= 2 * height:
+        image = cv2.resize(image, (cols // 2, rows // 2), interpolation=cv2.INTER_AREA)
+        rows, cols = image.shape[:2]
+    if (cols, rows) == (width, height):
+        return image
+    strong = width * AREA_SHRINK < cols
+    return cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA if strong else cv2.INTER_LINEAR)
 
 
 @dataclass(frozen=True)
@@ -67,10 +88,8 @@ class Letterboxer:
         if box != self._last:
             self._canvas[:] = self.pad_value
             self._last = box
-        strong_shrink = box.new_w * AREA_SHRINK < width
-        resized = cv2.resize(frame, (box.new_w, box.new_h),
-                             interpolation=cv2.INTER_AREA if strong_shrink else cv2.INTER_LINEAR)
-        self._canvas[box.pad_y:box.pad_y + box.new_h, box.pad_x:box.pad_x + box.new_w] = resized
+        self._canvas[box.pad_y:box.pad_y + box.new_h, box.pad_x:box.pad_x + box.new_w] = shrink(frame, box.new_w,
+                                                                                                 box.new_h)
         return self._canvas, box
 
 

@@ -6,7 +6,8 @@ import pytest
 
 from runtime.crop_framing import apply_affine, crop_to_heatmap, frame_to_crop_matrix, region_from_box
 from runtime.landmarks import crop_hand, heatmap_points_to_frame
-from runtime.letterbox import Letterboxer, fit_letterbox, frame_to_input, input_to_frame, normalized_boxes_to_frame
+from runtime.letterbox import (Letterboxer, fit_letterbox, frame_to_input, input_to_frame, normalized_boxes_to_frame,
+                              shrink)
 
 CROP, HEATMAP = 256, 64
 
@@ -65,6 +66,39 @@ def test_letterbox_places_content_where_the_mapping_says():
     expected = frame_to_input(np.array([[449.5, 99.5], [539.5, 189.5]]), lb)
     assert abs(xs.min() - 0.5 - expected[0, 0]) <= 1 and abs(xs.max() + 0.5 - expected[1, 0]) <= 1
     assert abs(ys.min() - 0.5 - expected[0, 1]) <= 1 and abs(ys.max() + 0.5 - expected[1, 1]) <= 1
+
+
+def blob_frame(width, height, centre, sigma):
+    """A width x height BGR frame with one Gaussian blob (sigma pixels) at centre (x, y)."""
+    ys, xs = np.mgrid[0:height, 0:width]
+    blob = 255 * np.exp(-((xs - centre[0]) ** 2 + (ys - centre[1]) ** 2) / (2 * sigma ** 2))
+    return np.repeat(blob[..., None], 3, axis=2).round().astype(np.uint8)
+
+
+def centroid(image):
+    """Intensity-weighted centre (x, y) of an image's first channel."""
+    weights = image[..., 0].astype(np.float64)
+    ys, xs = np.mgrid[0:image.shape[0], 0:image.shape[1]]
+    return np.array([(xs * weights).sum(), (ys * weights).sum()]) / weights.sum()
+
+
+@pytest.mark.parametrize("size", [(1920, 1080), (1280, 720), (3840, 2160), (1919, 1079), (640, 480)])
+def test_shrink_keeps_the_one_resize_geometry_and_matches_inter_area(size):
+    width, height = size
+    lb = fit_letterbox(width, height, 256, 256)
+    frame = blob_frame(width, height, (0.61 * width, 0.37 * height), sigma=width / 60)
+    small = shrink(frame, lb.new_w, lb.new_h)
+    assert small.shape == (lb.new_h, lb.new_w, 3) and small.dtype == np.uint8
+    expected = frame_to_input(np.array([0.61 * width, 0.37 * height]), lb) - [lb.pad_x, lb.pad_y]
+    assert np.abs(centroid(small) - expected).max() < 0.05
+    area = cv2.resize(frame, (lb.new_w, lb.new_h), interpolation=cv2.INTER_AREA)
+    assert np.abs(small.astype(int) - area.astype(int)).max() <= 3
+
+
+def test_shrink_returns_a_frame_of_the_target_size_unchanged_and_enlarges_small_ones():
+    frame = blob_frame(256, 144, (100, 70), sigma=5)
+    assert shrink(frame, 256, 144) is frame
+    assert shrink(frame[:72, :128], 256, 144).shape == (144, 256, 3)
 
 
 def test_normalised_boxes_map_back_to_frame_boxes():
