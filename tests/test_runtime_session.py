@@ -8,7 +8,9 @@ import pytest
 
 from runtime.errors import ProviderUnavailableError
 from runtime.pipeline import HandPipeline
-from runtime.session import ModelSession, SessionConfig, provider_chain, trt_cache_dir
+from runtime import session as session_module
+from runtime.session import (ModelSession, SessionConfig, missing_libraries, provider_chain, tensorrt_version,
+                             trt_cache_dir, trt_engine_folder, trt_timing_folder)
 
 HAS_CUDA = "CUDAExecutionProvider" in ort.get_available_providers()
 
@@ -24,8 +26,45 @@ def test_provider_chains_and_options(tmp_path):
 
 
 def test_default_trt_cache_is_a_user_cache_folder(monkeypatch, tmp_path):
+    monkeypatch.delenv("FASTHAND_TRT_CACHE", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert trt_cache_dir(SessionConfig("tensorrt")) == tmp_path / "fasthand" / "trt"
+    monkeypatch.setenv("FASTHAND_TRT_CACHE", str(tmp_path / "engines"))
+    assert trt_cache_dir(SessionConfig("tensorrt")) == tmp_path / "engines"
+    assert trt_cache_dir(SessionConfig("tensorrt", trt_cache_dir=str(tmp_path / "given"))) == tmp_path / "given"
+
+
+def test_engine_folders_are_keyed_by_file_versions_and_precision(tmp_path):
+    first, second = tmp_path / "a.onnx", tmp_path / "b.onnx"
+    first.write_bytes(b"model one")
+    second.write_bytes(b"model two")
+    config = SessionConfig("tensorrt", trt_cache_dir=str(tmp_path / "cache"))
+    folder = trt_engine_folder(config, first, "10.3.0")
+    assert folder.parent == tmp_path / "cache"
+    assert folder.name.endswith(f"-trt10.3.0-ort{ort.__version__}-fp32")
+    assert folder != trt_engine_folder(config, second, "10.3.0") != trt_engine_folder(config, first, "8.6.2")
+    assert trt_engine_folder(SessionConfig("tensorrt", fp16=True, trt_cache_dir=str(tmp_path / "cache")),
+                             first, "10.3.0").name.endswith("-fp16")
+    timing = trt_timing_folder(config, "10.3.0")
+    chain = provider_chain(config, folder, timing)
+    assert chain[0][1]["trt_engine_cache_path"] == str(folder) and chain[0][1]["trt_timing_cache_path"] == str(timing)
+    assert chain[0][1]["trt_max_workspace_size"] == 1024 << 20
+    assert provider_chain(SessionConfig("tensorrt", trt_workspace_mb=256))[0][1]["trt_max_workspace_size"] == 256 << 20
+
+
+def test_tensorrt_version_decodes_both_numbering_schemes(monkeypatch):
+    for code, text in ((100300, "10.3.0"), (8602, "8.6.2"), (100900, "10.9.0")):
+        monkeypatch.setattr(session_module, "_library_version", lambda names, symbol, code=code: code)
+        assert tensorrt_version() == text
+    monkeypatch.setattr(session_module, "_library_version", lambda names, symbol: None)
+    assert tensorrt_version() is None
+
+
+def test_missing_libraries_name_every_alternative(monkeypatch):
+    monkeypatch.setattr(session_module, "_loads", lambda name: name.endswith(".so.8"))
+    missing = missing_libraries("tensorrt")
+    assert "libcudart.so.12 or libcudart.so.11.0" in missing
+    assert not any("libnvinfer" in entry for entry in missing)
 
 
 def test_bad_provider_settings_are_errors():
@@ -85,9 +124,9 @@ def test_missing_gpu_libraries_are_named(monkeypatch):
 
 
 def test_library_probe_reports_what_cannot_load():
-    from runtime.session import GPU_LIBRARIES, missing_libraries
+    from runtime.session import GPU_LIBRARIES
 
     missing = missing_libraries("tensorrt")
-    assert set(missing) <= set(GPU_LIBRARIES["cuda"] + GPU_LIBRARIES["tensorrt"])
+    assert set(missing) <= {" or ".join(names) for names in GPU_LIBRARIES["cuda"] + GPU_LIBRARIES["tensorrt"]}
     if not HAS_CUDA:
-        assert "libnvinfer.so.10" in missing
+        assert "libnvinfer.so.10 or libnvinfer.so.8" in missing
