@@ -8,7 +8,7 @@ import numpy as np
 def box_area(boxes: np.ndarray) -> np.ndarray:
     """(N, 4) boxes -> (N,) areas (0 for degenerate boxes), float64."""
     b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
-    return np.clip(b[:, 2] - b[:, 0], 0, None) * np.clip(b[:, 3] - b[:, 1], 0, None)
+    return np.maximum(b[:, 2] - b[:, 0], 0.0) * np.maximum(b[:, 3] - b[:, 1], 0.0)
 
 
 def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -17,7 +17,7 @@ def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
     lo = np.maximum(a[:, None, :2], b[None, :, :2])
     hi = np.minimum(a[:, None, 2:], b[None, :, 2:])
-    inter = np.prod(np.clip(hi - lo, 0, None), axis=2)
+    inter = np.prod(np.maximum(hi - lo, 0.0), axis=2)
     union = box_area(a)[:, None] + box_area(b)[None, :] - inter
     return np.divide(inter, union, out=np.zeros_like(inter), where=union > 0)
 
@@ -70,5 +70,5 @@ def hand_box(points: np.ndarray, margin: float, frame_size: tuple[int, int] | No
     lo, hi = lo - grow, hi + grow
     if frame_size is not None:
         limit = np.array(frame_size, dtype=np.float64) - 0.5
-        lo, hi = np.clip(lo, -0.5, limit), np.clip(hi, -0.5, limit)
+        lo, hi = np.minimum(np.maximum(lo, -0.5), limit), np.minimum(np.maximum(hi, -0.5), limit)
     return np.concatenate([lo, hi]).astype(np.float32)

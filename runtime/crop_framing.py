@@ -82,9 +82,13 @@ def landmarks_rotation(landmarks) -> float:
 
 
 def invert_affine(matrix: np.ndarray) -> np.ndarray:
-    """Inverse of a 2x3 affine matrix (float64 2x3)."""
-    full = np.vstack([matrix, [0.0, 0.0, 1.0]])
-    return np.linalg.inv(full)[:2]
+    """Inverse of a 2x3 affine matrix [A | t] (float64 2x3): [A^-1 | -A^-1 t]."""
+    (a, b, tx), (c, d, ty) = np.asarray(matrix, dtype=np.float64)
+    det = a * d - b * c
+    if det == 0.0:
+        raise np.linalg.LinAlgError("the affine matrix is singular")
+    inverse = np.array([[d, -b], [-c, a]]) / det
+    return np.hstack([inverse, -(inverse @ np.array([tx, ty]))[:, None]])
 
 
 def apply_affine(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -25,8 +25,8 @@ def _gather(maps: np.ndarray, xs: np.ndarray, ys: np.ndarray, radius: int) -> np
     """(K, 2r+1, 2r+1) windows of maps (K, H, W) centred on (xs, ys), borders replicated."""
     k, height, width = maps.shape
     steps = np.arange(-radius, radius + 1)
-    cols = np.clip(xs[:, None] + steps, 0, width - 1)
-    rows = np.clip(ys[:, None] + steps, 0, height - 1)
+    cols = np.minimum(np.maximum(xs[:, None] + steps, 0), width - 1)
+    rows = np.minimum(np.maximum(ys[:, None] + steps, 0), height - 1)
     return maps[np.arange(k)[:, None, None], rows[:, :, None], cols[:, None, :]]
 
 
@@ -76,7 +76,8 @@ def subpixel_offsets(neighbourhoods: np.ndarray, inside_x: np.ndarray, inside_y:
         ox_axis = np.where(inside_x & (dxx < 0), -dx / dxx, 0.0)
         oy_axis = np.where(inside_y & (dyy < 0), -dy / dyy, 0.0)
     offsets = np.stack([np.where(full, ox_full, ox_axis), np.where(full, oy_full, oy_axis)], axis=1)
-    return np.clip(np.nan_to_num(offsets), -MAX_OFFSET, MAX_OFFSET)
+    offsets[~np.isfinite(offsets)] = 0.0
+    return np.minimum(np.maximum(offsets, -MAX_OFFSET), MAX_OFFSET)
 
 
 def decode_heatmaps(heatmaps: np.ndarray, blur_sigma: float | None = None) -> np.ndarray:
@@ -95,5 +96,5 @@ def decode_heatmaps(heatmaps: np.ndarray, blur_sigma: float | None = None) -> np
     out = np.empty((k, 3), dtype=np.float32)
     out[:, 0] = xs + offsets[:, 0]
     out[:, 1] = ys + offsets[:, 1]
-    out[:, 2] = np.clip(maps.reshape(k, -1)[np.arange(k), flat], 0.0, 1.0)
+    out[:, 2] = np.minimum(np.maximum(maps.reshape(k, -1)[np.arange(k), flat], 0.0), 1.0)
     return out

@@ -120,6 +120,6 @@ def normalized_boxes_to_frame(boxes: np.ndarray, box: Letterbox) -> np.ndarray:
     lo = np.minimum(frame_pts[:, 0], frame_pts[:, 1])
     hi = np.maximum(frame_pts[:, 0], frame_pts[:, 1])
     limit = np.array([box.frame_w - 0.5, box.frame_h - 0.5])
-    lo = np.clip(lo, -0.5, limit)
-    hi = np.clip(hi, -0.5, limit)
+    lo = np.minimum(np.maximum(lo, -0.5), limit)
+    hi = np.minimum(np.maximum(hi, -0.5), limit)
     return np.hstack([lo, hi]).astype(np.float32)

@@ -111,3 +111,13 @@ def test_normalised_boxes_map_back_to_frame_boxes():
     assert np.allclose(normalized_boxes_to_frame(swapped, lb), frame_box, atol=1e-3)
     outside = np.array([[-0.2, -0.2, 1.3, 1.3]])
     assert np.allclose(normalized_boxes_to_frame(outside, lb), [[-0.5, -0.5, 639.5, 479.5]])
+
+
+def test_invert_affine_is_the_matrix_inverse_and_refuses_singular_matrices():
+    from runtime.crop_framing import invert_affine
+
+    matrix = np.array([[0.8, -0.3, 12.0], [0.25, 1.1, -7.0]])
+    full = np.vstack([matrix, [0.0, 0.0, 1.0]])
+    assert np.allclose(invert_affine(matrix), np.linalg.inv(full)[:2])
+    with pytest.raises(np.linalg.LinAlgError):
+        invert_affine(np.array([[1.0, 2.0, 0.0], [2.0, 4.0, 1.0]]))
