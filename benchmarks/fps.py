@@ -231,7 +231,7 @@ def open_pipeline(args, model: str, tracking: bool):
     threshold = args.detection_threshold if model == "fasthand" else None
     pipeline = make_pipeline(model, folder, provider=args.provider, max_hands=args.max_hands, fp16=args.fp16,
                              tracking=tracking, detection_threshold=threshold, tracking_crop=args.tracking_crop,
-                             intra_op_threads=args.threads)
+                             intra_op_threads=args.threads, spinning=args.spin)
     pipeline.stage_clock = CLOCKS[args.clock]
     return pipeline
 
@@ -239,7 +239,8 @@ def open_pipeline(args, model: str, tracking: bool):
 def engine_text(engine: dict) -> str:
     """"onnxruntime ['CPUExecutionProvider'], threads 0 (default)" for a session's engine dict."""
     threads = engine["threads"]
-    return f"{engine['runtime']} {engine['providers']}, threads {threads}{' (default)' if threads == 0 else ''}"
+    spinning = {True: ", spinning", False: ", no spinning"}.get(engine.get("spinning"), "")
+    return f"{engine['runtime']} {engine['providers']}, threads {threads}{' (default)' if threads == 0 else ''}{spinning}"
 
 
 def machine() -> dict:

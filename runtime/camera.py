@@ -180,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
                              tracking_confidence=args.tracking_confidence, smoothing=args.smoothing,
                              gestures=args.gestures, tracking_crop=args.tracking_crop,
-                             intra_op_threads=args.threads)
+                             intra_op_threads=args.threads, spinning=args.spin)
     described = pipeline.describe()
     check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
                                                for role, path in described.files.items()}},

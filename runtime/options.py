@@ -28,7 +28,7 @@ from runtime.gestures import GESTURE_SETS, GESTURES_OFF
 from runtime.pipeline import DEFAULT_TRACKING_CROP, TRACKING_CROPS
 from runtime.pipeline_choice import MODEL_NAMES
 from runtime.peer.model_sets import PEER_MODELS_DIR
-from runtime.session import PROVIDER_NAMES
+from runtime.session import PROVIDER_NAMES, SPINNING_DEFAULT
 
 DEFAULT_EXPORTS = "exports"
 DEFAULT_MAX_HANDS = 2
@@ -126,7 +126,10 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
     if threads:
         parser.add_argument("--threads", type=at_least_zero, default=0,
                             help="CPU threads per network (default 0: the engine's default, one per physical "
-                                 "core; 1 keeps each network on the calling thread, best beside other busy processes)")
+                                 "core; 1 keeps each network on the calling thread)")
+        parser.add_argument("--spin", action=argparse.BooleanOptionalAction, default=SPINNING_DEFAULT,
+                            help="let idle onnxruntime threads spin-wait between operators (lower latency on an "
+                                 "idle CPU; CPU burnt and slower frames beside other busy processes; docs/speed.md)")
 
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:

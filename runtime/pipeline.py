@@ -28,7 +28,7 @@ from runtime.landmark_filter import DEFAULT_FRAME_RATE
 from runtime.landmarks import LandmarkEstimator, LandmarkOutputs, region_confidence
 from runtime.protocol import PipelineDescription
 from runtime.results import FrameResult, Hand, Handedness
-from runtime.session import ModelSession, SessionConfig
+from runtime.session import SPINNING_DEFAULT, ModelSession, SessionConfig
 from runtime.stabilizer import HISTORY, BoxStabilizer
 from runtime.stage_timer import StageTimer
 from runtime.model_info import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE, TRACKING_CONFIDENCE
@@ -75,7 +75,8 @@ class HandPipeline(TwoStagePipeline):
     axis-aligned landmark box) or "rotated" (that box along the hand's own axes, turned
     upright; runtime/tracking.py TurnedBox); detections are cropped upright either way.
     intra_op_threads: CPU threads of each network's session (0: onnxruntime's default, one
-    per physical core; 1 runs each network on the calling thread).
+    per physical core; 1 runs each network on the calling thread); spinning: idle threads
+    spin-wait between operators (runtime/session.py SPINNING_DEFAULT; docs/speed.md).
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /
@@ -87,7 +88,8 @@ class HandPipeline(TwoStagePipeline):
     def __init__(self, models_dir="exports", *, detector_path=None, landmarks_path=None, provider="cpu",
                  max_hands=2, detection_threshold=None, nms_iou=0.45, allow_fallback=False, fp16=False,
                  stabilize=True, tracking=True, tracking_confidence=None, smoothing="off",
-                 frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP, intra_op_threads=0) -> None:
+                 frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP, intra_op_threads=0,
+                 spinning=SPINNING_DEFAULT) -> None:
         super().__init__(smoothing, frame_rate)
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
@@ -98,7 +100,7 @@ class HandPipeline(TwoStagePipeline):
         if intra_op_threads < 0:
             raise ValueError(f"intra_op_threads must be 0 (onnxruntime's default) or more, got {intra_op_threads}")
         config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback,
-                               intra_op_threads=intra_op_threads)
+                               intra_op_threads=intra_op_threads, spinning=spinning)
         self.detector_session = ModelSession(_model_path(detector_path, models_dir, DETECTOR_FILE), config, "detector")
         self.landmark_session = ModelSession(_model_path(landmarks_path, models_dir, LANDMARKS_FILE), config, "landmarks")
         self.detection_threshold = _first_given(detection_threshold, self.detector_session.info.score_threshold,

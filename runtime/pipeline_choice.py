@@ -9,6 +9,7 @@ from runtime.gestures import GESTURES_OFF, GesturePipeline, open_gestures
 from runtime.peer.model_sets import MODEL_SETS, PEER_MODELS_DIR, PEER_NAMES
 from runtime.peer.pipeline import PeerPipeline
 from runtime.pipeline import DEFAULT_TRACKING_CROP, HandPipeline
+from runtime.session import SPINNING_DEFAULT
 
 MODEL_NAMES = ("fasthand",) + PEER_NAMES
 DEFAULT_MODELS_DIR = {"fasthand": "exports", **{name: PEER_MODELS_DIR for name in PEER_NAMES}}
@@ -20,7 +21,7 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
                   stabilize: bool = True, tracking: bool = True, tracking_confidence: float | None = None,
                   smoothing: str = "off", frame_rate: float | None = None,
                   gestures: str = GESTURES_OFF, tracking_crop: str = DEFAULT_TRACKING_CROP,
-                  intra_op_threads: int = 0):
+                  intra_op_threads: int = 0, spinning: bool = SPINNING_DEFAULT):
     """A HandPipeline or PeerPipeline: either implements runtime/protocol.py Pipeline.
 
     model: one of MODEL_NAMES. models_dir None = the model's default folder (exports,
@@ -34,13 +35,15 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     video's frames per second, None = DEFAULT_FRAME_RATE) apply to both.
     gestures: "off", or a set of runtime/gestures.py whose labels every hand then carries
     (the pipeline comes wrapped in a GesturePipeline). intra_op_threads: CPU threads of
-    each network (0: the engine's default), for both.
+    each network (0: the engine's default) and spinning (idle onnxruntime threads spin-wait),
+    for both.
     """
     if model not in MODEL_NAMES:
         raise ValueError(f"unknown model {model!r}: use one of {MODEL_NAMES}")
     folder = models_dir if models_dir is not None else DEFAULT_MODELS_DIR[model]
     common = dict(provider=provider, max_hands=max_hands, allow_fallback=allow_fallback, fp16=fp16,
-                  smoothing=smoothing, frame_rate=frame_rate or DEFAULT_FRAME_RATE, intra_op_threads=intra_op_threads)
+                  smoothing=smoothing, frame_rate=frame_rate or DEFAULT_FRAME_RATE, intra_op_threads=intra_op_threads,
+                  spinning=spinning)
     if detection_threshold is not None:
         common["detection_threshold"] = detection_threshold
     if model == "fasthand":

@@ -48,6 +48,11 @@ GPU_LIBRARIES = {
 """Shared libraries each provider loads (Linux), each with its alternatives: the CUDA 12 /
 TensorRT 10 names of the onnxruntime-gpu 1.2x/1.3x wheels (and JetPack 6.1+), then the CUDA
 11 / cuDNN 8 / TensorRT 8 names of JetPack 5 and 6.0 builds."""
+SPINNING_DEFAULT = False
+"""Whether onnxruntime's idle intra-op threads spin-wait (onnxruntime's own default is to
+spin). Off: each network's idle threads otherwise keep the cores busy while the other
+network runs; measured in the pipeline on the 2-core CPU, the landmark network took 22.9 ms
+with spinning and 14.0 ms without, the whole frame 37.0 and 24.0 ms (docs/speed.md)."""
 TRT_WORKSPACE_MB = 1024
 """Default TensorRT builder workspace: enough for both networks, small beside a Jetson's memory."""
 INSTALL_HINT = ("onnxruntime-gpu is not installed (this onnxruntime has providers {available}): "
@@ -63,7 +68,8 @@ class SessionConfig:
     one cannot load. intra_op_threads: CPU threads per session, 0 = onnxruntime's default
     (one per physical core). trt_cache_dir: TensorRT engine and timing caches; None =
     $FASTHAND_TRT_CACHE or $XDG_CACHE_HOME/fasthand/trt (~/.cache/fasthand/trt). trt_workspace_mb: the TensorRT
-    builder's workspace limit (MiB).
+    builder's workspace limit (MiB). spinning: let idle intra-op threads spin-wait for the
+    next operator instead of sleeping (SPINNING_DEFAULT; docs/speed.md).
     """
 
     provider: str = "cpu"
@@ -73,6 +79,7 @@ class SessionConfig:
     trt_cache_dir: str | None = None
     device_id: int = 0
     trt_workspace_mb: int = TRT_WORKSPACE_MB
+    spinning: bool = SPINNING_DEFAULT
 
 
 def trt_cache_dir(config: SessionConfig) -> Path:
@@ -200,6 +207,7 @@ def _session_options(config: SessionConfig) -> ort.SessionOptions:
     options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
     options.intra_op_num_threads = config.intra_op_threads
     options.inter_op_num_threads = 1
+    options.add_session_config_entry("session.intra_op.allow_spinning", "1" if config.spinning else "0")
     return options
 
 
@@ -275,6 +283,7 @@ class ModelSession:
         self.path = path
         self.requested_provider = config.provider
         self.threads = config.intra_op_threads
+        self.spinning = config.spinning
         started = time.perf_counter()
         self._session, engine_folder, builds = _create_session(path, config)
         self.ort_providers = self._session.get_providers()
@@ -310,8 +319,10 @@ class ModelSession:
 
     @property
     def engine(self) -> dict:
-        """{"runtime": "onnxruntime", "providers": onnxruntime's provider list, "threads": intra-op threads}."""
-        return {"runtime": "onnxruntime", "providers": list(self.ort_providers), "threads": self.threads}
+        """{"runtime": "onnxruntime", "providers": onnxruntime's provider list, "threads": intra-op threads,
+        "spinning": whether idle threads spin}."""
+        return {"runtime": "onnxruntime", "providers": list(self.ort_providers), "threads": self.threads,
+                "spinning": self.spinning}
 
     def run(self, tensor: np.ndarray) -> dict[str, np.ndarray]:
         """Run the graph on one input tensor (float32, the model's input shape); returns {output name: array}."""

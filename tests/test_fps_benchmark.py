@@ -88,6 +88,7 @@ def test_cpu_clock_with_one_thread_and_resized_frames(exported_models, tmp_path)
     check_report(report)
     assert report["clock"] == "cpu" and report["frame_size"] == [320, 240]
     assert report["engines"]["landmarks"]["threads"] == 1 and "stage (ms, cpu)" in result.stdout
+    assert report["engines"]["landmarks"]["spinning"] is False and "threads 1, no spinning" in result.stdout
     assert report["hands_per_frame"] == 1.0
     assert report["stages_ms"]["landmark_model"]["median"] > 0
 

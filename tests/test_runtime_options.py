@@ -52,6 +52,7 @@ def test_threads_are_offered_where_asked_and_must_not_be_negative(capsys):
     built = argparse.ArgumentParser()
     options.add_provider(built, threads=True)
     assert built.parse_args([]).threads == 0 and built.parse_args(["--threads", "1"]).threads == 1
+    assert not built.parse_args([]).spin and built.parse_args(["--spin"]).spin
     with pytest.raises(SystemExit):
         built.parse_args(["--threads", "-1"])
     assert "--threads" in capsys.readouterr().err

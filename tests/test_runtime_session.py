@@ -52,6 +52,16 @@ def test_engine_folders_are_keyed_by_file_versions_and_precision(tmp_path):
     assert provider_chain(SessionConfig("tensorrt", trt_workspace_mb=256))[0][1]["trt_max_workspace_size"] == 256 << 20
 
 
+def test_idle_threads_do_not_spin_unless_asked(exported_models):
+    from runtime.session import _session_options
+
+    assert _session_options(SessionConfig()).get_session_config_entry("session.intra_op.allow_spinning") == "0"
+    assert _session_options(SessionConfig(spinning=True)).get_session_config_entry(
+        "session.intra_op.allow_spinning") == "1"
+    session = ModelSession(exported_models / "fasthand_landmarks.onnx", SessionConfig(intra_op_threads=1))
+    assert session.engine["threads"] == 1 and session.engine["spinning"] is False
+
+
 def test_tensorrt_version_decodes_both_numbering_schemes(monkeypatch):
     for code, text in ((100300, "10.3.0"), (8602, "8.6.2"), (100900, "10.9.0")):
         monkeypatch.setattr(session_module, "_library_version", lambda names, symbol, code=code: code)
