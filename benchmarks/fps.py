@@ -231,7 +231,7 @@ def open_pipeline(args, model: str, tracking: bool):
     threshold = args.detection_threshold if model == "fasthand" else None
     pipeline = make_pipeline(model, folder, provider=args.provider, max_hands=args.max_hands, fp16=args.fp16,
                              tracking=tracking, detection_threshold=threshold, tracking_crop=args.tracking_crop,
-                             intra_op_threads=args.threads, spinning=args.spin)
+                             intra_op_threads=args.threads, spinning=args.spin, int8=args.int8 and model == "fasthand")
     pipeline.stage_clock = CLOCKS[args.clock]
     return pipeline
 
@@ -479,6 +479,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.warmup < 0:
         parser.error("--warmup must be at least 0")
+    if args.int8 and not args.models and args.model != "fasthand":
+        parser.error("--int8 runs FastHand's int8 files: it needs --model fasthand")
     if args.clock == "cpu":
         if args.threads != 1:
             parser.error("--clock cpu counts the calling thread's CPU time only: give --threads 1 with it")

@@ -29,7 +29,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from runtime.errors import interruptible_imports, run_cli
+from runtime.errors import InputError, interruptible_imports, run_cli
 
 with interruptible_imports(__name__):
     import cv2
@@ -174,13 +174,15 @@ def run(args: argparse.Namespace) -> int:
         if args.output is None and args.json is None:
             args.output, args.json = HEADLESS_VIDEO, HEADLESS_JSON
 
+    if args.int8 and args.model != "fasthand":
+        raise InputError("--int8 runs FastHand's int8 files: it needs --model fasthand")
     folder = args.exports if args.model == "fasthand" else args.peer_models
     pipeline = make_pipeline(args.model, folder, provider=args.provider, max_hands=args.max_hands,
                              detection_threshold=args.detection_threshold, allow_fallback=args.allow_fallback,
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
                              tracking_confidence=args.tracking_confidence, smoothing=args.smoothing,
                              gestures=args.gestures, tracking_crop=args.tracking_crop,
-                             intra_op_threads=args.threads, spinning=args.spin)
+                             intra_op_threads=args.threads, spinning=args.spin, int8=args.int8)
     described = pipeline.describe()
     check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
                                                for role, path in described.files.items()}},

@@ -19,6 +19,8 @@ MODEL_KINDS = ("detector", "landmarks")
 FILE_NAMES = {"detector": "fasthand_detector.onnx", "landmarks": "fasthand_landmarks.onnx"}
 """The file of each kind in an exports folder (what ``python -m export --out DIR`` writes)."""
 DETECTOR_FILE, LANDMARKS_FILE = FILE_NAMES["detector"], FILE_NAMES["landmarks"]
+INT8_FILE_NAMES = {kind: name.replace(".onnx", "_int8.onnx") for kind, name in FILE_NAMES.items()}
+"""The int8 (static QDQ) versions that ``python -m export --int8`` writes beside them."""
 COLOR_ORDERS = ("RGB", "BGR")
 LETTERBOX_ALIGNS = ("centre",)
 OUTPUT_NAMES = {"detector": ("boxes", "scores"), "landmarks": ("heatmaps",)}

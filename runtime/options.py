@@ -127,6 +127,9 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
         parser.add_argument("--threads", type=at_least_zero, default=0,
                             help="CPU threads per network (default 0: the engine's default, one per physical "
                                  "core; 1 keeps each network on the calling thread)")
+        parser.add_argument("--int8", action="store_true",
+                            help="FastHand's int8 files (fasthand_*_int8.onnx from `python -m export --int8`; "
+                                 "no faster than float on CPUs without VNNI: docs/speed.md)")
         parser.add_argument("--spin", action=argparse.BooleanOptionalAction, default=SPINNING_DEFAULT,
                             help="let idle onnxruntime threads spin-wait between operators (lower latency on an "
                                  "idle CPU; CPU burnt and slower frames beside other busy processes; docs/speed.md)")

@@ -31,7 +31,7 @@ from runtime.results import FrameResult, Hand, Handedness
 from runtime.session import SPINNING_DEFAULT, ModelSession, SessionConfig
 from runtime.stabilizer import HISTORY, BoxStabilizer
 from runtime.stage_timer import StageTimer
-from runtime.model_info import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE, TRACKING_CONFIDENCE
+from runtime.model_info import DETECTION_THRESHOLD, FILE_NAMES, INT8_FILE_NAMES, TRACKING_CONFIDENCE
 from runtime.tracking import BoxRules, HandTracker, Track, TurnedBox, region_bounds
 from runtime.two_stage import RegionLandmarks, TwoStagePipeline
 
@@ -76,7 +76,9 @@ class HandPipeline(TwoStagePipeline):
     upright; runtime/tracking.py TurnedBox); detections are cropped upright either way.
     intra_op_threads: CPU threads of each network's session (0: onnxruntime's default, one
     per physical core; 1 runs each network on the calling thread); spinning: idle threads
-    spin-wait between operators (runtime/session.py SPINNING_DEFAULT; docs/speed.md).
+    spin-wait between operators (runtime/session.py SPINNING_DEFAULT; docs/speed.md). int8:
+    read the int8 files of models_dir (fasthand_*_int8.onnx, `python -m export --int8`)
+    instead of the float ones.
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /
@@ -89,7 +91,7 @@ class HandPipeline(TwoStagePipeline):
                  max_hands=2, detection_threshold=None, nms_iou=0.45, allow_fallback=False, fp16=False,
                  stabilize=True, tracking=True, tracking_confidence=None, smoothing="off",
                  frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP, intra_op_threads=0,
-                 spinning=SPINNING_DEFAULT) -> None:
+                 spinning=SPINNING_DEFAULT, int8=False) -> None:
         super().__init__(smoothing, frame_rate)
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
@@ -101,8 +103,11 @@ class HandPipeline(TwoStagePipeline):
             raise ValueError(f"intra_op_threads must be 0 (onnxruntime's default) or more, got {intra_op_threads}")
         config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback,
                                intra_op_threads=intra_op_threads, spinning=spinning)
-        self.detector_session = ModelSession(_model_path(detector_path, models_dir, DETECTOR_FILE), config, "detector")
-        self.landmark_session = ModelSession(_model_path(landmarks_path, models_dir, LANDMARKS_FILE), config, "landmarks")
+        names = INT8_FILE_NAMES if int8 else FILE_NAMES
+        self.detector_session = ModelSession(_model_path(detector_path, models_dir, names["detector"]), config,
+                                             "detector")
+        self.landmark_session = ModelSession(_model_path(landmarks_path, models_dir, names["landmarks"]), config,
+                                             "landmarks")
         self.detection_threshold = _first_given(detection_threshold, self.detector_session.info.score_threshold,
                                                 DETECTION_THRESHOLD)
         self.tracking_confidence = _first_given(tracking_confidence, self.landmark_session.info.tracking_confidence,

@@ -21,7 +21,7 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
                   stabilize: bool = True, tracking: bool = True, tracking_confidence: float | None = None,
                   smoothing: str = "off", frame_rate: float | None = None,
                   gestures: str = GESTURES_OFF, tracking_crop: str = DEFAULT_TRACKING_CROP,
-                  intra_op_threads: int = 0, spinning: bool = SPINNING_DEFAULT):
+                  intra_op_threads: int = 0, spinning: bool = SPINNING_DEFAULT, int8: bool = False):
     """A HandPipeline or PeerPipeline: either implements runtime/protocol.py Pipeline.
 
     model: one of MODEL_NAMES. models_dir None = the model's default folder (exports,
@@ -36,10 +36,12 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     gestures: "off", or a set of runtime/gestures.py whose labels every hand then carries
     (the pipeline comes wrapped in a GesturePipeline). intra_op_threads: CPU threads of
     each network (0: the engine's default) and spinning (idle onnxruntime threads spin-wait),
-    for both.
+    for both; int8: FastHand's int8 files (fasthand_*_int8.onnx), fasthand only.
     """
     if model not in MODEL_NAMES:
         raise ValueError(f"unknown model {model!r}: use one of {MODEL_NAMES}")
+    if int8 and model != "fasthand":
+        raise ValueError(f"int8 files exist for fasthand only, not for {model!r}")
     folder = models_dir if models_dir is not None else DEFAULT_MODELS_DIR[model]
     common = dict(provider=provider, max_hands=max_hands, allow_fallback=allow_fallback, fp16=fp16,
                   smoothing=smoothing, frame_rate=frame_rate or DEFAULT_FRAME_RATE, intra_op_threads=intra_op_threads,
@@ -47,7 +49,7 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     if detection_threshold is not None:
         common["detection_threshold"] = detection_threshold
     if model == "fasthand":
-        pipeline = HandPipeline(folder, stabilize=stabilize, tracking=tracking,
+        pipeline = HandPipeline(folder, stabilize=stabilize, tracking=tracking, int8=int8,
                                 tracking_confidence=tracking_confidence, tracking_crop=tracking_crop, **common)
     else:
         pipeline = PeerPipeline(folder, model=model, tracking=tracking, **common)

@@ -278,8 +278,10 @@ class ModelSession:
                  expected_kind: str | None = None) -> None:
         path = str(path)
         if not os.path.isfile(path):
-            raise ModelFileError(f"model file {path} does not exist: run `make export` "
-                                 "(python -m export --out exports) first, or pass the right --exports folder")
+            command = "python -m export --int8 --out DIR" if path.endswith("_int8.onnx") else \
+                "`make export` (python -m export --out exports)"
+            raise ModelFileError(f"model file {path} does not exist: run {command} first, "
+                                 "or pass the right --exports folder")
         self.path = path
         self.requested_provider = config.provider
         self.threads = config.intra_op_threads

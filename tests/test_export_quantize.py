@@ -24,3 +24,20 @@ def test_int8_detector_keeps_metadata_and_stays_close(exported_models, tmp_path)
     held_out, _ = parity_inputs("detector", 1)
     drift = agreement(fp32, out, held_out)
     assert 0 <= drift["max_abs"] < 0.1
+
+
+def test_pipeline_reads_the_int8_files_of_a_folder(exported_models, tmp_path):
+    import numpy as np
+
+    from runtime.model_info import INT8_FILE_NAMES
+    from runtime.pipeline import HandPipeline
+
+    for kind in ("detector", "landmarks"):
+        fp32 = tmp_path / f"fasthand_{kind}.onnx"
+        shutil.copy(exported_models / fp32.name, fp32)
+        calibration, _ = parity_inputs(kind, 1, half=1)
+        assert quantize_file(fp32, calibration).name == INT8_FILE_NAMES[kind]
+        fp32.unlink()
+    pipeline = HandPipeline(tmp_path, int8=True)
+    assert {role: path.split("/")[-1] for role, path in pipeline.describe().files.items()} == INT8_FILE_NAMES
+    assert pipeline.process(np.zeros((96, 128, 3), np.uint8)).frame_index == 0

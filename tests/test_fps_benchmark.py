@@ -94,6 +94,8 @@ def test_cpu_clock_with_one_thread_and_resized_frames(exported_models, tmp_path)
 
 
 @pytest.mark.parametrize("argv, message", [(("--clock", "cpu"), "give --threads 1"),
+                                           (("--int8", "--model", "mediapipe"), "needs --model fasthand"),
+                                           (("--int8",), "python -m export --int8"),
                                            (("--resize", "640"), "is not WIDTHxHEIGHT"),
                                            (("--resize", "8x8"), "at least 16 pixels")])
 def test_clock_and_resize_errors(exported_models, argv, message):
