@@ -142,6 +142,7 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
     assert (config.exports / "fasthand_detector.onnx").is_file()
     assert set(result["report"]) == {"test", "synthetic_crops", "synthetic_frames", "backgrounds_test"}
     assert result["report"]["test"]["pipeline"]["hands"] >= 1
+    assert 0.0 <= result["report"]["backgrounds_test"]["pipeline_frames_with_false_hand"] <= 1.0
     assert json.loads((config.run_dir / "campaign.json").read_text())["shipped"] == result["shipped"]
     assert CAMPAIGN_HEADING in card.read_text() and "detector-campaign-" in card.read_text()
     with pytest.raises(InputError, match="no shipped"):

@@ -3,10 +3,11 @@ model resolution, data opening, and evaluate() called with an EvalConfig."""
 
 import json
 
+import cv2
 import numpy as np
 import pytest
 
-from runtime.pipeline import LANDMARKS_FILE
+from runtime.model_info import DETECTOR_FILE, LANDMARKS_FILE
 from runtime.results import FrameResult, Hand
 from training.evaluation.data import open_data, read_samples
 from runtime.errors import InputError
@@ -51,6 +52,18 @@ def test_nothing_found_scores_zero_and_far_boxes_do_not_match():
     assert report["pck@0.2_box"] == report["paper_pck@0.2"] == report["auc_pck_0_30px"] == 0.0
     assert report["epe_px_found_hands"] is None
     assert found_score(KeypointRecords())["recall"] is None
+    assert report["frames"] == 2 and report["frames_with_false_hand"] == 0.5 and report["false_hands_per_frame"] == 0.5
+
+
+def test_hands_found_on_hand_free_frames_are_false_hands():
+    records = KeypointRecords()
+    stray = labelled_hand()
+    record_found(records, [], [found_hand(stray.keypoints, stray.box)], (400, 400), 0.3)
+    record_found(records, [], [], (400, 400), 0.3)
+    report = found_score(records)
+    assert report["hands"] == 0 and report["recall"] is None
+    assert report["frames"] == 2 and report["frames_with_false_hand"] == 0.5
+    assert found_score(KeypointRecords())["frames_with_false_hand"] is None
 
 
 class ScriptedPipeline:
@@ -120,3 +133,19 @@ def test_evaluate_with_a_landmark_file_only(exported_models, tmp_path):
     assert report["landmarks"]["hands"] == 2 and "detector" not in report and "pipeline" not in report
     assert json.loads((tmp_path / "out" / "report.json").read_text()) == report
     assert (tmp_path / "out" / "pck_curve.png").is_file()
+
+
+def test_evaluate_on_hand_free_photos_reports_the_pipelines_false_hands(exported_models, tmp_path):
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    rng = np.random.default_rng(0)
+    for i in range(40):  # enough for every split (training/datasets/backgrounds.py)
+        cv2.imwrite(str(photos / f"bg{i}.jpg"), rng.integers(0, 255, (30, 40, 3), dtype=np.uint8))
+    both = ModelFiles(landmarks=exported_models / LANDMARKS_FILE, detector=exported_models / DETECTOR_FILE)
+    report = evaluate(EvalConfig(models=both, data=[f"backgrounds:{photos}:test"], out=tmp_path / "out"))
+    assert "landmarks" not in report and report["pipeline"]["hands"] == 0
+    assert report["pipeline"]["frames"] == report["samples"] >= 1
+    assert 0.0 <= report["pipeline"]["frames_with_false_hand"] <= 1.0
+    with pytest.raises(InputError, match="no labelled hand"):
+        evaluate(EvalConfig(models=ModelFiles(landmarks=both.landmarks, detector=None),
+                            data=[f"backgrounds:{photos}:test"], out=tmp_path / "out2"))

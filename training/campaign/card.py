@@ -9,7 +9,7 @@ from pathlib import Path
 CAMPAIGN_HEADING = "## Campaign log"
 COLUMNS = ("date", "trained", "selection (distilled val; detector: + val backgrounds): before -> after", "shipped",
            "real_val (12): found / pipeline PCK@0.2 box / det AP", "test: det AP / landmark PCK / found",
-           "synthetic: crops PCK / frames AP", "held-out backgrounds with a false hand",
+           "synthetic: crops PCK / frames AP", "held-out backgrounds with a false hand: pipeline / detector alone",
            "held-out video frames with a hand: FastHand / MediaPipe")
 INTRO = ("`python -m training.campaign` (`make campaign`) appends a row per campaign. Selection "
          "chose the snapshots, the ship decision and the thresholds; every other column chose "
@@ -36,12 +36,14 @@ def row_cells(summary: dict) -> list[str]:
     real_found, real_pck = pipeline("real_val")
     test_found, _ = pipeline("test")
     real, test, videos = figures.get("real_val", {}), figures.get("test", {}), figures.get("held_out_videos", {})
+    backgrounds = figures.get("backgrounds_test", {})
     return [summary["date"], trained, selection, shipped,
             f"{real_found} / {real_pck} / {_num(real.get('detector_ap@0.5'))}",
             f"{_num(test.get('detector_ap@0.5'))} / {_num(test.get('landmark_pck@0.2_box'))} / {test_found}",
             f"{_num(figures.get('synthetic_crops', {}).get('landmark_pck@0.2_box'))} / "
             f"{_num(figures.get('synthetic_frames', {}).get('detector_ap@0.5'))}",
-            _num(figures.get("backgrounds_test", {}).get("frames_with_false_positive")),
+            f"{_num(backgrounds.get('pipeline_frames_with_false_hand'))} / "
+            f"{_num(backgrounds.get('frames_with_false_positive'))}",
             f"{_num(videos.get('fasthand_share_with_hand'))} / {_num(videos.get('mediapipe_share_with_hand'))}"]
 
 

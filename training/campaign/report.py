@@ -3,8 +3,9 @@
 Selection (``selection_score``): one network's weights file on the selection set, the
 metric that decides shipping (recipe.SELECTION_METRIC). Report (``measure``): the
 exported pair on every report set: landmark PCK on the labelled boxes, detector AP and
-false positives at the calibrated threshold (training.evaluate), and the full pipeline at
-that threshold, misses counted as wrong (benchmarks/accuracy.py).
+false positives at the calibrated threshold (training.evaluate; on the hand-free photos
+also the full pipeline's frames with a false hand), and the full pipeline at that
+threshold, misses counted as wrong (benchmarks/accuracy.py).
 """
 
 from __future__ import annotations
@@ -78,7 +79,7 @@ def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path
     both = ["--exports", str(config.exports)]
     figures: dict[str, dict] = {}
     for name, spec in specs.items():
-        flags = {"synthetic_crops": landmarks, "synthetic_frames": detector, "backgrounds_test": detector}.get(name, both)
+        flags = {"synthetic_crops": landmarks, "synthetic_frames": detector}.get(name, both)
         report = evaluate(config, flags, [spec], out / name, log, score_threshold)
         entry = {}
         if "landmarks" in report:
@@ -88,6 +89,8 @@ def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path
             det = report["detector"]
             entry["detector_ap@0.5"] = det["ap@0.5"]
             entry["frames_with_false_positive"] = det[f"frames_with_false_positive@score{score_threshold:g}"]
+        if name == "backgrounds_test" and "pipeline" in report:
+            entry["pipeline_frames_with_false_hand"] = report["pipeline"]["frames_with_false_hand"]
         figures[name] = entry
     labelled = {name: spec for name, spec in specs.items() if name in ("real_val", "test")}
     if labelled:

@@ -38,12 +38,15 @@ def matched_landmarks(hands: list[HandAnnotation], found: list[Hand], min_iou: f
 
 def record_found(records: KeypointRecords, hands: list[HandAnnotation], found: list[Hand],
                  image_size: tuple[int, int], min_iou: float) -> None:
-    """Add each labelled hand to records with its matched landmarks (MISSED everywhere when unmatched).
+    """Add each labelled hand to records with its matched landmarks (MISSED everywhere when
+    unmatched), and the frame's count of found hands that match none to records.false_hands.
 
     found: the runtime hands (box (4,), landmarks (21, 3)); image_size: (width, height).
     """
-    for hand, pred in zip(hands, matched_landmarks(hands, found, min_iou)):
+    matched = matched_landmarks(hands, found, min_iou)
+    for hand, pred in zip(hands, matched):
         records.add(np.full((21, 2), MISSED) if pred is None else pred, hand, image_size)
+    records.false_hands.append(len(found) - sum(pred is not None for pred in matched))
 
 
 def record_process(pipeline, image: np.ndarray, hands: list[HandAnnotation], records: KeypointRecords,
@@ -62,15 +65,20 @@ def record_still(pipeline, image: np.ndarray, hands: list[HandAnnotation], recor
 def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA) -> dict:
     """Headline metrics of the recorded hands: hands, hands found, recall, PCK of the labelled
     box and the paper's PCK of the image at ``threshold``, AUC over 0..30 px (misses count as
-    wrong in these three) and EPE in pixels over the found hands; None where there is no hand."""
+    wrong in these three) and EPE in pixels over the found hands; None where there is no hand.
+    With false-hand counts (a pipeline's frames) also frames, frames_with_false_hand (share of
+    frames with a reported hand that matches no labelled one) and false_hands_per_frame."""
     pck = f"pck@{threshold:g}"
     auc = f"auc_pck_0_{metrics.AUC_MAX_PX:g}px"
+    false = np.asarray(records.false_hands, dtype=np.float64)
+    frames = {"frames": int(false.size), "frames_with_false_hand": float((false > 0).mean()) if false.size else None,
+              "false_hands_per_frame": float(false.mean()) if false.size else None}
     if not records.pred:
         return {"hands": 0, "hands_found": 0, "recall": None, f"{pck}_box": None, f"paper_{pck}": None,
-                auc: None, "epe_px_found_hands": None}
+                auc: None, "epe_px_found_hands": None, **frames}
     pred, gt, visible, boxes, sizes = records.arrays()
     found = np.all(pred < MISSED, axis=(1, 2))
-    return {
+    return {**frames,
         "hands": int(len(pred)),
         "hands_found": int(found.sum()),
         "recall": float(found.mean()),

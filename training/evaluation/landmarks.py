@@ -22,7 +22,8 @@ def scored_hands(sample: Sample) -> list[HandAnnotation]:
 
 @dataclass
 class KeypointRecords:
-    """Per-hand arrays gathered over a dataset: pred/gt (H, 21, 2), visible (H, 21), boxes (H, 4), sizes (H, 2)."""
+    """Per-hand arrays gathered over a dataset: pred/gt (H, 21, 2), visible (H, 21), boxes (H, 4), sizes (H, 2);
+    for a full pipeline also false_hands, per frame the hands it reported that match no labelled hand."""
 
     pred: list = field(default_factory=list)
     gt: list = field(default_factory=list)
@@ -30,6 +31,7 @@ class KeypointRecords:
     boxes: list = field(default_factory=list)
     sizes: list = field(default_factory=list)
     non_finite: int = 0
+    false_hands: list = field(default_factory=list)
 
     def add(self, pred: np.ndarray, hand: HandAnnotation, image_size: tuple[int, int]) -> None:
         """Append one hand: pred (21, 2) pixels, its HandAnnotation, the image's (width, height).

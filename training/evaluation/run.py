@@ -94,9 +94,9 @@ def evaluate(config: EvalConfig) -> dict:
                 evaluate_sample(sample, models, pipeline, records, config)
                 bar.update()
     report = {"models": [model_entry(s) for s in models.sessions], "data": data_entries(datasets), "samples": total}
-    if models.estimator is not None:
-        if not records.keypoints.pred:
-            raise InputError(f"{', '.join(config.data)}: no labelled hand to run the landmark model on")
+    if models.estimator is not None and not records.keypoints.pred and pipeline is None:
+        raise InputError(f"{', '.join(config.data)}: no labelled hand to run the landmark model on")
+    if models.estimator is not None and records.keypoints.pred:
         report["landmarks"] = landmark_report(records.keypoints, config.pck_threshold)
         untrained = " [RANDOM WEIGHTS]" if models.estimator.session.info.weights_are_random else ""
         plot_pck_curve(report["landmarks"]["pck_curve_px"],
