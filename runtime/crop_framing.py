@@ -81,6 +81,17 @@ def landmarks_rotation(landmarks) -> float:
     return hand_rotation(points[0], ((points[5] + points[13]) / 2 + points[9]) / 2)
 
 
+def turned_bounding_box(points, rotation: float) -> tuple[np.ndarray, np.ndarray]:
+    """The bounding box of points (N, 2+) frame pixels along axes turned by rotation (radians,
+    hand_rotation's convention): (centre (2,) in frame pixels, (width, height) along the
+    turned axes), float64. The tracking crops of both pipelines are framed from it."""
+    c, s = math.cos(rotation), math.sin(rotation)
+    to_turned = np.array([[c, s], [-s, c]])
+    local = np.asarray(points, dtype=np.float64)[:, :2] @ to_turned.T
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    return ((lo + hi) / 2) @ to_turned, hi - lo
+
+
 def invert_affine(matrix: np.ndarray) -> np.ndarray:
     """Inverse of a 2x3 affine matrix [A | t] (float64 2x3): [A^-1 | -A^-1 t]."""
     (a, b, tx), (c, d, ty) = np.asarray(matrix, dtype=np.float64)

@@ -34,7 +34,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from runtime.boxes import box_area, centre_in_any, hand_box, overlaps_any
-from runtime.crop_framing import landmarks_rotation
+from runtime.crop_framing import landmarks_rotation, turned_bounding_box
 
 KEYPOINT_CONFIDENCE = 0.4
 """Landmarks below this confidence are left out of FastHand's next box (when MIN_KEYPOINTS remain)."""
@@ -133,11 +133,8 @@ def turned_landmark_box(landmarks: np.ndarray, margin: float, frame_size: tuple[
     confident_landmark_box picks them) along the turned axes, grown by margin. Returns None
     when the box's bounds clipped to the frame (width, height) are empty (the hand left it)."""
     rotation = landmarks_rotation(np.asarray(landmarks, dtype=np.float64).reshape(-1, 3))
-    c, s = np.cos(rotation), np.sin(rotation)
-    to_hand = np.array([[c, s], [-s, c]])
-    local = hand_box(box_points(landmarks)[:, :2] @ to_hand.T, margin).astype(np.float64)
-    centre = ((local[:2] + local[2:]) / 2.0) @ to_hand
-    half = (local[2:] - local[:2]) / 2.0
+    centre, size = turned_bounding_box(box_points(landmarks), rotation)
+    half = size * (0.5 + margin)
     turned = TurnedBox(np.concatenate([centre - half, centre + half]).astype(np.float32), -float(np.rad2deg(rotation)))
     in_frame = hand_box(turned.bounds().reshape(2, 2), 0.0, frame_size)
     return turned if box_area(in_frame)[0] > 0 else None

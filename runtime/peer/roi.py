@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from runtime.crop_framing import hand_rotation, landmarks_rotation
+from runtime.crop_framing import hand_rotation, landmarks_rotation, turned_bounding_box
 from runtime.tracking import Track
 
 
@@ -82,12 +82,7 @@ def region_from_landmarks(landmarks, scale: float = LANDMARK_SCALE, shift_y: flo
     """
     points = np.asarray(landmarks, dtype=np.float64)[:, :2]
     rotation = landmarks_rotation(points)
-    c, s = math.cos(rotation), math.sin(rotation)
-    to_region = np.array([[c, s], [-s, c]])          # frame axes -> region axes (inverse rotation)
-    local = points[list(PALM_LANDMARKS)] @ to_region.T
-    lo, hi = local.min(axis=0), local.max(axis=0)
-    centre = ((lo + hi) / 2) @ to_region               # back to frame axes
-    width, height = hi - lo
+    centre, (width, height) = turned_bounding_box(points[list(PALM_LANDMARKS)], rotation)
     return transform_region(float(centre[0]), float(centre[1]), float(width), float(height), rotation,
                             scale, shift_y)
 
