@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--source", default=None, help="video file, image file, folder of images, or 'demo'")
     options.add_model(parser)
     options.add_folders(parser)
-    options.add_provider(parser, threads=True)
+    options.add_provider(parser, engine=True)
     options.add_detection(parser)
     options.add_smoothing(parser)
     options.add_gestures(parser)

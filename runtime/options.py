@@ -116,14 +116,15 @@ def add_folders(parser: argparse.ArgumentParser) -> None:
 
 
 def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16: bool = True,
-                 threads: bool = False) -> None:
-    """--provider and, where the command supports them, --allow-fallback, --fp16 and --threads."""
+                 engine: bool = False) -> None:
+    """--provider and, where the command supports them, --allow-fallback, --fp16 and (engine)
+    the engine settings --threads, --int8 and --spin / --no-spin."""
     parser.add_argument("--provider", choices=PROVIDER_NAMES, default="cpu", help="onnxruntime provider (default cpu)")
     if fallback:
         parser.add_argument("--allow-fallback", action="store_true", help="run on CPU if the GPU provider cannot load")
     if fp16:
         parser.add_argument("--fp16", action="store_true", help="TensorRT half precision (--provider tensorrt)")
-    if threads:
+    if engine:
         parser.add_argument("--threads", type=at_least_zero, default=0,
                             help="CPU threads per network (default 0: the engine's default, one per physical "
                                  "core; 1 keeps each network on the calling thread)")
@@ -131,8 +132,8 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
                             help="FastHand's int8 files (fasthand_*_int8.onnx from `python -m export --int8`; "
                                  "no faster than float on CPUs without VNNI: docs/speed.md)")
         parser.add_argument("--spin", action=argparse.BooleanOptionalAction, default=SPINNING_DEFAULT,
-                            help="let idle onnxruntime threads spin-wait between operators (lower latency on an "
-                                 "idle CPU; CPU burnt and slower frames beside other busy processes; docs/speed.md)")
+                            help="let idle onnxruntime threads spin-wait between operators (onnxruntime's own "
+                                 "default; with two networks the spinning pools slow each other: docs/speed.md)")
 
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:

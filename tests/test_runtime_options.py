@@ -50,7 +50,7 @@ def test_bad_values_are_argument_errors(argv, capsys):
 def test_threads_are_offered_where_asked_and_must_not_be_negative(capsys):
     assert not hasattr(parser(options.add_provider).parse_args([]), "threads")
     built = argparse.ArgumentParser()
-    options.add_provider(built, threads=True)
+    options.add_provider(built, engine=True)
     assert built.parse_args([]).threads == 0 and built.parse_args(["--threads", "1"]).threads == 1
     assert not built.parse_args([]).spin and built.parse_args(["--spin"]).spin
     with pytest.raises(SystemExit):
