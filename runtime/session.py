@@ -93,16 +93,19 @@ def trt_cache_dir(config: SessionConfig) -> Path:
     return Path(base) / "fasthand" / "trt"
 
 
+def _load(name: str) -> ctypes.CDLL | None:
+    """The shared library ``name`` loaded into this process, None when it cannot load."""
+    try:
+        return ctypes.CDLL(name)
+    except OSError:
+        return None
+
+
 def _library_version(names: tuple[str, ...], symbol: str) -> int | None:
     """The int that ``symbol()`` of the first loadable library of names returns, None when none loads."""
-    for name in names:
-        try:
-            library = ctypes.CDLL(name)
-        except OSError:
-            continue
-        function = getattr(library, symbol, None)
-        return int(function()) if function is not None else None
-    return None
+    library = next((lib for lib in map(_load, names) if lib is not None), None)
+    function = getattr(library, symbol, None) if library is not None else None
+    return int(function()) if function is not None else None
 
 
 def tensorrt_version() -> str | None:
@@ -173,16 +176,7 @@ def provider_chain(config: SessionConfig, engine_folder: Path | None = None,
 def missing_libraries(provider: str) -> list[str]:
     """GPU shared libraries ``provider`` needs that cannot be loaded in this process."""
     needed = GPU_LIBRARIES["cuda"] + (GPU_LIBRARIES["tensorrt"] if provider == "tensorrt" else ())
-    return [" or ".join(names) for names in needed if not any(_loads(name) for name in names)]
-
-
-def _loads(name: str) -> bool:
-    """Whether the shared library ``name`` loads in this process."""
-    try:
-        ctypes.CDLL(name)
-    except OSError:
-        return False
-    return True
+    return [" or ".join(names) for names in needed if all(_load(name) is None for name in names)]
 
 
 def unavailable_reason(provider: str) -> str:

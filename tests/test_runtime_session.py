@@ -71,7 +71,7 @@ def test_tensorrt_version_decodes_both_numbering_schemes(monkeypatch):
 
 
 def test_missing_libraries_name_every_alternative(monkeypatch):
-    monkeypatch.setattr(session_module, "_loads", lambda name: name.endswith(".so.8"))
+    monkeypatch.setattr(session_module, "_load", lambda name: object() if name.endswith(".so.8") else None)
     missing = missing_libraries("tensorrt")
     assert "libcudart.so.12 or libcudart.so.11.0" in missing
     assert not any("libnvinfer" in entry for entry in missing)
