@@ -99,6 +99,16 @@ def test_mirroring_swaps_the_side_and_unknown_stays_unknown():
     assert right_label("left", True) == 1 and right_label("unknown", True) == UNKNOWN
 
 
+def test_the_palm_rule_gives_the_side_of_a_palm_facing_the_camera():
+    from training.hand_heads.crops import palm_facing_side
+
+    points = np.zeros((21, 2))
+    points[0], points[5], points[17] = (100, 200), (130, 120), (70, 125)  # wrist low, index MCP right of pinky
+    assert palm_facing_side(points) == 1 and palm_facing_side(points, mirror=True) == 0
+    points[[5, 17]] = points[[17, 5]]
+    assert palm_facing_side(points) == 0
+
+
 def hand_at(x, y, side=60.0, handedness="right"):
     points = np.random.default_rng(0).uniform([x, y], [x + side, y + side], (21, 2))
     return HandAnnotation(points, np.ones(21, bool), np.array([x, y, x + side, y + side]), handedness)
@@ -108,6 +118,7 @@ def test_crops_are_one_positive_and_one_slid_off_negative_per_hand():
     sample = Sample(np.zeros((400, 400, 3), np.uint8), [hand_at(170, 170)])
     labels = hand_crops(sample, np.random.default_rng(0), mirror_share=0.0)
     assert [(c.presence, c.right) for c in labels] == [(1, 1), (0, UNKNOWN)]
+    assert labels[0].palm_rule in (0, 1) and labels[1].palm_rule == UNKNOWN
     negative = labels[1].box
     assert negative[2] <= sample.hands[0].box[0] + 1 or negative[0] >= sample.hands[0].box[2] - 1 \
         or negative[3] <= sample.hands[0].box[1] + 1 or negative[1] >= sample.hands[0].box[3] - 1
@@ -143,6 +154,7 @@ def test_the_stage_writes_weights_with_heads_and_the_same_trunk(tmp_path):
     assert meta["stages"][0] == "earlier" and "hand_heads" in meta["stages"][1]
     assert meta["operating_point"]["tracking_confidence"] == meta["hand_heads"]["presence_threshold"]["threshold"]
     assert (tmp_path / "heads" / "lm-heads-heads.png").is_file()
+    assert 0.0 <= meta["hand_heads"]["val"]["labels_palm_rule"] <= 1.0
 
 
 def test_the_stage_refuses_to_overwrite_its_input(tmp_path, capsys):

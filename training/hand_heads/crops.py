@@ -11,6 +11,10 @@ file's crop_scale, 256x256), possibly mirrored, with two labels:
 - right: 1 for a right hand, 0 for a left one, -1 where unknown or there is no hand. A
   mirrored crop of a right hand shows a left hand, so mirroring half of the positives
   also balances the two classes.
+
+Each hand crop also carries ``palm_rule``, the side its 2D landmarks give if the hand shows
+its palm (``palm_facing_side``): the shortcut a handedness head can learn instead of the
+hand's appearance, which is right only as often as the data shows palms.
 """
 
 from __future__ import annotations
@@ -32,12 +36,26 @@ UNKNOWN = -1
 @dataclass(frozen=True)
 class CropLabel:
     """Where to crop and what is there: box (4,) x1, y1, x2, y2 pixels, mirror, presence
-    (0 / 1), right (1 right hand, 0 left, UNKNOWN)."""
+    (0 / 1), right (1 right hand, 0 left, UNKNOWN), palm_rule (palm_facing_side of the
+    crop's hand, UNKNOWN without one)."""
 
     box: np.ndarray
     mirror: bool
     presence: int
     right: int
+    palm_rule: int = UNKNOWN
+
+
+def palm_facing_side(keypoints: np.ndarray, mirror: bool = False) -> int:
+    """1 (right) or 0 (left): the hand whose palm faces the camera with these 2D landmarks
+    ((21, 2+) pixels, y down; mirror: of the mirrored crop). A right palm seen from the front
+    has its index MCP on the thumb's side, to the right of its pinky MCP seen from the wrist:
+    the cross product (index MCP - wrist) x (pinky MCP - wrist) is negative. The back of a
+    left hand gives the same 2D picture, so this rule is handedness only for palms."""
+    points = np.asarray(keypoints, dtype=np.float64)[:, :2]
+    index, pinky = points[5] - points[0], points[17] - points[0]
+    right = index[0] * pinky[1] - index[1] * pinky[0] < 0
+    return int(right != mirror)
 
 
 def right_label(handedness: str, mirror: bool) -> int:
@@ -65,7 +83,8 @@ def hand_crops(sample: Sample, rng: np.random.Generator, mirror_share: float = 0
         if not hand.visible.any():
             continue
         mirror = bool(rng.random() < mirror_share)
-        labels.append(CropLabel(jittered(hand.box, rng), mirror, 1, right_label(hand.handedness, mirror)))
+        labels.append(CropLabel(jittered(hand.box, rng), mirror, 1, right_label(hand.handedness, mirror),
+                                palm_facing_side(hand.keypoints, mirror)))
         negative = slid_off(hand.box, (width, height), hands, rng)
         if negative is not None:
             labels.append(CropLabel(negative, bool(rng.random() < 0.5), 0, UNKNOWN))

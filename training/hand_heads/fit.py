@@ -21,11 +21,13 @@ from training.loops.tasks import hand_heads_loss, to_input
 
 @dataclass
 class CodedCrops:
-    """Encoded crops: codes (N, C, 8, 8) float16, presence (N,) int64, right (N,) int64 (-1 unknown)."""
+    """Encoded crops: codes (N, C, 8, 8) float16, presence (N,) int64, right (N,) int64 (-1
+    unknown), palm_rule (N,) int64 (crops.palm_facing_side of the crop's hand, -1 without one)."""
 
     codes: torch.Tensor
     presence: torch.Tensor
     right: torch.Tensor
+    palm_rule: torch.Tensor
 
     def counts(self) -> dict:
         """{"crops", "hands", "no_hand", "right", "left"} of the set."""
@@ -47,7 +49,7 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
     """Crops of every sample of the datasets (hand_crops, or background_crops for a sample
     without hands), encoded batch by batch."""
     rng = np.random.default_rng(seed)
-    codes, presence, right, pending = [], [], [], []
+    codes, presence, right, palm_rule, pending = [], [], [], [], []
 
     def flush():
         if pending:
@@ -63,13 +65,14 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
                     pending.append(crop_pixels(sample.image, label))
                     presence.append(label.presence)
                     right.append(label.right)
+                    palm_rule.append(label.palm_rule)
                     if len(pending) == batch:
                         flush()
                 bar.update()
     flush()
     if not presence:
         raise ValueError("the data gave no crops: it has no labelled hands and no hand-free photos")
-    return CodedCrops(torch.cat(codes), torch.tensor(presence), torch.tensor(right))
+    return CodedCrops(torch.cat(codes), torch.tensor(presence), torch.tensor(right), torch.tensor(palm_rule))
 
 
 def losses(heads: HandHeads, crops: CodedCrops, index: torch.Tensor) -> torch.Tensor:
@@ -99,13 +102,19 @@ def auc(positives: np.ndarray, negatives: np.ndarray) -> float:
 
 def figures(heads: HandHeads, crops: CodedCrops) -> dict:
     """{"presence_auc", "handedness_agreement" (share of known-side hands whose side the heads
-    give), counts} of the heads on the crops."""
+    give), "heads_palm_rule" and "labels_palm_rule" (share of them where the heads' side,
+    and the label, is the side the palm-facing rule gives: heads near 1 on a set whose
+    labels are not learnt the 2D shortcut, not the hand), counts} of the heads on the crops."""
     presence, right = probabilities(heads, crops)
     hand = crops.presence.numpy() == 1
     known = crops.right.numpy() != UNKNOWN
-    agreement = float(((right[known] >= 0.5) == (crops.right.numpy()[known] == 1)).mean()) if known.any() else float("nan")
-    return {"presence_auc": auc(presence[hand], presence[~hand]), "handedness_agreement": agreement,
-            **crops.counts()}
+    said, labels, rule = right[known] >= 0.5, crops.right.numpy()[known] == 1, crops.palm_rule.numpy()[known] == 1
+
+    def share(values: np.ndarray) -> float:
+        return float(values.mean()) if values.size else float("nan")
+
+    return {"presence_auc": auc(presence[hand], presence[~hand]), "handedness_agreement": share(said == labels),
+            "heads_palm_rule": share(said == rule), "labels_palm_rule": share(labels == rule), **crops.counts()}
 
 
 def train_heads(heads: HandHeads, train: CodedCrops, val: CodedCrops, epochs: int, lr: float,
