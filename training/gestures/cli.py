@@ -13,19 +13,20 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from runtime.errors import run_cli
 from runtime.gesture_model import GestureModel
 from runtime.gestures import GESTURE_MODELS_DIR, GESTURE_SETS, gesture_model_path
-from runtime.pipeline import HandPipeline
 from runtime.pipeline_choice import make_pipeline
 from training.gestures.clips import CLIPS_DIR, load_all_tracks, save_tracks, track_clip, tracks_path
 from training.gestures.evaluate import evaluate_model, write_confusion_png
 from training.gestures.flicker import flicker_table
 from training.gestures.label_sets import build_examples
 from training.gestures.landmarks import (LANDMARKS_DIR, LandmarkExtractor, add_fasthand, cache_path,
-                                        distilled_stills, extract_source, save_cache, teacher_from_labels)
+                                        distilled_stills, extract_source, fasthand_pipeline, save_cache,
+                                        teacher_from_labels)
 from training.gestures.train import TrainSettings, train_gestures
 
 CLIP_PIPELINES = ("fasthand", "mediapipe")
@@ -73,6 +74,10 @@ def add_commands(commands) -> None:
                                 help="folder for the <set>.npz model files (default: the runtime's)")
             parser.add_argument("--epochs", type=int, default=TrainSettings.epochs, help="passes over the data")
             parser.add_argument("--seed", type=int, default=TrainSettings.seed, help="random seed")
+            parser.add_argument("--copies", type=int, default=TrainSettings.augment.copies,
+                                help="augmented copies of each training hand (training/gestures/augment.py)")
+            parser.add_argument("--class-balance", type=float, default=TrainSettings.class_balance,
+                                help="class loss weights (mean count / count) ** this (0: unweighted)")
         else:
             parser.add_argument("--models", type=Path, default=GESTURE_MODELS_DIR,
                                 help="folder with the <set>.npz model files (default: the runtime's)")
@@ -82,6 +87,9 @@ def add_commands(commands) -> None:
             parser.add_argument("--holds", type=hold_list, default=HOLDS, help="hysteresis lengths (frames)")
         else:
             parser.add_argument("--cache", type=Path, default=LANDMARKS_DIR, help=f"landmarks (default {LANDMARKS_DIR})")
+            parser.add_argument("--validation", action="store_true",
+                                help="train on / report the validation part of the training split, not the "
+                                     "held-out test split (for choosing settings)")
 
 
 def run_extract(args: argparse.Namespace) -> int:
@@ -94,7 +102,7 @@ def run_extract(args: argparse.Namespace) -> int:
         if args.teacher_labels:
             cache = teacher_from_labels(stills, folder.name, args.teacher_labels)
             if not args.teacher_only:
-                fasthand = fasthand or HandPipeline(args.exports, tracking=False, max_hands=1)
+                fasthand = fasthand or fasthand_pipeline(args.exports)
                 cache = add_fasthand(cache, folder, fasthand)
         else:
             extractor = extractor or LandmarkExtractor(args.exports, args.peer_models)
@@ -118,9 +126,10 @@ def run_clips(args: argparse.Namespace) -> int:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    settings = TrainSettings(epochs=args.epochs, seed=args.seed)
+    settings = TrainSettings(epochs=args.epochs, seed=args.seed, class_balance=args.class_balance,
+                             augment=replace(TrainSettings.augment, copies=args.copies))
     for gesture_set in args.sets:
-        model = train_gestures(build_examples(gesture_set, args.cache), settings)
+        model = train_gestures(build_examples(gesture_set, args.cache, args.validation), settings)
         print(f"{gesture_set}: {model.training['train_hands']} training hands -> "
               f"{model.save(gesture_model_path(gesture_set, args.out))}")
     return 0
@@ -130,7 +139,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     reports = {}
     for gesture_set in args.sets:
         model = GestureModel.load(gesture_model_path(gesture_set, args.models))
-        reports[gesture_set] = evaluate_model(model, build_examples(gesture_set, args.cache))
+        reports[gesture_set] = evaluate_model(model, build_examples(gesture_set, args.cache, args.validation))
         for pipeline, entry in reports[gesture_set].items():
             png = write_confusion_png(entry, model.classes, args.out / f"{gesture_set}-{pipeline}.png",
                                       f"{gesture_set}, held out, {pipeline} landmarks")

@@ -20,7 +20,8 @@ original photo (ASL) or a source (commands) with training. docs/gestures.md says
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+import zlib
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,7 @@ import numpy as np
 from runtime.errors import InputError
 from runtime.gesture_features import FEATURE_SIZE, hand_features
 from training.gestures.command_rule import COMMANDS, command_label
-from training.gestures.landmarks import SourceLandmarks, load_cache
+from training.gestures.landmarks import SourceLandmarks, load_cache, no_hand
 
 DIGITS_SOURCE = "ardamavi__Sign-Language-Digits-Dataset"
 ASL_SOURCE = "thesoorajsingh__Project-S"
@@ -42,6 +43,12 @@ COMMAND_SOURCES = (DIGITS_SOURCE, ASL_SOURCE, "SubhiH__HandsDataset", "dwivedi19
 COMMAND_TEST_SOURCES = ("SubhiH__HandsDataset", "18401172024__SignLanguageDetection1",
                         "Abhikkumar619__Sign_language_detection")
 PIPELINES = ("teacher", "fasthand")
+VALIDATION_STUDENTS = 1
+"""digits: the training students whose number % TEST_EVERY is this are the validation part."""
+ASL_VALIDATION_EVERY = 5
+"""asl: the training photos whose name's CRC-32 % this is 0 are the validation part."""
+COMMAND_VALIDATION_SOURCES = ("dwivedi1997__Hand-Gesture-YOLOv8", "msebastien__YOLO_ObjectDetection")
+"""commands: the training sources that are the validation part."""
 
 
 @dataclass
@@ -51,8 +58,12 @@ class GestureExamples:
     classes: the class names; features: (M, FEATURE_SIZE) float32; labels: (M,) int64 index
     into classes; split: (M,) "train" or "test"; pipeline: (M,) "teacher" or "fasthand";
     image: (M,) "source/file"; group: (M,) the person, photo or source it belongs to;
-    missed: {pipeline: {"train": n, "test": n}} labelled images where it found no hand
-    (FastHand counts only on sources it was run on: SourceLandmarks.fasthand_run).
+    landmarks: (M, 21, 2) float32 the hand's frame pixels; handedness: (M,) "Left",
+    "Right" or "" (unknown: the geometry decides); label_points: (M, 21, 2) float32 the
+    teacher's hand the label was made from by the command rule (commands; NaN where the
+    label comes from the file); missed: {pipeline: {"train": n, "test": n}} labelled
+    images where it found no hand (FastHand counts only on sources it was run on:
+    SourceLandmarks.fasthand_run).
     """
 
     gesture_set: str
@@ -63,12 +74,33 @@ class GestureExamples:
     pipeline: np.ndarray
     image: np.ndarray
     group: np.ndarray
+    landmarks: np.ndarray
+    handedness: np.ndarray
+    label_points: np.ndarray
     missed: dict
 
     def subset(self, mask: np.ndarray) -> GestureExamples:
         """The rows where mask (M,) bool is True (missed counts kept)."""
-        return GestureExamples(self.gesture_set, self.classes, self.features[mask], self.labels[mask],
-                               self.split[mask], self.pipeline[mask], self.image[mask], self.group[mask], self.missed)
+        return replace(self, **{name: getattr(self, name)[mask] for name in ROW_FIELDS})
+
+
+def is_validation(gesture_set: str, group: str) -> bool:
+    """Whether a training group (GestureExamples.group) is in the validation part of its set."""
+    if gesture_set == "digits":
+        return int(group.removeprefix("student")) % TEST_EVERY == VALIDATION_STUDENTS
+    if gesture_set == "asl":
+        return zlib.crc32(group.encode()) % ASL_VALIDATION_EVERY == 0
+    return group in COMMAND_VALIDATION_SOURCES
+
+
+def joined(first: GestureExamples, second: GestureExamples) -> GestureExamples:
+    """The rows of first, then those of second (the same set; first's missed counts)."""
+    return replace(first, **{name: np.concatenate([getattr(first, name), getattr(second, name)])
+                             for name in ROW_FIELDS})
+
+
+ROW_FIELDS = ("features", "labels", "split", "pipeline", "image", "group", "landmarks", "handedness", "label_points")
+"""The GestureExamples fields with one entry per row."""
 
 
 @dataclass
@@ -137,8 +169,10 @@ def pipeline_hand(cache: SourceLandmarks, row: int, pipeline: str) -> tuple[np.n
     return (points, handedness) if np.isfinite(points[:, :2]).all() else None
 
 
-def build_examples(gesture_set: str, cache_dir: Path) -> GestureExamples:
-    """Every labelled hand of one set, from both pipelines (see GestureExamples)."""
+def build_examples(gesture_set: str, cache_dir: Path, validation: bool = False) -> GestureExamples:
+    """Every labelled hand of one set, from both pipelines (see GestureExamples). With
+    validation, only the training split, its validation groups (is_validation) as "test":
+    a split for choosing settings that never looks at the held-out test rows."""
     if gesture_set not in SETS:
         raise InputError(f"unknown gesture set {gesture_set!r}: use one of {', '.join(SETS)}")
     classes, sources, labeller = SETS[gesture_set]
@@ -146,6 +180,11 @@ def build_examples(gesture_set: str, cache_dir: Path) -> GestureExamples:
     for source in sources:
         cache = load_cache(cache_dir, source)
         for item in labeller(cache):
+            if validation:
+                if item.split == "test":
+                    continue
+                item.split = "test" if is_validation(gesture_set, item.group) else "train"
+            label_points = cache.teacher[item.row] if labeller is command_images else no_hand(2)
             for pipeline in PIPELINES:
                 if pipeline == "fasthand" and not cache.fasthand_run:
                     continue
@@ -154,10 +193,12 @@ def build_examples(gesture_set: str, cache_dir: Path) -> GestureExamples:
                     missed[pipeline][item.split] += 1
                     continue
                 rows.append((hand_features(*found), classes.index(item.label), item.split, pipeline,
-                             f"{source}/{cache.files[item.row]}", item.group))
+                             f"{source}/{cache.files[item.row]}", item.group, found[0][:, :2], found[1] or "",
+                             label_points))
     if not rows:
         raise InputError(f"no labelled hands for {gesture_set} in {cache_dir}; extract the landmarks first")
-    columns = list(zip(*rows))
-    return GestureExamples(gesture_set, classes, np.stack(columns[0]).astype(np.float32).reshape(-1, FEATURE_SIZE),
-                           np.array(columns[1], dtype=np.int64), np.array(columns[2]), np.array(columns[3]),
-                           np.array(columns[4]), np.array(columns[5]), missed)
+    columns = [np.array(column) for column in zip(*rows)]
+    columns[0] = columns[0].astype(np.float32).reshape(-1, FEATURE_SIZE)
+    columns[1] = columns[1].astype(np.int64)
+    columns[6], columns[8] = columns[6].astype(np.float32), columns[8].astype(np.float32)
+    return GestureExamples(gesture_set, classes, *columns, missed=missed)

@@ -1,7 +1,10 @@
 """The landmark cache the gesture classifiers learn from: for every still of a source, the
 teacher's hand (the official MediaPipe peer, two passes, with handedness:
 training/distill/teacher.py) and FastHand's hand (runtime/pipeline.py HandPipeline on the
-shipped exports, detector on the frame, as a user runs it), one file per source.
+shipped exports, detector on the frame, as a user runs it), one file per source. Where the
+teacher found a hand, FastHand's is the one of its hands that lies on the teacher's (a
+label made for one hand of an image must not be scored on another), none when no hand of
+FastHand's does (match_teacher).
 
     cache = extract_source(Path("../shared/data/real_unlabelled/ardamavi__..."), extractor)
     save_cache(cache, Path("data/gestures/landmarks"))      # -> .../ardamavi__....npz
@@ -30,6 +33,12 @@ from training.media import IMAGE, find_media
 
 LANDMARKS_DIR = Path("data/gestures/landmarks")
 MAKE_TARGET = "make gesture-landmarks"
+FASTHAND_HANDS = 2
+"""Hands FastHand looks for per still, among which the teacher's is matched."""
+MATCH_LIMIT = 0.5
+"""FastHand's hand is the teacher's when their landmarks lie within this share of the
+teacher's hand size (mean point distance over the larger side of its landmark box); other
+hands lie one or more hand sizes away, the same hand a few hundredths."""
 
 
 @dataclass
@@ -63,11 +72,11 @@ def no_hand(columns: int) -> np.ndarray:
 
 class LandmarkExtractor:
     """Both pipelines on single stills: teacher (PeerTeacher) and FastHand (HandPipeline,
-    no tracking, one hand), on the CPU."""
+    no tracking, up to FASTHAND_HANDS hands), on the CPU."""
 
     def __init__(self, exports: str = "exports", peer_models: str = "peer_models") -> None:
         self.teacher = PeerTeacher(peer_models, max_hands=1)
-        self.fasthand = HandPipeline(exports, tracking=False, max_hands=1)
+        self.fasthand = fasthand_pipeline(exports)
 
     def image_hands(self, image: np.ndarray) -> tuple[tuple, tuple]:
         """((teacher (21, 2), handedness str, presence), (fasthand (21, 3), score)) of one BGR
@@ -77,17 +86,35 @@ class LandmarkExtractor:
         if found:
             best = max(found, key=lambda hand: hand.presence)
             teacher = (best.keypoints, best.handedness.label if best.handedness else "", best.presence)
-        return teacher, fasthand_hand(self.fasthand, image)
+        return teacher, fasthand_hand(self.fasthand, image, teacher[0])
 
 
-def fasthand_hand(pipeline: HandPipeline, image: np.ndarray) -> tuple[np.ndarray, float]:
-    """(landmarks (21, 3), detector score) of FastHand's best hand in one BGR still; NaN when none."""
+def fasthand_pipeline(exports: str) -> HandPipeline:
+    """FastHand on single stills (no tracking), up to FASTHAND_HANDS hands."""
+    return HandPipeline(exports, tracking=False, max_hands=FASTHAND_HANDS)
+
+
+def match_teacher(candidates: list[np.ndarray], teacher: np.ndarray) -> int | None:
+    """Index of the candidate (each (21, 2+) pixels) nearest the teacher's hand (21, 2), or
+    None when none lies within MATCH_LIMIT of its size."""
+    size = max(float(np.ptp(teacher, axis=0).max()), 1e-6)
+    distances = [float(np.linalg.norm(hand[:, :2] - teacher, axis=1).mean()) / size for hand in candidates]
+    nearest = int(np.argmin(distances)) if distances else None
+    return nearest if nearest is not None and distances[nearest] <= MATCH_LIMIT else None
+
+
+def fasthand_hand(pipeline: HandPipeline, image: np.ndarray, teacher: np.ndarray) -> tuple[np.ndarray, float]:
+    """(landmarks (21, 3), detector score) of FastHand's hand in one BGR still: the one on
+    the teacher's hand teacher (21, 2) (match_teacher), or the best-scored one where the
+    teacher's is NaN (found none); NaN arrays when there is no such hand."""
     pipeline.reset()
     hands = pipeline.process(image).hands
-    if not hands:
-        return no_hand(3), np.nan
-    best = max(hands, key=lambda hand: hand.score)
-    return best.landmarks, best.score
+    if np.isfinite(teacher).all():
+        index = match_teacher([hand.landmarks for hand in hands], teacher)
+        chosen = hands[index] if index is not None else None
+    else:
+        chosen = max(hands, key=lambda hand: hand.score, default=None)
+    return (chosen.landmarks, chosen.score) if chosen is not None else (no_hand(3), np.nan)
 
 
 ROBOFLOW_COPY = ".rf."
@@ -163,9 +190,11 @@ def teacher_from_labels(stills: dict[str, dict[str, tuple[str, object]]], source
 
 
 def add_fasthand(cache: SourceLandmarks, folder: Path, pipeline: HandPipeline) -> SourceLandmarks:
-    """cache with FastHand's hand of each of its files (under folder, the source's folder) filled in."""
+    """cache with FastHand's hand of each of its files (under folder, the source's folder;
+    fasthand_hand: the one on the teacher's hand) filled in."""
     for row, file in enumerate(tqdm(cache.files, desc=f"{cache.source} (FastHand)", unit="image", mininterval=30)):
-        cache.fasthand[row], cache.fasthand_score[row] = fasthand_hand(pipeline, read_image(folder / str(file)))
+        cache.fasthand[row], cache.fasthand_score[row] = fasthand_hand(pipeline, read_image(folder / str(file)),
+                                                                       cache.teacher[row])
     cache.fasthand_run = True
     return cache
 

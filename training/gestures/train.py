@@ -1,5 +1,6 @@
 """Training one gesture set's classifier on the training split of its examples
-(label_sets.py: both pipelines' hands), reproducibly on the CPU (fixed seed, one thread).
+(label_sets.py: both pipelines' hands, with augmented copies: augment.py), reproducibly on
+the CPU (fixed seed, one thread).
 
     model = train_gestures(build_examples("digits", cache_dir), TrainSettings())
     model.save("runtime/gesture_models/digits.npz")
@@ -14,7 +15,9 @@ import torch
 from torch import nn
 
 from runtime.gesture_model import GestureModel
-from training.gestures.label_sets import GestureExamples
+from training.gestures.augment import AugmentSettings, augmented
+from training.gestures.finger_mix import mixed_hands
+from training.gestures.label_sets import GestureExamples, joined
 from training.gestures.model import GestureMLP, to_gesture_model
 
 
@@ -23,7 +26,9 @@ class TrainSettings:
     """epochs over the training rows in batches of batch_size, AdamW at lr with
     weight_decay, label_smoothing; noise: std of the Gaussian added to the landmark
     features each step (palm units; the direction values get none); hidden: MLP sizes;
-    seed: weights, order and noise."""
+    class_balance: each class's loss is weighted by (mean class count / its count) to this
+    power (0: unweighted, 1: every class weighs alike); augment: the copies added to the
+    training rows; seed: weights, order, noise and copies."""
 
     epochs: int = 200
     batch_size: int = 128
@@ -32,7 +37,19 @@ class TrainSettings:
     label_smoothing: float = 0.05
     noise: float = 0.03
     hidden: tuple[int, ...] = (64, 64)
+    class_balance: float = 0.0
+    augment: AugmentSettings = AugmentSettings()
     seed: int = 0
+
+
+def class_weights(labels: np.ndarray, classes: int, power: float) -> torch.Tensor:
+    """(classes,) float32 loss weights (mean count / count) ** power of the classes
+    present in labels (N,) int; 1 for absent classes (they give no loss anyway)."""
+    counts = np.bincount(labels, minlength=classes).astype(np.float64)
+    present = counts > 0
+    weights = np.ones(classes)
+    weights[present] = (counts[present].mean() / counts[present]) ** power
+    return torch.from_numpy(weights.astype(np.float32))
 
 
 def train_gestures(examples: GestureExamples, settings: TrainSettings) -> GestureModel:
@@ -40,11 +57,21 @@ def train_gestures(examples: GestureExamples, settings: TrainSettings) -> Gestur
     torch.manual_seed(settings.seed)
     torch.set_num_threads(1)
     train = examples.subset(examples.split == "train")
+    counts = {str(pipeline): int((train.pipeline == pipeline).sum()) for pipeline in np.unique(train.pipeline)}
+    groups = int(len(np.unique(train.group)))
+    made = {"mixed_hands": 0, "augmented_copies": 0}
+    if settings.augment.mixed and examples.gesture_set == "commands":
+        mixed = mixed_hands(train, settings.augment.mixed, settings.seed)
+        train, made["mixed_hands"] = joined(train, mixed), len(mixed.labels)
+    if settings.augment.copies:
+        copies = augmented(train, settings.augment, settings.seed)
+        train, made["augmented_copies"] = joined(train, copies), len(copies.labels)
     features, labels = torch.from_numpy(train.features), torch.from_numpy(train.labels)
     net = GestureMLP(len(examples.classes), settings.hidden)
     optimiser = torch.optim.AdamW(net.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, settings.epochs)
-    loss_of = nn.CrossEntropyLoss(label_smoothing=settings.label_smoothing)
+    loss_of = nn.CrossEntropyLoss(weight=class_weights(train.labels, len(examples.classes), settings.class_balance),
+                                  label_smoothing=settings.label_smoothing)
     noise_scale = torch.ones(features.shape[1])
     noise_scale[-2:] = 0.0
     generator = torch.Generator().manual_seed(settings.seed)
@@ -57,7 +84,5 @@ def train_gestures(examples: GestureExamples, settings: TrainSettings) -> Gestur
             optimiser.step()
         schedule.step()
     net.eval()
-    counts = {str(pipeline): int((train.pipeline == pipeline).sum()) for pipeline in np.unique(train.pipeline)}
-    info = {"settings": asdict(settings), "train_hands": counts,
-            "train_groups": int(len(np.unique(train.group)))}
+    info = {"settings": asdict(settings), "train_hands": counts, "train_groups": groups, **made}
     return to_gesture_model(net, examples.classes, examples.gesture_set, info)
