@@ -16,7 +16,7 @@ small (settings.rotation).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -33,10 +33,13 @@ class AugmentSettings:
     independent factors in 1 +- stretch (aspect and foreshortening); point_noise: std of the
     Gaussian added to each point, as a share of the hand's landmark box; mixed: hands
     made by swapping fingers (finger_mix.py), per pipeline, added before the copies are
-    made (command set only)."""
+    made (command set only); upside_down: copies of each thumbs up turned by 180 degrees
+    (+- rule_rotation), which the rule calls thumbs down (command set only: the sources
+    hold almost no thumbs down)."""
 
     copies: int = 0
     mixed: int = 0
+    upside_down: int = 0
     rotation: float = 20.0
     rule_rotation: float = 180.0
     stretch: float = 0.1
@@ -51,16 +54,17 @@ def transform(points: np.ndarray, angle: float, scale: np.ndarray) -> np.ndarray
     return (centred @ np.array([[cos, -sin], [sin, cos]]).T) * scale + points[0]
 
 
-def augmented(examples: GestureExamples, settings: AugmentSettings, seed: int) -> GestureExamples:
+def augmented(examples: GestureExamples, settings: AugmentSettings, seed: int, turn: float = 0.0) -> GestureExamples:
     """settings.copies augmented copies of every row of examples (rows the command rule
-    cannot call after the change left out), with their features and labels made again."""
+    cannot call after the change left out), with their features and labels made again;
+    turn (radians) is added to every copy's random turn."""
     generator = np.random.default_rng(seed)
     by_rule = examples.gesture_set == "commands"
     limit = np.radians(settings.rule_rotation if by_rule else settings.rotation)
     keep, rows = [], []
     for _ in range(settings.copies):
         for index in range(len(examples.labels)):
-            angle = generator.uniform(-limit, limit)
+            angle = turn + generator.uniform(-limit, limit)
             scale = 1.0 + generator.uniform(-settings.stretch, settings.stretch, 2)
             points = transform(examples.landmarks[index].astype(np.float64), angle, scale)
             size = float(np.ptp(points, axis=0).max())
@@ -81,3 +85,11 @@ def augmented(examples: GestureExamples, settings: AugmentSettings, seed: int) -
     values.update(features=np.stack(features).astype(np.float32).reshape(-1, FEATURE_SIZE),
                   labels=np.array(labels, dtype=np.int64), landmarks=np.stack(points).astype(np.float32))
     return GestureExamples(examples.gesture_set, examples.classes, missed=examples.missed, **values)
+
+
+def upside_down(examples: GestureExamples, settings: AugmentSettings, seed: int) -> GestureExamples:
+    """settings.upside_down copies of each thumbs up of the command examples, turned by
+    180 degrees (augmented, turn=pi): a proper turn, so the hand's side stays and only the
+    direction values of the features change; the rule relabels them (thumbs down)."""
+    thumbs = examples.subset(examples.labels == COMMANDS.index("thumbs up"))
+    return augmented(thumbs, replace(settings, copies=settings.upside_down), seed, turn=np.pi)

@@ -27,7 +27,7 @@ from training.gestures.label_sets import build_examples
 from training.gestures.landmarks import (LANDMARKS_DIR, LandmarkExtractor, add_fasthand, cache_path,
                                         distilled_stills, extract_source, fasthand_pipeline, save_cache,
                                         teacher_from_labels)
-from training.gestures.train import TrainSettings, train_gestures
+from training.gestures.train import TrainSettings, set_settings, train_gestures
 
 CLIP_PIPELINES = ("fasthand", "mediapipe")
 HOLDS = (1, 2, 3, 4, 5, 6, 8)
@@ -72,12 +72,8 @@ def add_commands(commands) -> None:
         if name == "train":
             parser.add_argument("--out", type=Path, default=GESTURE_MODELS_DIR,
                                 help="folder for the <set>.npz model files (default: the runtime's)")
-            parser.add_argument("--epochs", type=int, default=TrainSettings.epochs, help="passes over the data")
+            parser.add_argument("--epochs", type=int, help="passes over the data (default: the set's, train.py SET_SETTINGS)")
             parser.add_argument("--seed", type=int, default=TrainSettings.seed, help="random seed")
-            parser.add_argument("--copies", type=int, default=TrainSettings.augment.copies,
-                                help="augmented copies of each training hand (training/gestures/augment.py)")
-            parser.add_argument("--class-balance", type=float, default=TrainSettings.class_balance,
-                                help="class loss weights (mean count / count) ** this (0: unweighted)")
         else:
             parser.add_argument("--models", type=Path, default=GESTURE_MODELS_DIR,
                                 help="folder with the <set>.npz model files (default: the runtime's)")
@@ -126,9 +122,9 @@ def run_clips(args: argparse.Namespace) -> int:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    settings = TrainSettings(epochs=args.epochs, seed=args.seed, class_balance=args.class_balance,
-                             augment=replace(TrainSettings.augment, copies=args.copies))
     for gesture_set in args.sets:
+        settings = replace(set_settings(gesture_set), seed=args.seed)
+        settings = replace(settings, epochs=args.epochs) if args.epochs else settings
         model = train_gestures(build_examples(gesture_set, args.cache, args.validation), settings)
         print(f"{gesture_set}: {model.training['train_hands']} training hands -> "
               f"{model.save(gesture_model_path(gesture_set, args.out))}")

@@ -15,7 +15,7 @@ import torch
 from torch import nn
 
 from runtime.gesture_model import GestureModel
-from training.gestures.augment import AugmentSettings, augmented
+from training.gestures.augment import AugmentSettings, augmented, upside_down
 from training.gestures.finger_mix import mixed_hands
 from training.gestures.label_sets import GestureExamples, joined
 from training.gestures.model import GestureMLP, to_gesture_model
@@ -42,6 +42,17 @@ class TrainSettings:
     seed: int = 0
 
 
+SET_SETTINGS = {"commands": TrainSettings(epochs=100, augment=AugmentSettings(copies=1, mixed=20000,
+                                                                            rule_rotation=180.0, upside_down=4))}
+"""Each set's training settings where they differ from TrainSettings(): chosen on the
+validation split (docs/gestures.md, "Choosing the command training")."""
+
+
+def set_settings(gesture_set: str) -> TrainSettings:
+    """The training settings of one gesture set (SET_SETTINGS, else the defaults)."""
+    return SET_SETTINGS.get(gesture_set, TrainSettings())
+
+
 def class_weights(labels: np.ndarray, classes: int, power: float) -> torch.Tensor:
     """(classes,) float32 loss weights (mean count / count) ** power of the classes
     present in labels (N,) int; 1 for absent classes (they give no loss anyway)."""
@@ -59,10 +70,13 @@ def train_gestures(examples: GestureExamples, settings: TrainSettings) -> Gestur
     train = examples.subset(examples.split == "train")
     counts = {str(pipeline): int((train.pipeline == pipeline).sum()) for pipeline in np.unique(train.pipeline)}
     groups = int(len(np.unique(train.group)))
-    made = {"mixed_hands": 0, "augmented_copies": 0}
+    made = {"mixed_hands": 0, "upside_down": 0, "augmented_copies": 0}
     if settings.augment.mixed and examples.gesture_set == "commands":
         mixed = mixed_hands(train, settings.augment.mixed, settings.seed)
         train, made["mixed_hands"] = joined(train, mixed), len(mixed.labels)
+    if settings.augment.upside_down and examples.gesture_set == "commands":
+        turned = upside_down(train, settings.augment, settings.seed)
+        train, made["upside_down"] = joined(train, turned), len(turned.labels)
     if settings.augment.copies:
         copies = augmented(train, settings.augment, settings.seed)
         train, made["augmented_copies"] = joined(train, copies), len(copies.labels)
