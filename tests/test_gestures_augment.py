@@ -70,7 +70,8 @@ def test_swapped_fingers_make_an_i_love_you_from_a_fist_and_an_open_palm():
 
 
 def test_mixed_hands_are_labelled_by_the_rule_on_their_own_points():
-    hands = [make_hand(FOUR, True), make_hand((), False), make_hand(("index",), False), make_hand(("index", "pinky"), True)]
+    hands = [make_hand(FOUR, True), make_hand((), False), make_hand(("index",), False),
+             make_hand(("index", "pinky"), True)]
     labels = [command_label(hand, "Right") for hand in hands]
     mixed = mixed_hands(examples_of("commands", hands, labels, COMMANDS), count=60, seed=0)
     assert len(mixed.labels) > 20 and len({int(label) for label in mixed.labels}) >= 4

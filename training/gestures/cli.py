@@ -72,7 +72,8 @@ def add_commands(commands) -> None:
         if name == "train":
             parser.add_argument("--out", type=Path, default=GESTURE_MODELS_DIR,
                                 help="folder for the <set>.npz model files (default: the runtime's)")
-            parser.add_argument("--epochs", type=int, help="passes over the data (default: the set's, train.py SET_SETTINGS)")
+            parser.add_argument("--epochs", type=int,
+                                help="passes over the data (default: the set's, train.py SET_SETTINGS)")
             parser.add_argument("--seed", type=int, default=TrainSettings.seed, help="random seed")
         else:
             parser.add_argument("--models", type=Path, default=GESTURE_MODELS_DIR,
