@@ -159,14 +159,14 @@ NICE := nice -n 19 env OMP_NUM_THREADS=1
 TEACHER_LABELS := $(foreach d,train val test,--teacher-labels $(DISTILLED)/$(d))
 
 gesture-landmarks: peer-models $(DISTILLED_SETS)
-	$(NICE) $(PY) -m training.gestures extract --source $(REAL_UNLABELLED)/$(GESTURE_DIGITS)
-	$(NICE) $(PY) -m training.gestures extract $(TEACHER_LABELS) \
+	$(NICE) $(PY) -m training.gestures extract --exports $(EXPORT_DIR) --source $(REAL_UNLABELLED)/$(GESTURE_DIGITS)
+	$(NICE) $(PY) -m training.gestures extract --exports $(EXPORT_DIR) $(TEACHER_LABELS) \
 		$(foreach s,$(filter-out $(GESTURE_TEACHER_ONLY),$(GESTURE_SOURCES)),--source $(REAL_UNLABELLED)/$(s))
 	$(if $(strip $(GESTURE_TEACHER_ONLY)),$(NICE) $(PY) -m training.gestures extract $(TEACHER_LABELS) --teacher-only \
 		$(foreach s,$(GESTURE_TEACHER_ONLY),--source $(REAL_UNLABELLED)/$(s)))
 
 gesture-clips: peer-models
-	$(NICE) $(PY) -m training.gestures clips $(foreach c,$(GESTURE_CLIPS),--clip $(c))
+	$(NICE) $(PY) -m training.gestures clips --exports $(EXPORT_DIR) $(foreach c,$(GESTURE_CLIPS),--clip $(c))
 
 # The shipped classifiers, runtime/gesture_models/<set>.npz, from the cached landmarks
 # (reproducible: fixed seed, one thread).
