@@ -50,6 +50,17 @@ def test_a_turned_thumbs_up_is_relabelled_by_the_rule():
         assert COMMANDS[label] == command_label(points, None)
 
 
+def test_copies_of_copies_are_labelled_from_the_hand_they_show():
+    thumbs_up = make_hand((), True, THUMB_UP_ANGLE)
+    examples = examples_of("commands", [thumbs_up] * 20, ["thumbs up"] * 20, COMMANDS)
+    settings = AugmentSettings(copies=2, stretch=0.0, point_noise=0.0)
+    turned = augmented(examples, settings, seed=2, turn=np.pi)
+    assert np.allclose(turned.label_points, turned.landmarks, atol=1e-4)
+    copies = augmented(turned, settings, seed=3)
+    for points, label in zip(copies.landmarks, copies.labels):
+        assert COMMANDS[label] == command_label(points, None)
+
+
 def test_copies_of_a_file_labelled_set_keep_their_label_and_shape():
     hand = make_hand(("index", "middle"), False)
     examples = examples_of("digits", [hand] * 5, ["2"] * 5, [str(d) for d in range(10)])

@@ -56,8 +56,9 @@ def transform(points: np.ndarray, angle: float, scale: np.ndarray) -> np.ndarray
 
 def augmented(examples: GestureExamples, settings: AugmentSettings, seed: int, turn: float = 0.0) -> GestureExamples:
     """settings.copies augmented copies of every row of examples (rows the command rule
-    cannot call after the change left out), with their features and labels made again;
-    turn (radians) is added to every copy's random turn."""
+    cannot call after the change left out), with their features and labels made again and
+    their label_points turned and stretched with them (so that a copy can be copied again,
+    as the upside-down thumbs are); turn (radians) is added to every copy's random turn."""
     generator = np.random.default_rng(seed)
     by_rule = examples.gesture_set == "commands"
     limit = np.radians(settings.rule_rotation if by_rule else settings.rotation)
@@ -69,21 +70,23 @@ def augmented(examples: GestureExamples, settings: AugmentSettings, seed: int, t
             points = transform(examples.landmarks[index].astype(np.float64), angle, scale)
             size = float(np.ptp(points, axis=0).max())
             points += generator.normal(0.0, settings.point_noise * size, points.shape)
+            label_points = transform(examples.label_points[index].astype(np.float64), angle, scale)
             label = int(examples.labels[index])
             if by_rule:
-                name = command_label(transform(examples.label_points[index].astype(np.float64), angle, scale), None)
+                name = command_label(label_points, None)
                 if name is None:
                     continue
                 label = COMMANDS.index(name)
             keep.append(index)
-            rows.append((hand_features(points, examples.handedness[index] or None), label, points))
+            rows.append((hand_features(points, examples.handedness[index] or None), label, points, label_points))
     if not rows:
         return examples.subset(np.zeros(len(examples.labels), bool))
     copies = examples.subset(np.array(keep, dtype=np.int64))
-    features, labels, points = zip(*rows)
+    features, labels, points, label_points = zip(*rows)
     values = {name: getattr(copies, name) for name in ROW_FIELDS}
     values.update(features=np.stack(features).astype(np.float32).reshape(-1, FEATURE_SIZE),
-                  labels=np.array(labels, dtype=np.int64), landmarks=np.stack(points).astype(np.float32))
+                  labels=np.array(labels, dtype=np.int64), landmarks=np.stack(points).astype(np.float32),
+                  label_points=np.stack(label_points).astype(np.float32))
     return GestureExamples(examples.gesture_set, examples.classes, missed=examples.missed, **values)
 
 
