@@ -34,8 +34,9 @@ in both modes, as it cannot track boxes it is given).
 
 --clock cpu times every stage in CPU time of the benchmark's thread instead of wall time:
 with --threads 1 (each network on the calling thread, OpenCV single-threaded) that is the
-work a frame costs, which other busy processes on a shared machine change little (cache
-sharing still does); FPS is then 1000 / median CPU ms, the rate of a core of one's own.
+work a frame costs, which other busy processes on a shared machine change less than wall
+time (they still share its caches); FPS is then 1000 / median CPU ms, the rate of a core of
+one's own.
 --resize WxH scales every frame (and the demo's boxes) before the timing, to measure
 other frame sizes on the same source.
 """

@@ -10,8 +10,9 @@ from runtime.results import STAGES
 
 CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.thread_time}
 """Stage clocks by name: "wall" (elapsed time, the default) or "cpu" (CPU time of the calling
-thread, which other processes on a shared machine barely change; it counts only work done on
-that thread, so it measures a pipeline whose sessions run one intra-op thread)."""
+thread, which other processes on a shared machine change less than wall time, though they
+still share its caches; it counts only work done on that thread, so it measures a pipeline
+whose sessions run one intra-op thread)."""
 
 
 class StageTimer:

@@ -130,9 +130,11 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
     log = config.run_dir / "steps.log"
     started = time.time()
     if not config.skip_training:
-        jobs = [TrainingJob(kind, train_command(kind, config, weights, trains_heads(kind, weights)),
-                            config.run_dir / f"train_{kind}.log")
-                for kind, weights in ((k, start_weights[k]) for k in config.networks)]
+        jobs = []
+        for kind in config.networks:
+            weights = start_weights[kind]
+            jobs.append(TrainingJob(kind, train_command(kind, config, weights, trains_heads(kind, weights)),
+                                    config.run_dir / f"train_{kind}.log"))
         codes = run_until(jobs, started + config.minutes * 60.0, say)
         for kind, code in codes.items():
             if code != 0:
