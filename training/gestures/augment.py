@@ -20,9 +20,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from runtime.gesture_features import FEATURE_SIZE, hand_features
+from runtime.gesture_features import hand_features
 from training.gestures.command_rule import COMMANDS, command_label
-from training.gestures.label_sets import ROW_FIELDS, GestureExamples
+from training.gestures.label_sets import GestureExamples
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,7 @@ def augmented(examples: GestureExamples, settings: AugmentSettings, seed: int, t
     generator = np.random.default_rng(seed)
     by_rule = examples.gesture_set == "commands"
     limit = np.radians(settings.rule_rotation if by_rule else settings.rotation)
-    keep, rows = [], []
+    keep, features, labels, landmarks, label_points = [], [], [], [], []
     for _ in range(settings.copies):
         for index in range(len(examples.labels)):
             angle = turn + generator.uniform(-limit, limit)
@@ -70,24 +70,19 @@ def augmented(examples: GestureExamples, settings: AugmentSettings, seed: int, t
             points = transform(examples.landmarks[index].astype(np.float64), angle, scale)
             size = float(np.ptp(points, axis=0).max())
             points += generator.normal(0.0, settings.point_noise * size, points.shape)
-            label_points = transform(examples.label_points[index].astype(np.float64), angle, scale)
+            turned = transform(examples.label_points[index].astype(np.float64), angle, scale)
             label = int(examples.labels[index])
             if by_rule:
-                name = command_label(label_points, None)
+                name = command_label(turned, None)
                 if name is None:
                     continue
                 label = COMMANDS.index(name)
             keep.append(index)
-            rows.append((hand_features(points, examples.handedness[index] or None), label, points, label_points))
-    if not rows:
-        return examples.subset(np.zeros(len(examples.labels), bool))
-    copies = examples.subset(np.array(keep, dtype=np.int64))
-    features, labels, points, label_points = zip(*rows)
-    values = {name: getattr(copies, name) for name in ROW_FIELDS}
-    values.update(features=np.stack(features).astype(np.float32).reshape(-1, FEATURE_SIZE),
-                  labels=np.array(labels, dtype=np.int64), landmarks=np.stack(points).astype(np.float32),
-                  label_points=np.stack(label_points).astype(np.float32))
-    return GestureExamples(examples.gesture_set, examples.classes, missed=examples.missed, **values)
+            features.append(hand_features(points, examples.handedness[index] or None))
+            labels.append(label)
+            landmarks.append(points)
+            label_points.append(turned)
+    return examples.remade(keep, features, labels, landmarks, label_points)
 
 
 def upside_down(examples: GestureExamples, settings: AugmentSettings, seed: int) -> GestureExamples:

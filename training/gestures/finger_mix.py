@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from runtime.gesture_features import FEATURE_SIZE, hand_features
+from runtime.gesture_features import hand_features
 from runtime.keypoints import FINGERS, NUM_KEYPOINTS
 from training.gestures.command_rule import COMMANDS, command_label
 from training.gestures.label_sets import GestureExamples
@@ -82,13 +82,7 @@ def mixed_hands(examples: GestureExamples, count: int, seed: int) -> GestureExam
                 labels.append(COMMANDS.index(label))
                 points.append(hand)
                 label_points.append(mixed["teacher"])
-    rows = examples.subset(np.array(keep, dtype=np.int64))
-    if keep:
-        rows.features = np.stack(features).astype(np.float32).reshape(-1, FEATURE_SIZE)
-        rows.labels = np.array(labels, dtype=np.int64)
-        rows.landmarks = np.stack(points).astype(np.float32)
-        rows.label_points = np.stack(label_points).astype(np.float32)
-    return rows
+    return examples.remade(keep, features, labels, points, label_points)
 
 
 def mix_pipeline(examples: GestureExamples, receiver: dict[str, int], donors: dict[str, dict[str, int]],

@@ -28,6 +28,7 @@ import numpy as np
 
 from runtime.errors import InputError
 from runtime.gesture_features import FEATURE_SIZE, hand_features
+from runtime.keypoints import NUM_KEYPOINTS
 from training.gestures.command_rule import COMMANDS, command_label
 from training.gestures.landmarks import SourceLandmarks, load_cache, no_hand
 
@@ -82,6 +83,17 @@ class GestureExamples:
     def subset(self, mask: np.ndarray) -> GestureExamples:
         """The rows where mask (M,) bool is True (missed counts kept)."""
         return replace(self, **{name: getattr(self, name)[mask] for name in ROW_FIELDS})
+
+    def remade(self, rows: list[int], features: list, labels: list[int], landmarks: list,
+               label_points: list) -> GestureExamples:
+        """New rows made from these examples' rows (indices, one per new row, repeats
+        allowed): their other fields, with the given features (FEATURE_SIZE,), labels,
+        landmarks and label_points ((21, 2) each) of each new row."""
+        return replace(self.subset(np.array(rows, dtype=np.int64)),
+                       features=np.array(features, dtype=np.float32).reshape(-1, FEATURE_SIZE),
+                       labels=np.array(labels, dtype=np.int64),
+                       landmarks=np.array(landmarks, dtype=np.float32).reshape(-1, NUM_KEYPOINTS, 2),
+                       label_points=np.array(label_points, dtype=np.float32).reshape(-1, NUM_KEYPOINTS, 2))
 
 
 def is_validation(gesture_set: str, group: str) -> bool:
