@@ -1,6 +1,7 @@
 """The training campaign: its commands, its clock, its model-card log, and one whole tiny campaign."""
 
 import csv
+from dataclasses import replace
 import json
 import sys
 import time
@@ -39,6 +40,9 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     assert "--negative-share" not in landmarks
     joint = " ".join(train_command("landmarks", config, tmp_path / "lm.pt", hand_heads=True))
     assert "--negative-share 0.2" in joint and f"--data backgrounds:{tmp_path / 'bg'}@0.05" in joint
+    assert "--lr 0.0003 " in text
+    gentle = " ".join(train_command("detector", replace(config, lr_scale=0.25), tmp_path / "detector-x.pt"))
+    assert "--lr 7.5e-05 " in gentle
 
 
 def test_the_clock_stops_a_job_that_runs_too_long(tmp_path):

@@ -36,6 +36,8 @@ class CampaignConfig:
     skip_training: only judge, ship and report the runs already in run_dir.
     max_steps: stop each network after this many steps (0: only the clock stops it).
     min_gain: the selection metric must beat the shipped weights by more than this.
+    lr_scale: multiplies both networks' learning rates (below 1: gentler fine-tuning of
+    weights that the full rate only pulls away from the selection set).
     threads / workers: torch threads and loader processes per network.
     seed: seed of the synthetic data, shuffling and augmentation; campaign_config draws a new
     one per campaign (recorded in campaign.json) so that campaigns resuming from the same
@@ -49,6 +51,7 @@ class CampaignConfig:
     skip_training: bool = False
     max_steps: int = 0
     min_gain: float = 0.0
+    lr_scale: float = 1.0
     threads: int = 1
     workers: int = 1
     seed: int = 6
@@ -107,6 +110,14 @@ def training_data(kind: str, config: CampaignConfig, hand_heads: bool = False) -
             f"backgrounds:{config.backgrounds}@0.15"]
 
 
+def scaled_learning_rate(options: list[str], scale: float) -> list[str]:
+    """A copy of training options whose ``--lr`` value is multiplied by scale."""
+    scaled = list(options)
+    index = scaled.index("--lr") + 1
+    scaled[index] = f"{float(scaled[index]) * scale:.3g}"
+    return scaled
+
+
 def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_heads: bool = False) -> list[str]:
     """The ``python -m training.train`` command of one network (argv list); hand_heads: the
     landmark init_weights have hand heads, which then train with the trunk."""
@@ -117,7 +128,7 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_he
         command += ["--val-data", spec]
     command += ["--val-size", "100000",
                 "--init-weights", str(init_weights), "--out", str(config.run_dir / kind)]
-    command += LANDMARK_OPTIONS if kind == "landmarks" else DETECTOR_OPTIONS
+    command += scaled_learning_rate(LANDMARK_OPTIONS if kind == "landmarks" else DETECTOR_OPTIONS, config.lr_scale)
     if kind == "landmarks" and hand_heads:
         command += JOINT_HEADS_OPTIONS
     command += ["--seed", str(config.seed), "--threads", str(config.threads), "--workers", str(config.workers), "--no-progress"]
