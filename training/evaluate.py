@@ -1,7 +1,7 @@
 """Measure exported FastHand models on labelled data: ``python -m training.evaluate``.
 
     python -m training.evaluate --model-file exports/fasthand_landmarks.onnx --data labels:../shared/data/real_val
-    python -m training.evaluate --exports exports --data rhd:/data/RHD_published_v2:evaluation --out eval/rhd
+    python -m training.evaluate --exports exports --data rhd:/data/RHD_published_v2:evaluation --out out/eval/rhd
     python -m training.evaluate --model-file runs/lm/landmarks.pt --data SPEC   (exported to a temp ONNX first)
 
 Models run through the runtime (onnxruntime), so the ONNX file is what is measured. A
@@ -60,7 +60,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--detector", type=Path, help="detector model: exported .onnx file or .pt checkpoint")
     parser.add_argument("--exports", type=Path, help=f"folder with {DETECTOR_FILE} and {LANDMARKS_FILE}")
     parser.add_argument("--data", action="append", default=[], metavar="SPEC", help="dataset spec (repeatable)")
-    parser.add_argument("--out", type=Path, default=Path("eval"), help="report folder (default: eval)")
+    parser.add_argument("--out", type=Path, default=Path("out/eval"), help="report folder (default: out/eval)")
     options.add_provider(parser, fallback=False, fp16=False)
     parser.add_argument("--limit", type=int, default=0, help="evaluate the first N samples of each dataset (0 = all)")
     parser.add_argument("--detection-threshold", "--score-threshold", type=options.unit_interval, default=0.5,
