@@ -35,8 +35,10 @@ with interruptible_imports(__name__):
     from tqdm import tqdm
 
     from models.checkpoint import CheckpointError, load_weights, save_weights
+    from models.registry import build_model
     from runtime.output_paths import check_outputs
     from runtime.stop_signals import StopSignals
+    from training.batchnorm_folding import fold_batchnorm, standard_state_dict
     from training.train_config import ConfigError, TrainConfig, parse_config
     from training.loops.csv_log import CsvLog
     from training.loops.distributed import DistEnv, barrier, cleanup, load_on_rank0, mean_over_processes, setup_distributed
@@ -143,7 +145,8 @@ class Trainer:
     steps done), ``epoch`` and ``batch_in_epoch`` (where the run stands), ``metrics``
     (the last validation results), ``best`` (step and metrics of the best validation so far,
     whose weights are in <out>/<task>-best.pt), ``average`` (the WeightAverage that is
-    validated and written instead of the weights when config.ema_decay > 0, else None).
+    validated and written instead of the weights when config.ema_decay > 0, else None),
+    ``folded`` (the BatchNorms folded into convolutions by --fold-bn; empty without it).
     """
 
     def __init__(self, config: TrainConfig, env: DistEnv, train_source=None, val_source=None,
@@ -189,6 +192,7 @@ class Trainer:
             torch.backends.cudnn.benchmark = True
         if init_model is not None and checkpoint is None:
             self.task.model.load_state_dict(init_model.state_dict())
+        self.folded = fold_batchnorm(self.task.model) if config.fold_bn else []
         self.model = self.task.model.to(env.device)
         if config.channels_last:
             self.model.to(memory_format=torch.channels_last)
@@ -276,8 +280,18 @@ class Trainer:
                    f"{self.metrics['val_metric']:.4f} ({extras})", file=sys.stderr)
         if is_better(self.metrics["val_metric"], self.best.get("val_metric")):
             self.best = {"step": self.step, **self.metrics}
-            save_weights(self.out / f"{self.config.task}-best.pt", self.model, self.config.task,
+            save_weights(self.out / f"{self.config.task}-best.pt", self.weights_model(), self.config.task,
                          self.weights_meta())
+
+    def weights_model(self) -> torch.nn.Module:
+        """The network as weights files hold it: self.model, or with --fold-bn an unfolded
+        copy of it (on the CPU) that computes the same."""
+        if not self.folded:
+            return self.model
+        standard = build_model(self.config.task, **self.model.arch)
+        standard.load_state_dict(standard_state_dict({k: v.cpu() for k, v in self.model.state_dict().items()},
+                                                     self.folded))
+        return standard
 
     def weights_meta(self) -> dict:
         """The meta of a weights file of the model as it is now (models/checkpoint.py)."""
@@ -385,7 +399,7 @@ class Trainer:
         if self.env.is_main:
             plot_training_curves(self.out / "log.csv", self.out / "curves.png", self.task.metric_name)
             with self.evaluated_weights():
-                weights = save_weights(self.out / f"{c.task}.pt", self.model, c.task, self.weights_meta())
+                weights = save_weights(self.out / f"{c.task}.pt", self.weights_model(), c.task, self.weights_meta())
             best = {"best_weights": str(self.out / f"{c.task}-best.pt"), "best_step": self.best["step"],
                     f"best_{self.task.metric_name}": self.best["val_metric"]} if self.best else {}
             print(json.dumps({"task": c.task, "steps": self.step, "weights": str(weights),

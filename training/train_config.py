@@ -197,6 +197,10 @@ class TrainConfig:
                                "0: load in the main process)")
     channels_last: bool = setting(True, "NHWC memory format for the network (faster convs "
                                         "on CPU and tensor cores)")
+    fold_bn: bool = setting(False, "fold each BatchNorm into the convolution before it, its "
+                                   "statistics frozen at the initial weights' (training.batchnorm_"
+                                   "folding): steps about 1.3x faster on CPU; for fine-tuning "
+                                   "(--init-weights or --resume) only; weights files keep the usual layout")
     amp: bool = setting(True, "bfloat16 autocast on CUDA (ignored on CPU)")
     cpu_amp: bool = setting(False, "bfloat16 autocast on CPU too (validation stays float32): "
                                    "1.3x faster for the landmark net on an AMX CPU, slightly "
@@ -236,6 +240,9 @@ class TrainConfig:
             raise ConfigError("--det-crop-min must not exceed --det-crop-max")
         if not 0 < self.frame_augment.zoom_fill_min <= self.frame_augment.zoom_fill_max:
             raise ConfigError("--det-zoom-fill-min must be > 0 and not exceed --det-zoom-fill-max")
+        if self.fold_bn and not (self.init_weights or self.resume):
+            raise ConfigError("--fold-bn freezes the BatchNorm statistics of the weights it starts from: "
+                              "give trained --init-weights (or --resume a --fold-bn run), or leave it off")
         if self.cls_loss not in ("hnm", "focal"):
             raise ConfigError(f"--cls-loss must be 'hnm' or 'focal', got {self.cls_loss!r}")
         if self.device not in ("auto", "cpu", "cuda"):

@@ -38,6 +38,8 @@ class CampaignConfig:
     min_gain: the selection metric must beat the shipped weights by more than this.
     lr_scale: multiplies both networks' learning rates (below 1: gentler fine-tuning of
     weights that the full rate only pulls away from the selection set).
+    fold_bn: train with each BatchNorm folded into its convolution (training.batchnorm_folding):
+    faster steps, BatchNorm statistics frozen at the shipped weights'.
     threads / workers: torch threads and loader processes per network.
     seed: seed of the synthetic data, shuffling and augmentation; campaign_config draws a new
     one per campaign (recorded in campaign.json) so that campaigns resuming from the same
@@ -52,6 +54,7 @@ class CampaignConfig:
     max_steps: int = 0
     min_gain: float = 0.0
     lr_scale: float = 1.0
+    fold_bn: bool = False
     threads: int = 1
     workers: int = 1
     seed: int = 6
@@ -131,6 +134,8 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_he
     command += scaled_learning_rate(LANDMARK_OPTIONS if kind == "landmarks" else DETECTOR_OPTIONS, config.lr_scale)
     if kind == "landmarks" and hand_heads:
         command += JOINT_HEADS_OPTIONS
+    if config.fold_bn:
+        command.append("--fold-bn")
     command += ["--seed", str(config.seed), "--threads", str(config.threads), "--workers", str(config.workers), "--no-progress"]
     if config.max_steps:
         command += ["--max-steps", str(config.max_steps)]
