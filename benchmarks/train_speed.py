@@ -3,9 +3,10 @@
     python benchmarks/train_speed.py [--threads 1] [--steps 6] [--kinds landmarks,detector] [--json out.json]
 
 For each network (default architectures, channels_last, random input of the training
-batch size: 32 crops / 16 frames) and each precision (float32, and bfloat16 autocast as
-``training.train --cpu-amp`` runs it), times ``--steps`` training steps after one
-untimed warm-up step and prints the median images per second and the bf16 / fp32 ratio.
+batch size: 32 crops / 16 frames) and each setting (float32; bfloat16 autocast as
+``training.train --cpu-amp`` runs it; float32 with BatchNorm folded into the convolutions
+as ``--fold-bn`` trains), times ``--steps`` training steps after one untimed warm-up step
+and prints the median images per second and each setting's ratio to float32.
 The loss is the mean of the outputs: the step's cost does not depend on it. Machines
 here are shared: quote medians, compare the ratio measured in one run.
 """
@@ -13,6 +14,7 @@ here are shared: quote medians, compare the ratio measured in one run.
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import statistics
 import sys
@@ -28,6 +30,7 @@ with interruptible_imports(__name__):
 
     from models.detector import DetectorNet
     from models.landmark_net import LandmarkNet
+    from training.batchnorm_folding import fold_batchnorm
     from training.train_config import TrainConfig
     from training.loops.tasks import autocast
 
@@ -78,14 +81,18 @@ def main(argv: list[str] | None = None) -> int:
         make, batch_size = NETWORKS[kind]
         model = make().to(memory_format=torch.channels_last).train()
         batch = torch.rand(batch_size, 3, 256, 256).contiguous(memory_format=torch.channels_last)
+        folded = copy.deepcopy(model)
+        fold_batchnorm(folded)
         figures = {}
-        for name, bf16 in (("fp32", False), ("bf16", True)):
-            median = statistics.median(step_seconds(model, batch, bf16, args.steps))
+        for name, network, bf16 in (("fp32", model, False), ("bf16", model, True), ("fold_bn", folded, False)):
+            median = statistics.median(step_seconds(network, batch, bf16, args.steps))
             figures[f"{name}_images_per_s"] = round(batch_size / median, 2)
-        figures["bf16_over_fp32"] = round(figures["bf16_images_per_s"] / figures["fp32_images_per_s"], 3)
+        for name in ("bf16", "fold_bn"):
+            figures[f"{name}_over_fp32"] = round(figures[f"{name}_images_per_s"] / figures["fp32_images_per_s"], 3)
         report[kind] = figures
         print(f"{kind:10s} batch {batch_size}: fp32 {figures['fp32_images_per_s']:.1f} img/s, "
-              f"bf16 {figures['bf16_images_per_s']:.1f} img/s (x{figures['bf16_over_fp32']:.2f})", flush=True)
+              f"bf16 {figures['bf16_images_per_s']:.1f} img/s (x{figures['bf16_over_fp32']:.2f}), "
+              f"fold-bn {figures['fold_bn_images_per_s']:.1f} img/s (x{figures['fold_bn_over_fp32']:.2f})", flush=True)
     if args.json:
         args.json.write_text(json.dumps(report, indent=2) + "\n")
     return 0

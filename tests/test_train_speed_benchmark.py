@@ -1,4 +1,5 @@
-"""benchmarks/train_speed.py: training images per second in float32 and bfloat16, bad input."""
+"""benchmarks/train_speed.py: training images per second in float32, bfloat16 and with folded
+BatchNorm, bad input."""
 
 import json
 import subprocess
@@ -13,13 +14,13 @@ def train_speed(*args):
                           cwd=REPO, capture_output=True, text=True, timeout=300)
 
 
-def test_reports_both_precisions_and_their_ratio(tmp_path):
+def test_reports_every_setting_and_its_ratio_to_float32(tmp_path):
     out = tmp_path / "speed.json"
     result = train_speed("--kinds", "detector", "--steps", "1", "--json", out)
     assert result.returncode == 0, result.stderr
     figures = json.loads(out.read_text())["detector"]
     assert figures["fp32_images_per_s"] > 0 and figures["bf16_images_per_s"] > 0
-    assert figures["bf16_over_fp32"] > 0
+    assert figures["bf16_over_fp32"] > 0 and figures["fold_bn_images_per_s"] > 0 and figures["fold_bn_over_fp32"] > 0
     assert "img/s" in result.stdout
 
 
