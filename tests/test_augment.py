@@ -132,6 +132,17 @@ def test_color_jitter_keeps_shape_and_strength_zero_is_identity():
     assert not np.array_equal(jittered, image)
 
 
+def test_color_jitter_is_brightness_then_contrast_then_saturation_within_one_grey_level():
+    image = np.random.default_rng(2).integers(0, 256, (24, 40, 3), dtype=np.uint8)
+    b, c, s = 1.0 + np.random.default_rng(3).uniform(-0.4, 0.4, size=3)
+    out = image.astype(np.float64) * b
+    out = (out - out.mean()) * c + out.mean()
+    grey = out.mean(axis=2, keepdims=True)
+    expected = np.clip(grey + (out - grey) * s, 0, 255)
+    got = color_jitter(image, np.random.default_rng(3), 0.4)
+    assert np.abs(got.astype(np.float64) - expected).max() < 1.0
+
+
 def test_cut_boxes_become_ignore_regions_not_background():
     shift = np.array([[1.0, 0.0, -50.0], [0.0, 1.0, 0.0]])  # frame x - 50 = input x
     boxes = np.array([[60.0, 10.0, 89.5, 40.0],     # inside

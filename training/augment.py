@@ -123,16 +123,20 @@ def warp_antialiased(image: np.ndarray, matrix: np.ndarray, size: int) -> np.nda
 def color_jitter(image: np.ndarray, rng: np.random.Generator, strength: float) -> np.ndarray:
     """Random brightness, contrast and saturation, each by a factor in 1 +- strength.
 
+    Brightness b scales every value; contrast c moves it away from the image's mean m; saturation
+    s moves each pixel away from its own grey g (channel mean): b * c * (s * x + (1 - s) * g) +
+    b * m * (1 - c), one 3x3 colour matrix and offset applied in a single cv2.transform pass.
     image: H x W x 3 uint8 (any channel order). Returns the same shape and dtype.
     """
     if strength <= 0:
         return image
-    out = image.astype(np.float32)
-    out *= 1.0 + rng.uniform(-strength, strength)
-    out = (out - out.mean()) * (1.0 + rng.uniform(-strength, strength)) + out.mean()
-    gray = out.mean(axis=2, keepdims=True)
-    out = gray + (out - gray) * (1.0 + rng.uniform(-strength, strength))
-    return np.clip(out, 0, 255).astype(np.uint8)
+    brightness, contrast, saturation = 1.0 + rng.uniform(-strength, strength, size=3)
+    mean = float(np.mean(cv2.mean(image)[:3]))
+    gain = brightness * contrast
+    matrix = np.full((3, 4), gain * (1.0 - saturation) / 3.0)
+    matrix[:, :3] += np.eye(3) * gain * saturation
+    matrix[:, 3] = brightness * mean * (1.0 - contrast)
+    return cv2.transform(np.ascontiguousarray(image), matrix)
 
 
 def random_blur(image: np.ndarray, rng: np.random.Generator, prob: float) -> np.ndarray:

@@ -50,27 +50,53 @@ def hand_mask(keypoints: np.ndarray, box: np.ndarray, shape: tuple[int, int]) ->
     return np.clip(soft, 0.0, 1.0)
 
 
+def source_window(box: np.ndarray, shape: tuple[int, int]) -> tuple[int, int, int, int]:
+    """The pixel rectangle (x0, y0, x1, y1) of an image of ``shape`` (H, W) that holds all of
+    a hand's soft mask (hand_mask) and the pixels a warp of it reads: the box grown by the
+    hull margin, four feather sigmas (the Gaussian kernel's reach) and two pixels."""
+    size = float(max(box[2] - box[0], box[3] - box[1], 2.0))
+    reach = HULL_MARGIN * size + 4.0 * max(0.5, FEATHER * size) + 2.0
+    h, w = shape
+    x0, y0 = max(int(np.floor(box[0] - reach)), 0), max(int(np.floor(box[1] - reach)), 0)
+    x1, y1 = min(int(np.ceil(box[2] + reach)) + 1, w), min(int(np.ceil(box[3] + reach)) + 1, h)
+    return x0, y0, x1, y1
+
+
 def paste_hand(canvas: np.ndarray, image: np.ndarray, hand: HandAnnotation, scale: float,
                offset: tuple[float, float], flip: bool) -> HandAnnotation:
     """Paste one hand of ``image`` (H, W, 3 uint8 BGR) into ``canvas`` (h, w, 3 uint8 BGR,
     changed in place), mapping image pixel p to scale * p + offset (mirrored about the
     hand's box centre first when ``flip``). Returns the hand's annotation in canvas pixels
-    (keypoints, visibility, box, handedness swapped when mirrored)."""
-    mask = hand_mask(hand.keypoints, hand.box, image.shape[:2])
+    (keypoints, visibility, box, handedness swapped when mirrored). Only the hand's window
+    of the image (source_window) is masked, warped and blended."""
     sign = -1.0 if flip else 1.0
     centre = (hand.box[0] + hand.box[2]) / 2.0
     # pixel-centre convention: mirror x -> 2c - x, then x' = scale * x + offset.
     matrix = np.array([[sign * scale, 0.0, (2.0 * centre * scale if flip else 0.0) + offset[0]],
                        [0.0, scale, offset[1]]])
-    h, w = canvas.shape[:2]
-    flags = cv2.INTER_AREA if scale < 1.0 else cv2.INTER_LINEAR
-    warped = cv2.warpAffine(image, matrix, (w, h), flags=flags, borderMode=cv2.BORDER_CONSTANT)
-    alpha = cv2.warpAffine(mask, matrix, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)[..., None]
-    canvas[:] = (canvas.astype(np.float32) * (1.0 - alpha) + warped.astype(np.float32) * alpha).round().astype(np.uint8)
     keypoints = hand.keypoints.astype(np.float64) @ matrix[:, :2].T + matrix[:, 2]
     corners = np.array([[hand.box[0], hand.box[1]], [hand.box[2], hand.box[3]]], np.float64) @ matrix[:, :2].T + matrix[:, 2]
     box = np.array([corners[:, 0].min(), corners[:, 1].min(), corners[:, 0].max(), corners[:, 1].max()])
-    return HandAnnotation(keypoints, hand.visible, box, SWAPPED[hand.handedness] if flip else hand.handedness)
+    annotation = HandAnnotation(keypoints, hand.visible, box, SWAPPED[hand.handedness] if flip else hand.handedness)
+    sx0, sy0, sx1, sy1 = source_window(hand.box, image.shape[:2])
+    window = np.array([[sx0 - 0.5, sy0 - 0.5], [sx1 - 0.5, sy1 - 0.5]]) @ matrix[:, :2].T + matrix[:, 2]
+    h, w = canvas.shape[:2]
+    dx0, dy0 = max(int(np.floor(window[:, 0].min())), 0), max(int(np.floor(window[:, 1].min())), 0)
+    dx1, dy1 = min(int(np.ceil(window[:, 0].max())) + 1, w), min(int(np.ceil(window[:, 1].max())) + 1, h)
+    if sx1 <= sx0 or sy1 <= sy0 or dx1 <= dx0 or dy1 <= dy0:
+        return annotation
+    origin = np.array([sx0, sy0], np.float64)
+    mask = hand_mask(hand.keypoints - origin, np.asarray(hand.box, np.float64) - np.tile(origin, 2), (sy1 - sy0, sx1 - sx0))
+    # window pixel q is image pixel q + origin; canvas window pixel r is canvas pixel r + (dx0, dy0).
+    local = matrix.copy()
+    local[:, 2] += matrix[:, :2] @ origin - np.array([dx0, dy0], np.float64)
+    size = (dx1 - dx0, dy1 - dy0)
+    flags = cv2.INTER_AREA if scale < 1.0 else cv2.INTER_LINEAR
+    warped = cv2.warpAffine(image[sy0:sy1, sx0:sx1], local, size, flags=flags, borderMode=cv2.BORDER_CONSTANT)
+    alpha = cv2.warpAffine(mask, local, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)[..., None]
+    region = canvas[dy0:dy1, dx0:dx1]
+    region[:] = (region.astype(np.float32) * (1.0 - alpha) + warped.astype(np.float32) * alpha).round().astype(np.uint8)
+    return annotation
 
 
 class PasteDataset(HandDataset):
