@@ -195,8 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--min-gain", type=float, default=defaults.min_gain,
                         help="ship only when the selection metric beats the shipped weights by more than this")
     parser.add_argument("--lr-scale", type=float, default=defaults.lr_scale,
-                        help="multiply both networks' learning rates by this (e.g. 0.33 to fine-tune gently)")
-    parser.add_argument("--fold-bn", action="store_true",
+                        help="multiply both networks' learning rates (training/campaign/recipe.py) by this")
+    parser.add_argument("--fold-bn", action=argparse.BooleanOptionalAction, default=defaults.fold_bn,
                         help="fold BatchNorm into the convolutions while training (faster steps, statistics frozen)")
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of the data stream and augmentation (default: a new one per campaign, "

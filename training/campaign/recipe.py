@@ -36,10 +36,11 @@ class CampaignConfig:
     skip_training: only judge, ship and report the runs already in run_dir.
     max_steps: stop each network after this many steps (0: only the clock stops it).
     min_gain: the selection metric must beat the shipped weights by more than this.
-    lr_scale: multiplies both networks' learning rates (below 1: gentler fine-tuning of
-    weights that the full rate only pulls away from the selection set).
+    lr_scale: multiplies both networks' learning rates; 0.33 since the campaigns of
+    2026-12-21, where the full rate only pulled the shipped weights away from the selection set.
     fold_bn: train with each BatchNorm folded into its convolution (training.batchnorm_folding):
-    faster steps, BatchNorm statistics frozen at the shipped weights'.
+    faster steps, BatchNorm statistics frozen at the shipped weights' (on since 2026-12-21: at
+    the same rate and seed the detector gained selection AP with it and lost none without).
     threads / workers: torch threads and loader processes per network.
     seed: seed of the synthetic data, shuffling and augmentation; campaign_config draws a new
     one per campaign (recorded in campaign.json) so that campaigns resuming from the same
@@ -53,8 +54,8 @@ class CampaignConfig:
     skip_training: bool = False
     max_steps: int = 0
     min_gain: float = 0.0
-    lr_scale: float = 1.0
-    fold_bn: bool = False
+    lr_scale: float = 0.33
+    fold_bn: bool = True
     threads: int = 1
     workers: int = 1
     seed: int = 6
