@@ -38,6 +38,26 @@ def test_pasted_keypoints_land_on_the_pasted_pixels(flip):
     np.testing.assert_allclose(pasted.box, [110.0, 65.0, 230.0, 185.0])
 
 
+@pytest.mark.parametrize("scale, offset, flip", [(0.4, (200.0, 30.0), False), (1.7, (-60.0, 10.0), True),
+                                               (1.0, (-100.0, -40.0), False)])
+def test_pasting_only_the_hands_window_blends_what_a_whole_image_paste_does(scale, offset, flip):
+    rng = np.random.default_rng(4)
+    image = rng.integers(0, 255, (150, 200, 3), dtype=np.uint8)
+    hand = square_hand(4, 80, 66)  # near the image's left and bottom edges
+    background = rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)
+    sign = -1.0 if flip else 1.0
+    centre = (hand.box[0] + hand.box[2]) / 2.0
+    matrix = np.array([[sign * scale, 0.0, (2.0 * centre * scale if flip else 0.0) + offset[0]], [0.0, scale, offset[1]]])
+    flags = cv2.INTER_AREA if scale < 1.0 else cv2.INTER_LINEAR
+    warped = cv2.warpAffine(image, matrix, (320, 240), flags=flags, borderMode=cv2.BORDER_CONSTANT).astype(np.float32)
+    alpha = cv2.warpAffine(hand_mask(hand.keypoints, hand.box, (150, 200)), matrix, (320, 240),
+                           flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)[..., None]
+    expected = (background.astype(np.float32) * (1.0 - alpha) + warped * alpha).round().astype(np.uint8)
+    canvas = background.copy()
+    paste_hand(canvas, image, hand, scale, offset, flip)
+    assert np.abs(canvas.astype(int) - expected.astype(int)).max() <= 1
+
+
 def test_paste_spec_makes_deterministic_frames_of_real_hands(tmp_path):
     labels, backgrounds = tmp_path / "labels", tmp_path / "bg"
     labels.mkdir(), backgrounds.mkdir()
