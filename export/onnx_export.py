@@ -47,14 +47,17 @@ class ConversionError(WorkFailed, RuntimeError):
     """torch.onnx could not convert the network."""
 
 
-def to_onnx_proto(model: nn.Module, output_names: tuple[str, ...], opset: int = OPSET) -> onnx.ModelProto:
-    """Export ``model`` (eval mode, input (1, 3, S, S) float32 named ``image``) to a ModelProto.
+def to_onnx_proto(model: nn.Module, output_names: tuple[str, ...], opset: int = OPSET,
+                  example: torch.Tensor | None = None) -> onnx.ModelProto:
+    """Export ``model`` (eval mode, one input named ``image``) to a ModelProto.
 
-    The exporter's console chatter is captured; on failure it is part of the
-    ConversionError raised.
+    example: an input of the shape and dtype the file takes; None: (1, 3, S, S) float32,
+    the contract's input. The exporter's console chatter is captured; on failure it is
+    part of the ConversionError raised.
     """
     model = model.eval()
-    example = torch.zeros(1, 3, conventions.INPUT_SIZE, conventions.INPUT_SIZE)
+    if example is None:
+        example = torch.zeros(1, 3, conventions.INPUT_SIZE, conventions.INPUT_SIZE)
     chatter = io.StringIO()
     try:
         with contextlib.redirect_stdout(chatter), warnings.catch_warnings(), quiet_loggers():
