@@ -27,7 +27,7 @@ from runtime.errors import InputError, interruptible_imports, run_cli  # noqa: E
 with interruptible_imports(__name__):
     import torch
 
-    from benchmarks.model_speed import time_model
+    from benchmarks.model_speed import time_models
     from benchmarks.train_speed import step_seconds
     from export.onnx_export import save_single_file, to_onnx_proto
     from models import conventions
@@ -45,7 +45,7 @@ def measure_width(width: float, folder: Path, threads: int, runs: int, train_ste
     example = torch.zeros(1, 3, conventions.INPUT_SIZE, conventions.INPUT_SIZE)
     path = folder / f"detector_w{width:g}.onnx"
     save_single_file(to_onnx_proto(model, conventions.DETECTOR_OUTPUTS), path)
-    latency = time_model(path, threads, runs, warmup=20, spin=False)
+    (latency,) = time_models([path], threads, runs, warmup=20, spin=False)
     torch.set_num_threads(threads)
     train = model.train().to(memory_format=torch.channels_last)
     batch = torch.rand(TRAIN_BATCH, 3, conventions.INPUT_SIZE, conventions.INPUT_SIZE).contiguous(memory_format=torch.channels_last)

@@ -4,8 +4,9 @@
 
 For each file: one session (intra-op threads ``--threads``, inter-op 1, full graph
 optimisation), ``--warmup`` untimed runs, then ``--runs`` timed runs of session.run on
-one fixed input; prints median, p90, mean and min wall-clock milliseconds, the median
-process CPU milliseconds per run, and the provider that actually ran. Latency does not
+one fixed input, the files taking turns run by run (so that other load hits them alike
+and their ratios hold); prints median, p90, mean and min wall-clock milliseconds, the
+median process CPU milliseconds per run, and the provider that actually ran. Latency does not
 depend on the pixel values, so the input is a fixed uniform [0, 1) tensor of the
 model's input shape. The machine may be shared: quote medians, and rerun when the
 spread (p90 / median) is large; wall time far above CPU time / threads means other
@@ -30,7 +31,7 @@ with interruptible_imports(__name__):
     import numpy as np
     import onnxruntime as ort
 
-    from runtime.model_info import DETECTOR_FILE, LANDMARKS_FILE
+    from runtime.model_info import DETECTOR_FILE, INT8_FILE_NAMES, LANDMARKS_FILE, TRT_INT8_FILE_NAMES
     from runtime.output_paths import check_outputs
 
 MODEL_FILES = (LANDMARKS_FILE, DETECTOR_FILE)
@@ -46,36 +47,53 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         help="disable onnxruntime's busy-waiting worker threads (helps when other "
                              "processes occupy the cores)")
     parser.add_argument("--int8", action="store_true",
-                        help="also time fasthand_*_int8.onnx (written by `python -m export --int8`)")
+                        help="also time the int8 files fasthand_*_int8.onnx and fasthand_*_int8_trt.onnx "
+                             "(written by `python -m export --int8`) on the CPU")
     parser.add_argument("--json", type=Path, help="also write the figures as JSON to this file")
     return parser.parse_args(argv)
 
 
-def time_model(path: Path, threads: int, runs: int, warmup: int, spin: bool = True, seed: int = 0) -> dict:
-    """Latency figures (ms) of one ONNX file: median, p90, mean, min, plus provider and shape."""
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = threads
-    options.inter_op_num_threads = 1
-    if not spin:
-        options.add_session_config_entry("session.intra_op.allow_spinning", "0")
-    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
-    session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
-    inp = session.get_inputs()[0]
-    x = np.random.default_rng(seed).random(inp.shape, dtype=np.float32)
-    feed = {inp.name: x}
-    for _ in range(warmup):
-        session.run(None, feed)
-    wall, cpu = np.empty(runs), np.empty(runs)
-    for i in range(runs):
+class TimedModel:
+    """One file's session, its fixed input and the wall / CPU seconds of its timed runs."""
+
+    def __init__(self, path: Path, threads: int, spin: bool, seed: int) -> None:
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = threads
+        options.inter_op_num_threads = 1
+        if not spin:
+            options.add_session_config_entry("session.intra_op.allow_spinning", "0")
+        options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        self.path, self.threads, self.spin = path, threads, spin
+        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        self.input = self.session.get_inputs()[0]
+        self.feed = {self.input.name: np.random.default_rng(seed).random(self.input.shape, dtype=np.float32)}
+        self.wall: list[float] = []
+        self.cpu: list[float] = []
+
+    def run(self, timed: bool) -> None:
         start, start_cpu = time.perf_counter(), time.process_time()
-        session.run(None, feed)
-        wall[i], cpu[i] = time.perf_counter() - start, time.process_time() - start_cpu
-    ms = wall * 1e3
-    return {"model": path.name, "provider": session.get_providers()[0], "threads": threads, "spin": spin,
-            "input_shape": list(inp.shape), "runs": runs,
-            "median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
-            "mean_ms": float(ms.mean()), "min_ms": float(ms.min()),
-            "cpu_median_ms": float(np.median(cpu) * 1e3)}
+        self.session.run(None, self.feed)
+        if timed:
+            self.wall.append(time.perf_counter() - start)
+            self.cpu.append(time.process_time() - start_cpu)
+
+    def figures(self) -> dict:
+        """Latency figures (ms): median, p90, mean, min, plus provider and shape."""
+        ms = np.asarray(self.wall) * 1e3
+        return {"model": self.path.name, "provider": self.session.get_providers()[0], "threads": self.threads,
+                "spin": self.spin, "input_shape": list(self.input.shape), "runs": len(ms),
+                "median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
+                "mean_ms": float(ms.mean()), "min_ms": float(ms.min()),
+                "cpu_median_ms": float(np.median(self.cpu) * 1e3)}
+
+
+def time_models(paths: list[Path], threads: int, runs: int, warmup: int, spin: bool = True, seed: int = 0) -> list[dict]:
+    """Latency figures of each file (TimedModel.figures), the files run in turn."""
+    models = [TimedModel(path, threads, spin, seed) for path in paths]
+    for i in range(warmup + runs):
+        for model in models:
+            model.run(timed=i >= warmup)
+    return [model.figures() for model in models]
 
 
 @run_cli
@@ -85,14 +103,14 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError("--threads and --runs must be at least 1, --warmup at least 0")
     names = list(MODEL_FILES)
     if args.int8:
-        names += [name.replace(".onnx", "_int8.onnx") for name in MODEL_FILES]
+        names += [*INT8_FILE_NAMES.values(), *TRT_INT8_FILE_NAMES.values()]
     paths = [args.exports / name for name in names]
     check_outputs({str(path): path for path in paths}, {"--json": args.json})
     missing = [str(p) for p in paths if not p.is_file()]
     if missing:
         hint = "python -m export --int8" if args.int8 else "make export"
         raise InputError(f"missing {', '.join(missing)}; run `{hint}` (or pass --exports DIR)")
-    results = [time_model(p, args.threads, args.runs, args.warmup, spin=not args.no_spin) for p in paths]
+    results = time_models(paths, args.threads, args.runs, args.warmup, spin=not args.no_spin)
     for r in results:
         spin = "" if r["spin"] else " no-spin"
         print(f"{r['model']:30s} {r['provider']}  threads={r['threads']}{spin}  median {r['median_ms']:.2f} ms  "

@@ -16,7 +16,7 @@ from tqdm import tqdm
 from export.metadata import detector_metadata, landmark_metadata
 from export.onnx_export import OPSET, save_single_file, set_metadata, to_onnx_proto
 from export.parity import ParityError, check_parity
-from export.quantize import agreement, quantize_file
+from export.quantize import INT8_FLAVOURS, agreement, quantize_file
 from export.sample_images import DEFAULT_PHOTO_DIR, parity_inputs
 from models import conventions
 from models.checkpoint import WEIGHTS_DIR, load_weights, newest_weights
@@ -47,7 +47,8 @@ class ExportSettings:
     parity_count: number of parity inputs per model.
     random_seed: torch seed for the random weights used when no checkpoint exists.
     opset: ONNX opset.
-    int8: also write int8 versions (fasthand_*_int8.onnx), see export/quantize.py.
+    int8: also write the int8 versions (fasthand_*_int8.onnx for onnxruntime's kernels,
+    fasthand_*_int8_trt.onnx for TensorRT), see export/quantize.py.
     calibration_count: calibration inputs for int8 (photos disjoint from the parity ones).
     """
 
@@ -78,9 +79,8 @@ class ExportReport:
     weights: str
     parity_max_abs: float
     parity_inputs: str
-    int8_path: str | None = None
-    int8_size_mb: float | None = None
-    int8_agreement: dict | None = None
+    int8: list[dict] = field(default_factory=list)
+    """One entry per int8 file: {"engine", "path", "size_mb", "agreement" (export/quantize.py)}."""
 
 
 def random_model(kind: str, seed: int) -> nn.Module:
@@ -131,9 +131,11 @@ def export_one(kind: str, picked: tuple[nn.Module, Path | None, dict | None],
                           parity_max_abs=worst, parity_inputs=source)
     if settings.int8:
         calibration, _ = parity_inputs(kind, settings.calibration_count, settings.photo_dir, seed=1, half=1)
-        quantized = quantize_file(path, calibration)
-        report.int8_path, report.int8_size_mb = str(quantized), quantized.stat().st_size / 1e6
-        report.int8_agreement = agreement(path, quantized, inputs)
+        for flavour in INT8_FLAVOURS.values():
+            quantized = quantize_file(path, calibration, flavour)
+            report.int8.append({"engine": flavour.engine, "path": str(quantized),
+                                "size_mb": quantized.stat().st_size / 1e6,
+                                "agreement": agreement(path, quantized, inputs)})
     return report
 
 
@@ -154,9 +156,9 @@ def report_table(reports: list[ExportReport]) -> str:
         lines.append(f"{r.kind:9s} {r.path}  {r.size_mb:.2f} MB  {r.parameters / 1e6:.3f} M params  "
                      f"{r.macs / 1e6:.1f} M MACs  weights={r.weights}  parity max|diff|="
                      f"{r.parity_max_abs:.2e} on {r.parity_inputs}")
-        if r.int8_path:
-            drift = ", ".join(f"{k}={v:.3g}" for k, v in r.int8_agreement.items())
-            lines.append(f"{'':9s} {r.int8_path}  {r.int8_size_mb:.2f} MB  int8 vs fp32: {drift}")
+        for entry in r.int8:
+            drift = ", ".join(f"{k}={v:.3g}" for k, v in entry["agreement"].items())
+            lines.append(f"{'':9s} {entry['path']}  {entry['size_mb']:.2f} MB  int8 ({entry['engine']}) vs fp32: {drift}")
     return "\n".join(lines)
 
 

@@ -19,8 +19,17 @@ MODEL_KINDS = ("detector", "landmarks")
 FILE_NAMES = {"detector": "fasthand_detector.onnx", "landmarks": "fasthand_landmarks.onnx"}
 """The file of each kind in an exports folder (what ``python -m export --out DIR`` writes)."""
 DETECTOR_FILE, LANDMARKS_FILE = FILE_NAMES["detector"], FILE_NAMES["landmarks"]
-INT8_FILE_NAMES = {kind: name.replace(".onnx", "_int8.onnx") for kind, name in FILE_NAMES.items()}
-"""The int8 (static QDQ) versions that ``python -m export --int8`` writes beside them."""
+INT8_SUFFIXES = {"cpu": "_int8", "tensorrt": "_int8_trt"}
+"""The int8 (static QDQ) files ``python -m export --int8`` writes beside the float ones, by the
+engine they are made for: onnxruntime's own kernels (uint8 activations; CPU and CUDA) and
+TensorRT (symmetric int8 activations, which is all TensorRT accepts)."""
+INT8_FILE_NAMES = {kind: name.replace(".onnx", f"{INT8_SUFFIXES['cpu']}.onnx") for kind, name in FILE_NAMES.items()}
+TRT_INT8_FILE_NAMES = {kind: name.replace(".onnx", f"{INT8_SUFFIXES['tensorrt']}.onnx") for kind, name in FILE_NAMES.items()}
+
+
+def int8_file_names(provider: str) -> dict[str, str]:
+    """kind -> the int8 file that ``provider`` ("cpu", "cuda", "tensorrt") runs."""
+    return TRT_INT8_FILE_NAMES if provider == "tensorrt" else INT8_FILE_NAMES
 COLOR_ORDERS = ("RGB", "BGR")
 LETTERBOX_ALIGNS = ("centre",)
 OUTPUT_NAMES = {"detector": ("boxes", "scores"), "landmarks": ("heatmaps",)}

@@ -129,8 +129,10 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
                             help="CPU threads per network (default 0: the engine's default, one per physical "
                                  "core; 1 keeps each network on the calling thread)")
         parser.add_argument("--int8", action="store_true",
-                            help="FastHand's int8 files (fasthand_*_int8.onnx from `python -m export --int8`; "
-                                 "no faster than float on CPUs without VNNI: docs/speed.md)")
+                            help="FastHand's int8 files from `python -m export --int8`: fasthand_*_int8.onnx "
+                                 "(no faster than float on CPUs without VNNI: docs/speed.md), with --provider "
+                                 "tensorrt fasthand_*_int8_trt.onnx and an int8 engine (add --fp16 for the float "
+                                 "layers)")
         parser.add_argument("--spin", action=argparse.BooleanOptionalAction, default=SPINNING_DEFAULT,
                             help="let idle onnxruntime threads spin-wait between operators (onnxruntime's own "
                                  "default; with two networks the spinning pools slow each other: docs/speed.md)")

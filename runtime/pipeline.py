@@ -31,7 +31,7 @@ from runtime.results import FrameResult, Hand, Handedness
 from runtime.session import SPINNING_DEFAULT, ModelSession, SessionConfig
 from runtime.stabilizer import HISTORY, BoxStabilizer
 from runtime.stage_timer import StageTimer
-from runtime.model_info import DETECTION_THRESHOLD, FILE_NAMES, INT8_FILE_NAMES, TRACKING_CONFIDENCE
+from runtime.model_info import DETECTION_THRESHOLD, FILE_NAMES, TRACKING_CONFIDENCE, int8_file_names
 from runtime.tracking import BoxRules, HandTracker, Track, TurnedBox, region_bounds
 from runtime.two_stage import RegionLandmarks, TwoStagePipeline
 
@@ -77,8 +77,10 @@ class HandPipeline(TwoStagePipeline):
     intra_op_threads: CPU threads of each network's session (0: onnxruntime's default, one
     per physical core; 1 runs each network on the calling thread); spinning: idle threads
     spin-wait between operators (runtime/session.py SPINNING_DEFAULT; docs/speed.md). int8:
-    read the int8 files of models_dir (fasthand_*_int8.onnx, `python -m export --int8`)
-    instead of the float ones.
+    read the int8 files of models_dir (`python -m export --int8`) instead of the float ones:
+    fasthand_*_int8.onnx, or with provider "tensorrt" fasthand_*_int8_trt.onnx, whose
+    engine is then built with int8 enabled (fp16 as well runs the float layers in half
+    precision).
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /
@@ -101,9 +103,10 @@ class HandPipeline(TwoStagePipeline):
             raise ValueError(f"tracking_confidence is a landmark confidence in [0, 1], got {tracking_confidence}")
         if intra_op_threads < 0:
             raise ValueError(f"intra_op_threads must be 0 (onnxruntime's default) or more, got {intra_op_threads}")
-        config = SessionConfig(provider=provider, fp16=fp16, allow_fallback=allow_fallback,
+        trt_int8 = int8 and provider == "tensorrt"
+        config = SessionConfig(provider=provider, fp16=fp16, trt_int8=trt_int8, allow_fallback=allow_fallback,
                                intra_op_threads=intra_op_threads, spinning=spinning)
-        names = INT8_FILE_NAMES if int8 else FILE_NAMES
+        names = int8_file_names(provider) if int8 else FILE_NAMES
         self.detector_session = ModelSession(_model_path(detector_path, models_dir, names["detector"]), config,
                                              "detector")
         self.landmark_session = ModelSession(_model_path(landmarks_path, models_dir, names["landmarks"]), config,

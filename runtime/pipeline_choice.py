@@ -36,7 +36,8 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     gestures: "off", or a set of runtime/gestures.py whose labels every hand then carries
     (the pipeline comes wrapped in a GesturePipeline). intra_op_threads: CPU threads of
     each network (0: the engine's default) and spinning (idle onnxruntime threads spin-wait),
-    for both; int8: FastHand's int8 files (fasthand_*_int8.onnx), fasthand only.
+    for both; int8: FastHand's int8 files (fasthand_*_int8.onnx, or fasthand_*_int8_trt.onnx
+    with provider "tensorrt"), fasthand only.
     """
     if model not in MODEL_NAMES:
         raise ValueError(f"unknown model {model!r}: use one of {MODEL_NAMES}")

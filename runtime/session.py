@@ -64,6 +64,9 @@ class SessionConfig:
     """How to build a session.
 
     provider: "cpu", "cuda" or "tensorrt". fp16: TensorRT half precision (tensorrt only).
+    trt_int8: build TensorRT's engine with int8 enabled, for the Q/DQ files made for it
+    (fasthand_*_int8_trt.onnx; tensorrt only; the scales come from the file, no calibration
+    table); with fp16 too, the layers the file leaves in float run in half precision.
     allow_fallback: accept a slower provider (warn) instead of failing when the requested
     one cannot load. intra_op_threads: CPU threads per session, 0 = onnxruntime's default
     (one per physical core). trt_cache_dir: TensorRT engine and timing caches; None =
@@ -74,6 +77,7 @@ class SessionConfig:
 
     provider: str = "cpu"
     fp16: bool = False
+    trt_int8: bool = False
     allow_fallback: bool = False
     intra_op_threads: int = 0
     trt_cache_dir: str | None = None
@@ -128,8 +132,8 @@ def file_sha256(path: str | os.PathLike) -> str:
 
 def trt_engine_folder(config: SessionConfig, model_path: str | os.PathLike, trt_version: str | None) -> Path:
     """Engine cache folder of one model file: trt_cache_dir / "<sha256[:16]>-trt<version>-ort<version>-<precision>",
-    precision "fp16" or "fp32" (TensorRT's version "unknown" when it cannot be read)."""
-    precision = "fp16" if config.fp16 else "fp32"
+    precision "fp16", "fp32", "int8-fp16" or "int8-fp32" (TensorRT's version "unknown" when it cannot be read)."""
+    precision = ("int8-" if config.trt_int8 else "") + ("fp16" if config.fp16 else "fp32")
     name = f"{file_sha256(model_path)[:16]}-trt{trt_version or 'unknown'}-ort{ort.__version__}-{precision}"
     return trt_cache_dir(config) / name
 
@@ -151,6 +155,9 @@ def provider_chain(config: SessionConfig, engine_folder: Path | None = None,
         raise ProviderUnavailableError(f"unknown provider {config.provider!r}: use one of {PROVIDER_NAMES}")
     if config.fp16 and config.provider != "tensorrt":
         raise ProviderUnavailableError("fp16 needs provider 'tensorrt' (the cpu and cuda providers run the fp32 graph)")
+    if config.trt_int8 and config.provider != "tensorrt":
+        raise ProviderUnavailableError("trt_int8 needs provider 'tensorrt' (the cpu and cuda providers run the int8 "
+                                       "files of onnxruntime's own kernels, fasthand_*_int8.onnx)")
     cpu = (ORT_PROVIDERS["cpu"], {})
     cuda = (ORT_PROVIDERS["cuda"], {
         "device_id": config.device_id,
@@ -164,6 +171,7 @@ def provider_chain(config: SessionConfig, engine_folder: Path | None = None,
     tensorrt = (ORT_PROVIDERS["tensorrt"], {
         "device_id": config.device_id,
         "trt_fp16_enable": config.fp16,
+        "trt_int8_enable": config.trt_int8,
         "trt_engine_cache_enable": True,
         "trt_engine_cache_path": str(engine_folder or trt_cache_dir(config)),
         "trt_timing_cache_enable": True,
@@ -272,7 +280,7 @@ class ModelSession:
                  expected_kind: str | None = None) -> None:
         path = str(path)
         if not os.path.isfile(path):
-            command = "python -m export --int8 --out DIR" if path.endswith("_int8.onnx") else \
+            command = "python -m export --int8 --out DIR" if "_int8" in Path(path).name else \
                 "`make export` (python -m export --out exports)"
             raise ModelFileError(f"model file {path} does not exist: run {command} first, "
                                  "or pass the right --exports folder")

@@ -23,6 +23,10 @@ def test_provider_chains_and_options(tmp_path):
     trt = chain[0][1]
     assert trt["trt_fp16_enable"] is True and trt["trt_engine_cache_enable"] is True
     assert trt["trt_engine_cache_path"] == str(tmp_path) == trt["trt_timing_cache_path"]
+    assert trt["trt_int8_enable"] is False
+    int8 = provider_chain(SessionConfig("tensorrt", fp16=True, trt_int8=True))[0][1]
+    assert int8["trt_int8_enable"] is True and int8["trt_fp16_enable"] is True
+    assert "trt_int8_calibration_table_name" not in int8  # Q/DQ files carry their scales
 
 
 def test_default_trt_cache_is_a_user_cache_folder(monkeypatch, tmp_path):
@@ -45,6 +49,8 @@ def test_engine_folders_are_keyed_by_file_versions_and_precision(tmp_path):
     assert folder != trt_engine_folder(config, second, "10.3.0") != trt_engine_folder(config, first, "8.6.2")
     assert trt_engine_folder(SessionConfig("tensorrt", fp16=True, trt_cache_dir=str(tmp_path / "cache")),
                              first, "10.3.0").name.endswith("-fp16")
+    assert trt_engine_folder(SessionConfig("tensorrt", fp16=True, trt_int8=True, trt_cache_dir=str(tmp_path / "cache")),
+                             first, "10.3.0").name.endswith("-int8-fp16")
     timing = trt_timing_folder(config, "10.3.0")
     chain = provider_chain(config, folder, timing)
     assert chain[0][1]["trt_engine_cache_path"] == str(folder) and chain[0][1]["trt_timing_cache_path"] == str(timing)
@@ -82,6 +88,8 @@ def test_bad_provider_settings_are_errors():
         provider_chain(SessionConfig("tpu"))
     with pytest.raises(ProviderUnavailableError, match="fp16 needs provider 'tensorrt'"):
         provider_chain(SessionConfig("cpu", fp16=True))
+    with pytest.raises(ProviderUnavailableError, match="trt_int8 needs provider 'tensorrt'.*fasthand_\\*_int8.onnx"):
+        provider_chain(SessionConfig("cuda", trt_int8=True))
 
 
 @pytest.mark.skipif(HAS_CUDA, reason="this machine has onnxruntime-gpu")
