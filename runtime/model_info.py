@@ -30,6 +30,8 @@ TRT_INT8_FILE_NAMES = {kind: name.replace(".onnx", f"{INT8_SUFFIXES['tensorrt']}
 def int8_file_names(provider: str) -> dict[str, str]:
     """kind -> the int8 file that ``provider`` ("cpu", "cuda", "tensorrt") runs."""
     return TRT_INT8_FILE_NAMES if provider == "tensorrt" else INT8_FILE_NAMES
+
+
 COLOR_ORDERS = ("RGB", "BGR")
 LETTERBOX_ALIGNS = ("centre",)
 OUTPUT_NAMES = {"detector": ("boxes", "scores"), "landmarks": ("heatmaps",)}
