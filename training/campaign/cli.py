@@ -195,7 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--min-gain", type=float, default=defaults.min_gain,
                         help="ship only when the selection metric beats the shipped weights by more than this")
     parser.add_argument("--lr-scale", type=float, default=defaults.lr_scale,
-                        help="multiply both networks' learning rates (training/campaign/recipe.py) by this")
+                        help="multiply both networks' learning rates (training/campaign/recipe.py) by this "
+                             "(default: landmarks 0.33, detector 0.1, recipe.py LR_SCALES)")
     parser.add_argument("--fold-bn", action=argparse.BooleanOptionalAction, default=defaults.fold_bn,
                         help="fold BatchNorm into the convolutions while training (faster steps, statistics frozen)")
     parser.add_argument("--seed", type=int, default=None,

@@ -22,6 +22,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 NETWORKS = ("landmarks", "detector")
+LR_SCALES = {"landmarks": 0.33, "detector": 0.1}
+"""Default multiplier of each network's recipe learning rate (LANDMARK_OPTIONS, DETECTOR_OPTIONS)
+for fine-tuning the shipped weights, chosen on the selection set (models/weights/README.md):
+the full rates only pulled both networks away from it (2026-12-21); at 0.33 the detector
+peaked within 250 steps and fell, at 0.1 its selection AP rose from 0.865 to 0.876 over the
+next 1000 steps (2026-12-21, fourth session). The landmarks have not been run at 0.1 yet."""
 SELECTION_METRIC = {"landmarks": ("landmarks", "pck@0.2_box"), "detector": ("detector", "ap@0.5")}
 """Per network: (section, key) of a training.evaluate report that decides shipping."""
 
@@ -36,8 +42,7 @@ class CampaignConfig:
     skip_training: only judge, ship and report the runs already in run_dir.
     max_steps: stop each network after this many steps (0: only the clock stops it).
     min_gain: the selection metric must beat the shipped weights by more than this.
-    lr_scale: multiplies both networks' learning rates; 0.33 since the campaigns of
-    2026-12-21, where the full rate only pulled the shipped weights away from the selection set.
+    lr_scale: multiplies both networks' learning rates; None: each network's LR_SCALES.
     fold_bn: train with each BatchNorm folded into its convolution (training.batchnorm_folding):
     faster steps, BatchNorm statistics frozen at the shipped weights' (on since 2026-12-21: at
     the same rate and seed the detector gained selection AP with it and lost none without).
@@ -54,7 +59,7 @@ class CampaignConfig:
     skip_training: bool = False
     max_steps: int = 0
     min_gain: float = 0.0
-    lr_scale: float = 0.33
+    lr_scale: float | None = None
     fold_bn: bool = True
     threads: int = 1
     workers: int = 1
@@ -70,6 +75,10 @@ class CampaignConfig:
     synthetic_report_size: tuple[int, int] = (300, 100)
     trained_on: str = "2-core CPU, no GPU"
     python: str = field(default=sys.executable)
+
+    def learning_rate_scale(self, kind: str) -> float:
+        """What ``kind``'s recipe learning rate is multiplied by: lr_scale, else LR_SCALES[kind]."""
+        return LR_SCALES[kind] if self.lr_scale is None else self.lr_scale
 
     def selection_specs(self, kind: str = "detector") -> list[str]:
         """The selection set of one network: the held-out hands, and for the detector the
@@ -132,7 +141,8 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_he
         command += ["--val-data", spec]
     command += ["--val-size", "100000",
                 "--init-weights", str(init_weights), "--out", str(config.run_dir / kind)]
-    command += scaled_learning_rate(LANDMARK_OPTIONS if kind == "landmarks" else DETECTOR_OPTIONS, config.lr_scale)
+    command += scaled_learning_rate(LANDMARK_OPTIONS if kind == "landmarks" else DETECTOR_OPTIONS,
+                                    config.learning_rate_scale(kind))
     if kind == "landmarks" and hand_heads:
         command += JOINT_HEADS_OPTIONS
     if config.fold_bn:
