@@ -26,8 +26,9 @@ LR_SCALES = {"landmarks": 0.33, "detector": 0.1}
 """Default multiplier of each network's recipe learning rate (LANDMARK_OPTIONS, DETECTOR_OPTIONS)
 for fine-tuning the shipped weights, chosen on the selection set (models/weights/README.md):
 the full rates only pulled both networks away from it (2026-12-21); at 0.33 the detector
-peaked within 250 steps and fell, at 0.1 its selection AP rose from 0.865 to 0.876 over the
-next 1000 steps (2026-12-21, fourth session). The landmarks have not been run at 0.1 yet."""
+peaked within 250 steps and fell, at 0.1 its selection AP rose from 0.865 to 0.875 (judged)
+by step 1000 (2026-12-21, fourth session); the landmarks gained at neither 0.33 nor 0.1
+(0.892 -> 0.891 both times, 40-76 minutes)."""
 SELECTION_METRIC = {"landmarks": ("landmarks", "pck@0.2_box"), "detector": ("detector", "ap@0.5")}
 """Per network: (section, key) of a training.evaluate report that decides shipping."""
 
