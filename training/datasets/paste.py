@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 
 from runtime.boxes import box_iou
+from runtime.crop_framing import apply_affine
 from training.datasets.backgrounds import background_files
 from training.datasets.base import HandDataset, read_image
 from training.datasets.labels import LabelsDataset
@@ -74,12 +75,12 @@ def paste_hand(canvas: np.ndarray, image: np.ndarray, hand: HandAnnotation, scal
     # pixel-centre convention: mirror x -> 2c - x, then x' = scale * x + offset.
     matrix = np.array([[sign * scale, 0.0, (2.0 * centre * scale if flip else 0.0) + offset[0]],
                        [0.0, scale, offset[1]]])
-    keypoints = hand.keypoints.astype(np.float64) @ matrix[:, :2].T + matrix[:, 2]
-    corners = np.array([[hand.box[0], hand.box[1]], [hand.box[2], hand.box[3]]], np.float64) @ matrix[:, :2].T + matrix[:, 2]
+    keypoints = apply_affine(matrix, hand.keypoints)
+    corners = apply_affine(matrix, [[hand.box[0], hand.box[1]], [hand.box[2], hand.box[3]]])
     box = np.array([corners[:, 0].min(), corners[:, 1].min(), corners[:, 0].max(), corners[:, 1].max()])
     annotation = HandAnnotation(keypoints, hand.visible, box, SWAPPED[hand.handedness] if flip else hand.handedness)
     sx0, sy0, sx1, sy1 = source_window(hand.box, image.shape[:2])
-    window = np.array([[sx0 - 0.5, sy0 - 0.5], [sx1 - 0.5, sy1 - 0.5]]) @ matrix[:, :2].T + matrix[:, 2]
+    window = apply_affine(matrix, [[sx0 - 0.5, sy0 - 0.5], [sx1 - 0.5, sy1 - 0.5]])
     h, w = canvas.shape[:2]
     dx0, dy0 = max(int(np.floor(window[:, 0].min())), 0), max(int(np.floor(window[:, 1].min())), 0)
     dx1, dy1 = min(int(np.ceil(window[:, 0].max())) + 1, w), min(int(np.ceil(window[:, 1].max())) + 1, h)
