@@ -97,9 +97,8 @@ def quantize_file(fp32_path: Path, calibration: list[np.ndarray], flavour: Int8F
     """Write the ``flavour`` int8 version of ``fp32_path`` next to it; returns its path.
     Raises RuntimeError when a symmetric flavour's file came out with a non-zero zero point."""
     out = int8_path(fp32_path, flavour)
-    name = cpu_session(fp32_path).get_inputs()[0].name
     fp32_proto = onnx.load(str(fp32_path))
-    quantize_static(str(fp32_path), str(out), _Calibration(name, calibration),
+    quantize_static(str(fp32_path), str(out), _Calibration(fp32_proto.graph.input[0].name, calibration),
                     quant_format=QuantFormat.QDQ, per_channel=True, nodes_to_exclude=[first_convolution(fp32_proto)],
                     activation_type=flavour.activation_type, weight_type=QuantType.QInt8,
                     extra_options={"ActivationSymmetric": flavour.symmetric, "WeightSymmetric": True,
@@ -107,10 +106,10 @@ def quantize_file(fp32_path: Path, calibration: list[np.ndarray], flavour: Int8F
     props = {p.key: p.value for p in fp32_proto.metadata_props}
     props["quantization"] = flavour.note.format(count=len(calibration))
     proto = onnx.load(str(out))
-    if flavour.symmetric and nonzero_zero_points(proto):
+    asymmetric = nonzero_zero_points(proto) if flavour.symmetric else []
+    if asymmetric:
         out.unlink()
-        raise RuntimeError(f"{out.name}: zero points {nonzero_zero_points(proto)[:3]} are not 0, "
-                           f"so {flavour.engine} cannot run it")
+        raise RuntimeError(f"{out.name}: zero points {asymmetric[:3]} are not 0, so {flavour.engine} cannot run it")
     set_metadata(proto, props)
     save_single_file(proto, out)
     return out
