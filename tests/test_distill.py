@@ -17,7 +17,7 @@ from training.distill import cli
 from training.distill.confidence import (DRIFT, JITTER, LOW_PALM_SCORE, LOW_PRESENCE, NO_HAND, OUTSIDE,
                                          TOO_SMALL, UNTRACKED, ConfidenceConfig, inside_image, judge)
 from training.media import IMAGE, VIDEO, find_media
-from training.distill.teacher import TeacherHand, hand_size
+from training.distill.teacher import PeerTeacher, TeacherHand, hand_size, with_border
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED_PHOTOS = REPO.parent / "shared" / "data" / "real_unlabelled" / "google-ai-edge__mediapipe-samples"
@@ -76,7 +76,7 @@ def make_media(root: Path) -> None:
     (root / "photos" / "sub").mkdir(parents=True)
     (root / "clips").mkdir()
     for i in range(4):
-        cv2.imwrite(str(root / "photos" / "sub" / f"{i}.png"), np.full((120, 160, 3), 30 * i, np.uint8))
+        cv2.imwrite(str(root / "photos" / "sub" / f"{i}.png"), np.full((120, 160, 3), (0, 30, 60, 230)[i], np.uint8))
     (root / "photos" / "broken.jpg").write_bytes(b"not a jpeg")
     (root / "photos" / "notes.txt").write_text("not media")
     write_video(root / "clips" / "wave.mp4", 25)
@@ -98,15 +98,21 @@ def test_find_media_groups_by_top_folder_and_limits(tmp_path):
         find_media(tmp_path / "empty")
 
 
-class MovingHandTeacher:
+class MovingHandTeacher(PeerTeacher):
     """A teacher whose labels are known: one hand, moving 2 px right per video frame and
-    jumping on frame 20; on stills a hand at (20, 15) unless the image is black."""
+    jumping on frame 20; on stills a hand at (20, 15) unless the image is black, which it
+    only doubts (presence 0.5) at first sight of a still whose mean grey level is above 200."""
 
     name = "scripted"
     paths: dict = {}
 
-    def label_image(self, frame):
-        return [hand_at(20, 15)] if frame.max() > 0 else []
+    def __init__(self) -> None:
+        """No model files: label_still is PeerTeacher's, on the scripted label_image."""
+
+    def label_image(self, frame, border=0.0):
+        if frame.max() == 0:
+            return []
+        return [hand_at(20, 15, presence=0.5 if border == 0 and frame.mean() > 200 else 0.99)]
 
     def track_video(self, frames):
         for i, frame in enumerate(frames):
@@ -126,7 +132,7 @@ def test_distill_writes_a_dataset_the_loader_reads(tmp_path, monkeypatch):
     assert limited == 0
     groups = json.loads((tmp_path / "by_source" / "info.json").read_text())["sources"]
     photos, clips = groups["photos"], groups["clips"]
-    assert photos == {"seen": 4, "kept": 3, "hands": 3, "rejected": {NO_HAND: 1}}
+    assert photos == {"seen": 4, "kept": 3, "hands": 3, "kept_from_second_look": 1, "rejected": {NO_HAND: 1}}
     # frames 5, 10, 15 and 20 are candidates; 20 jumps away from its neighbours
     assert clips["seen"] == 4 and clips["kept"] == 3 and clips["rejected"] == {JITTER: 1}
     assert len(info["unreadable"]) == 1 and "broken.jpg" in info["unreadable"][0]
@@ -175,6 +181,39 @@ def test_official_teacher_labels_real_photos_with_handedness(peer_dir, tmp_path)
             assert hand.handedness in ("left", "right")
 
 
+def test_second_look_replaces_an_unsure_first_look_only_when_it_is_better():
+    teacher, bright, dark = MovingHandTeacher(), np.full((100, 100, 3), 230, np.uint8), np.full((100, 100, 3), 90, np.uint8)
+    sure = lambda hands: judge(hands, 100, 100, CONFIG) is None  # noqa: E731
+    hands, second = teacher.label_still(bright, sure)
+    assert second and hands[0].presence == 0.99
+    hands, second = teacher.label_still(bright, sure, border=0.0)
+    assert not second and hands[0].presence == 0.5
+    hands, second = teacher.label_still(dark, sure)
+    assert not second and hands[0].presence == 0.99
+    worse = MovingHandTeacher()
+    worse.label_image = lambda frame, border=0.0: [hand_at(20, 15, presence=0.5 if border == 0 else 0.3)]
+    hands, second = worse.label_still(bright, sure)
+    assert not second and hands[0].presence == 0.5
+
+
+def test_border_is_black_and_a_share_of_the_longer_side():
+    frame = np.full((40, 100, 3), 7, np.uint8)
+    bordered, pixels = with_border(frame, 0.25)
+    assert pixels == 25 and bordered.shape == (90, 150, 3)
+    assert (bordered[25:65, 25:125] == 7).all() and bordered[:25].max() == 0 and bordered[:, :25].max() == 0
+    assert with_border(frame, 0.0) == (frame, 0)
+
+
+@pytest.mark.skipif(not SHARED_PHOTOS.is_dir(), reason="needs ../shared/data")
+def test_official_teacher_inside_a_border_labels_the_stills_pixels(peer_dir):
+    teacher = PeerTeacher(peer_dir)
+    frame = cv2.imread(str(SHARED_PHOTOS / "gr_android_hand_thumb_up.jpg"))
+    plain, bordered = teacher.label_image(frame), teacher.label_image(frame, 0.25)
+    assert len(plain) == len(bordered) == 1
+    moved = np.linalg.norm(plain[0].keypoints - bordered[0].keypoints, axis=1).mean()
+    assert moved < 0.05 * hand_size(plain[0].keypoints)
+
+
 def test_command_line_defaults_are_the_config_defaults():
     config = cli.parse_args(["--source", "clips", "--out", "data/mine"])
     assert config == cli.DistillConfig(sources=["clips"], out=Path("data/mine"))
@@ -182,3 +221,4 @@ def test_command_line_defaults_are_the_config_defaults():
                               "--max-side", "0", "--overwrite", "--max-drift", "0.2"])
     assert (changed.sources, changed.frame_step, changed.max_side, changed.overwrite) == (["a", "b"], 5, 0, True)
     assert changed.confidence.max_drift == 0.2
+    assert cli.parse_args(["--source", "a", "--out", "o", "--retry-border", "0"]).retry_border == 0.0

@@ -4,7 +4,8 @@ confident labels, write a dataset in the data engine's format (training/labels_j
     python -m training.distill --teacher mediapipe --source ../shared/data/real_unlabelled/SubhiH__HandsDataset \\
         --source clip.mp4 --out data/distilled/train
 
-Stills are labelled on their own; videos are tracked over every frame and every
+Stills are labelled on their own, with a second look inside a black border at those the
+teacher was not sure of (teacher.py ``label_still``); videos are tracked over every frame and every
 --frame-step-th frame is labelled, if its hands move smoothly against the frames beside it.
 An image is kept only when every hand the teacher found is confident (confidence.py).
 The output folder gets images/, labels.json (read it with ``--data labels:DIR``),
@@ -33,7 +34,7 @@ from tools.fetch_peer_models import sha256
 from training.datasets.base import keypoint_box
 from training.distill.confidence import ConfidenceConfig, inside_image, judge
 from training.media import IMAGE, MediaFile, find_media
-from training.distill.teacher import TEACHERS, TeacherHand, open_teacher
+from training.distill.teacher import RETRY_BORDER, TEACHERS, TeacherHand, open_teacher
 from training.labels_json import LABELS_FILE, write_labels
 from training.sample import HandAnnotation, Sample
 from training.synth.writer import prepare_folder
@@ -50,7 +51,8 @@ class DistillConfig:
     teacher's model folder; frame_step: label every N-th video frame; limit_per_group:
     most files per source group (0 = all); max_side: frames larger than this on their
     longer side are scaled down when written (0 = never); overwrite: replace an existing
-    dataset in out.
+    dataset in out; retry_border: border of the second look at an unsure still, as a share
+    of its longer side (0 = one look).
     """
 
     sources: list[str]
@@ -63,6 +65,7 @@ class DistillConfig:
     limit_per_group: int = 0
     max_side: int = 960
     overwrite: bool = False
+    retry_border: float = RETRY_BORDER
     confidence: ConfidenceConfig = field(default_factory=ConfidenceConfig)
 
 
@@ -73,19 +76,22 @@ def source_name(media: MediaFile) -> str:
 
 @dataclass
 class Tally:
-    """Counts per source: labelled candidates seen and kept, rejection reasons, unreadable files."""
+    """Counts per source: labelled candidates seen and kept (second_look: kept from the
+    teacher's second look at a still), rejection reasons, unreadable files."""
 
     seen: collections.Counter = field(default_factory=collections.Counter)
     kept: collections.Counter = field(default_factory=collections.Counter)
+    second_look: collections.Counter = field(default_factory=collections.Counter)
     hands: collections.Counter = field(default_factory=collections.Counter)
     rejected: dict[str, collections.Counter] = field(default_factory=dict)
     unreadable: list[str] = field(default_factory=list)
 
-    def count(self, group: str, reason: str | None, hands: int) -> None:
+    def count(self, group: str, reason: str | None, hands: int, second_look: bool = False) -> None:
         self.seen[group] += 1
         if reason is None:
             self.kept[group] += 1
             self.hands[group] += hands
+            self.second_look[group] += second_look
         else:
             self.rejected.setdefault(group, collections.Counter())[reason] += 1
 
@@ -95,7 +101,7 @@ class Tally:
             "images_seen": sum(self.seen.values()), "images_kept": sum(self.kept.values()),
             "hands_kept": sum(self.hands.values()), "unreadable": self.unreadable,
             "sources": {g: {"seen": self.seen[g], "kept": self.kept[g], "hands": self.hands[g],
-                           "rejected": dict(self.rejected.get(g, {}))} for g in groups},
+                           "kept_from_second_look": self.second_look[g], "rejected": dict(self.rejected.get(g, {}))} for g in groups},
         }
 
 
@@ -154,9 +160,11 @@ def label_still(teacher, media: MediaFile, writer: DatasetWriter, tally: Tally, 
     except SourceError as err:
         tally.unreadable.append(str(err))
         return
-    hands = teacher.label_image(frame)
-    reason = judge(hands, frame.shape[1], frame.shape[0], config.confidence)
-    tally.count(source_name(media), reason, len(hands))
+    height, width = frame.shape[:2]
+    hands, second_look = teacher.label_still(
+        frame, lambda found: judge(found, width, height, config.confidence) is None, config.retry_border)
+    reason = judge(hands, width, height, config.confidence)
+    tally.count(source_name(media), reason, len(hands), second_look)
     if reason is None:
         writer.add(media, frame, hands, None)
 
@@ -205,6 +213,8 @@ def distill(config: DistillConfig) -> dict:
                   output_folders={"--out": config.out})
     if config.frame_step < 1:
         raise InputError(f"--frame-step must be at least 1, got {config.frame_step}")
+    if not 0 <= config.retry_border <= 2:
+        raise InputError(f"--retry-border must be between 0 (one look) and 2, got {config.retry_border}")
     if (config.out / LABELS_FILE).exists() and not config.overwrite:
         raise InputError(f"{config.out} already holds a dataset; pass --overwrite to replace it "
                               "or choose another --out")
@@ -241,6 +251,9 @@ def parse_args(argv: list[str] | None) -> DistillConfig:
     parser.add_argument("--provider", default=defaults["provider"], help="onnxruntime provider: cpu, cuda or tensorrt")
     parser.add_argument("--max-hands", type=int, default=defaults["max_hands"], help="most hands per image")
     parser.add_argument("--frame-step", type=int, default=defaults["frame_step"], help="label every N-th video frame")
+    parser.add_argument("--retry-border", type=float, default=defaults["retry_border"],
+                        help="black border of the teacher's second look at a still it was not sure of, "
+                             "as a share of the still's longer side (0: one look)")
     parser.add_argument("--limit-per-group", type=int, default=defaults["limit_per_group"],
                         help="most files per source group (first folder below a source; 0 = all)")
     parser.add_argument("--max-side", type=int, default=defaults["max_side"],
@@ -254,7 +267,7 @@ def parse_args(argv: list[str] | None) -> DistillConfig:
     return DistillConfig(sources=args.source, out=args.out, teacher=args.teacher, peer_models=args.peer_models,
                          provider=args.provider, max_hands=args.max_hands, frame_step=args.frame_step,
                          limit_per_group=args.limit_per_group, max_side=args.max_side,
-                         overwrite=args.overwrite, confidence=confidence)
+                         overwrite=args.overwrite, retry_border=args.retry_border, confidence=confidence)
 
 
 @run_cli
@@ -265,7 +278,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"warning: skipped {message}", file=sys.stderr)
     for group, counts in info["sources"].items():
         reasons = ", ".join(f"{n} {reason}" for reason, n in sorted(counts["rejected"].items(), key=lambda x: -x[1]))
-        print(f"{group}: kept {counts['kept']}/{counts['seen']} ({counts['hands']} hands)"
+        print(f"{group}: kept {counts['kept']}/{counts['seen']} ({counts['hands']} hands, "
+              f"{counts['kept_from_second_look']} images from the second look)"
               + (f"; rejected: {reasons}" if reasons else ""))
     print(f"wrote {info['images_kept']} images with {info['hands_kept']} hands to {config.out / LABELS_FILE}")
     return 0

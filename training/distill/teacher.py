@@ -3,15 +3,18 @@
 Stills: the palm detector finds palms; each palm's rotated region gives landmarks
 (pass 1); the region of pass 1's landmarks gives them again (pass 2, as tracking would on
 the next frame). Pass 2 is the label; how far it moved from pass 1 (``drift``) says how
-sure the teacher is. Videos: the peer pipeline in tracking mode over every frame, so the
+sure the teacher is. A still the teacher is not sure of gets a second look inside a black
+border (``label_still``): MediaPipe's palm detector misses or doubts hands that fill the
+frame. Videos: the peer pipeline in tracking mode over every frame, so the
 labels of one hand form a track whose smoothness can be judged (confidence.py).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from runtime.landmark_filter import hand_size
@@ -23,6 +26,14 @@ from runtime.peer.roi import SAME_HAND_IOU, HandRegion, region_from_landmarks, r
 from runtime.results import Handedness
 
 TEACHERS = PEER_NAMES
+RETRY_BORDER = 0.4
+"""Black border, as a share of the still's longer side, of the teacher's second look at a still
+it was not sure of. On the digit photos (100x100, the hand filling the frame) of the
+validation students (407 photos; training/gestures/label_sets.py is_validation), one look
+finds 362 hands, and a second look inside a border of 0.15 / 0.25 / 0.4 finds 404 / 402 /
+405, of which the digit classifier names 402 / 400 / 404 right: 0.4 was kept. A border on
+every still instead of a second look loses hands on photos whose hands are small (0.25: of
+120 SubhiH photos 125 -> 109 confident hands, of 120 msebastien photos 114 -> 53)."""
 
 
 @dataclass
@@ -42,6 +53,20 @@ class TeacherHand:
     drift: float | None = None
     track_id: int = 0
     handedness: Handedness | None = None
+
+
+def with_border(frame: np.ndarray, share: float) -> tuple[np.ndarray, int]:
+    """(frame HxWx3 inside a black border of round(share x its longer side) pixels, that
+    border in pixels); the frame itself and 0 when share <= 0."""
+    border = int(round(share * max(frame.shape[:2]))) if share > 0 else 0
+    if border == 0:
+        return frame, 0
+    return cv2.copyMakeBorder(frame, border, border, border, border, cv2.BORDER_CONSTANT, value=(0, 0, 0)), border
+
+
+def best_presence(hands: list[TeacherHand]) -> float:
+    """The highest presence among hands, 0 when there are none."""
+    return max((hand.presence for hand in hands), default=0.0)
 
 
 def _remove_duplicates(hands: list[TeacherHand]) -> list[TeacherHand]:
@@ -78,16 +103,34 @@ class PeerTeacher:
         found = self.pipeline.region_landmarks(frame, region)
         return found.landmarks[:, :2], found.confidence, found.handedness
 
-    def label_image(self, frame: np.ndarray) -> list[TeacherHand]:
-        """Hands in one HxWx3 uint8 BGR still (two passes per palm, duplicates merged)."""
+    def label_image(self, frame: np.ndarray, border: float = 0.0) -> list[TeacherHand]:
+        """Hands in one HxWx3 uint8 BGR still (two passes per palm, duplicates merged). With
+        border > 0 the teacher looks at the still inside a black border of that share of its
+        longer side; keypoints are in the still's pixels either way."""
+        frame, offset = with_border(frame, border)
         hands = []
         for palm in self.palms.detect(frame):
             first, presence_1, _ = self._landmarks(frame, region_from_palm(palm.box, palm.keypoints))
             second, presence_2, handedness = self._landmarks(frame, region_from_landmarks(first))
             drift = float(np.linalg.norm(second - first, axis=1).mean()) / hand_size(second)
-            hands.append(TeacherHand(second.astype(np.float32), min(presence_1, presence_2), palm.score, drift,
-                                     handedness=handedness))
+            hands.append(TeacherHand((second - offset).astype(np.float32), min(presence_1, presence_2), palm.score,
+                                     drift, handedness=handedness))
         return _remove_duplicates(hands)
+
+    def label_still(self, frame: np.ndarray, sure: Callable[[list[TeacherHand]], bool],
+                    border: float = RETRY_BORDER) -> tuple[list[TeacherHand], bool]:
+        """(hands, whether they come from the second look) of one HxWx3 uint8 BGR still.
+
+        The first look is label_image(frame); when sure(hands) is False and border > 0, a
+        second look inside a border (label_image(frame, border)) replaces it if sure of its
+        hands or if its best hand's presence is higher."""
+        hands = self.label_image(frame)
+        if border <= 0 or sure(hands):
+            return hands, False
+        second = self.label_image(frame, border)
+        if sure(second) or best_presence(second) > best_presence(hands):
+            return second, True
+        return hands, False
 
     def track_video(self, frames: Iterable[np.ndarray]) -> Iterator[tuple[np.ndarray, list[TeacherHand]]]:
         """(frame, its tracked hands) for each BGR frame of one video, in order (peer tracking mode)."""

@@ -1,6 +1,6 @@
 """The landmark cache the gesture classifiers learn from: for every still of a source, the
-teacher's hand (the official MediaPipe peer, two passes, with handedness:
-training/distill/teacher.py) and FastHand's hand (runtime/pipeline.py HandPipeline on the
+teacher's hand (the official MediaPipe peer, two passes, with handedness, and a second
+look inside a border at stills it was not sure of: training/distill/teacher.py) and FastHand's hand (runtime/pipeline.py HandPipeline on the
 shipped exports, detector on the frame, as a user runs it), one file per source. Where the
 teacher found a hand, FastHand's is the one of its hands that lies on the teacher's (a
 label made for one hand of an image must not be scored on another), none when no hand of
@@ -27,7 +27,8 @@ from runtime.errors import InputError, SourceError
 from runtime.keypoints import NUM_KEYPOINTS
 from runtime.pipeline import HandPipeline
 from runtime.sources import read_image
-from training.distill.teacher import PeerTeacher
+from training.distill.confidence import ConfidenceConfig, hand_problem
+from training.distill.teacher import PeerTeacher, TeacherHand
 from training.labels_json import iter_records
 from training.media import IMAGE, find_media
 
@@ -82,11 +83,19 @@ class LandmarkExtractor:
         """((teacher (21, 2), handedness str, presence), (fasthand (21, 3), score)) of one BGR
         image, NaN arrays where a pipeline finds no hand."""
         teacher = (no_hand(2), "", np.nan)
-        found = self.teacher.label_image(image)
+        height, width = image.shape[:2]
+        found, _ = self.teacher.label_still(image, lambda hands: confident_best(hands, width, height))
         if found:
             best = max(found, key=lambda hand: hand.presence)
             teacher = (best.keypoints, best.handedness.label if best.handedness else "", best.presence)
         return teacher, fasthand_hand(self.fasthand, image, teacher[0])
+
+
+def confident_best(hands: list[TeacherHand], width: int, height: int) -> bool:
+    """Whether the teacher's best hand (highest presence) in a width x height still is a
+    confident label by the distillation's rules (confidence.py, default thresholds)."""
+    best = max(hands, key=lambda hand: hand.presence, default=None)
+    return best is not None and hand_problem(best, width, height, ConfidenceConfig()) is None
 
 
 def fasthand_pipeline(exports: str) -> HandPipeline:
