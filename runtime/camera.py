@@ -182,7 +182,8 @@ def run(args: argparse.Namespace) -> int:
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
                              tracking_confidence=args.tracking_confidence, smoothing=args.smoothing,
                              gestures=args.gestures, tracking_crop=args.tracking_crop,
-                             intra_op_threads=args.threads, spinning=args.spin, int8=args.int8)
+                             intra_op_threads=args.threads, spinning=args.spin, int8=args.int8,
+                             refine=args.refine)
     described = pipeline.describe()
     check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
                                                for role, path in described.files.items()}},

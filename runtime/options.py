@@ -10,6 +10,7 @@
     --tracking-confidence C   least confidence of a followed hand (default: the file's)
     --tracking / --no-tracking   follow hands, or run the detector on every frame
     --tracking-crop {box,rotated}   crop followed hands upright along their own axes
+    --refine / --no-refine    a second landmark pass on each new detection (default on)
     --smoothing {off,default,strong}   landmark smoothing of followed hands on video
     --gestures {off,digits,asl,commands}   name each hand's gesture (default off)
 
@@ -25,7 +26,7 @@ import argparse
 
 from runtime.landmark_filter import SMOOTHING_PRESETS
 from runtime.gestures import GESTURE_SETS, GESTURES_OFF
-from runtime.pipeline import DEFAULT_TRACKING_CROP, TRACKING_CROPS
+from runtime.pipeline import DEFAULT_REFINE, DEFAULT_TRACKING_CROP, TRACKING_CROPS
 from runtime.pipeline_choice import MODEL_NAMES
 from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.session import PROVIDER_NAMES, SPINNING_DEFAULT
@@ -139,14 +140,19 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
 
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:
-    """--max-hands, --detection-threshold and (tracking=True) --tracking-confidence,
-    --tracking / --no-tracking and --tracking-crop."""
+    """--max-hands, --detection-threshold, --refine / --no-refine and (tracking=True)
+    --tracking-confidence, --tracking / --no-tracking and --tracking-crop."""
     parser.add_argument("--max-hands", type=at_least_one, default=DEFAULT_MAX_HANDS,
                         help=f"most hands per frame (default {DEFAULT_MAX_HANDS})")
     parser.add_argument("--detection-threshold", "--threshold", "--fasthand-threshold", "--score-threshold",
                         dest="detection_threshold", type=unit_interval, default=None,
                         help="FastHand's least detector score (default: the calibrated value in the detector "
                              "file, 0.5 when it has none); the peers keep their own")
+    parser.add_argument("--refine", action=argparse.BooleanOptionalAction, default=DEFAULT_REFINE,
+                        help="FastHand: a second landmark pass on each newly detected hand, on the crop its "
+                             "first landmarks frame (default on: more hands found and better landmarks on "
+                             "stills; one more landmark run per new hand, so --no-tracking costs twice the "
+                             "landmark time; docs/stability.md)")
     if not tracking:
         return
     parser.add_argument("--tracking-confidence", type=unit_interval, default=None,

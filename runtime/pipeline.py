@@ -12,7 +12,8 @@ tracking_crop "rotated"), and the detector runs only while fewer than max_hands 
 followed (at the start, or after a hand's confidence fell below tracking_confidence);
 "detector" and "detector_model" are 0 on frames without detection. tracking=False runs
 the detector on every frame. Either way the stabilizer smooths the boxes and keeps track
-ids. The frame loop is runtime/two_stage.py's, shared with the MediaPipe peers.
+ids, and a newly detected hand's landmarks come from a second landmark pass on the crop its
+first landmarks frame (refine, on by default; TwoStagePipeline.refined). The frame loop is runtime/two_stage.py's, shared with the MediaPipe peers.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from runtime.boxes import hand_box
 from runtime.detector import HandDetector
 from runtime.landmark_filter import DEFAULT_FRAME_RATE
 from runtime.landmarks import LandmarkEstimator, LandmarkOutputs, region_confidence
@@ -43,6 +45,11 @@ that its wrist -> middle-finger axis is upright (MediaPipe's)."""
 DEFAULT_TRACKING_CROP = "rotated"
 """Chosen on turned held-out hands (benchmarks/rotated_hands.py on the distilled val: PCK@0.2 of
 the found hands 0.777 with "box", 0.882 with "rotated", over turns of 0-180 degrees; docs/stability.md)."""
+DEFAULT_REFINE = True
+"""Whether new detections get a second landmark pass. Chosen on the selection set (distilled
+val, 519 hands, and its 90 hand-free photos; shipped 2026-12-21 pair): one pass finds 468
+hands with 11 false ones, PCK@0.2 of the box 0.793 (misses count as wrong); with the second
+pass 487 hands, 24 false, PCK 0.840, F1 0.938 -> 0.946 (docs/stability.md)."""
 
 
 def _model_path(explicit, models_dir, filename: str) -> Path:
@@ -80,7 +87,10 @@ class HandPipeline(TwoStagePipeline):
     read the int8 files of models_dir (`python -m export --int8`) instead of the float ones:
     fasthand_*_int8.onnx, or with provider "tensorrt" fasthand_*_int8_trt.onnx, whose
     engine is then built with int8 enabled (fp16 as well runs the float layers in half
-    precision).
+    precision). refine: a newly detected hand's landmarks come from a second landmark pass
+    on the crop its first landmarks frame, the crop tracking would give it in the next frame
+    (one more landmark run per new hand: on detection frames when tracking, on every frame
+    without; DEFAULT_REFINE).
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /
@@ -93,7 +103,7 @@ class HandPipeline(TwoStagePipeline):
                  max_hands=2, detection_threshold=None, nms_iou=0.45, allow_fallback=False, fp16=False,
                  stabilize=True, tracking=True, tracking_confidence=None, smoothing="off",
                  frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP, intra_op_threads=0,
-                 spinning=SPINNING_DEFAULT, int8=False) -> None:
+                 spinning=SPINNING_DEFAULT, int8=False, refine=DEFAULT_REFINE) -> None:
         super().__init__(smoothing, frame_rate)
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
@@ -124,6 +134,7 @@ class HandPipeline(TwoStagePipeline):
                                             turned=tracking_crop == "rotated"),
                                    max_hands, self.tracking_confidence)
         self.tracking = tracking
+        self.refine = refine
         self.max_hands = max_hands
         for warning in self.weights_warnings:
             log.warning("\n%s\n!!! %s\n%s", "!" * 78, warning, "!" * 78)
@@ -188,16 +199,18 @@ class HandPipeline(TwoStagePipeline):
         handedness = Handedness.of_right_probability(outputs.right) if reported else None
         return RegionLandmarks(points, region_confidence(outputs, points), handedness, outputs.presence)
 
-    def hand(self, track: Track, found: RegionLandmarks) -> Hand:
-        return Hand(region_bounds(track.region), track.score, track.track_id, found.landmarks, found.handedness,
-                    found.presence)
+    def hand(self, track: Track, found: RegionLandmarks, frame_size: tuple[int, int]) -> Hand:
+        """The hand with the bounds of the region its landmarks were found in, clipped to the frame
+        (a turned crop's bounds reach past the frame's edges near them)."""
+        box = hand_box(region_bounds(track.region).reshape(2, 2), 0.0, frame_size)
+        return Hand(box, track.score, track.track_id, found.landmarks, found.handedness, found.presence)
 
     def process_with_boxes(self, frame, boxes, scores=None) -> FrameResult:
         """Like process, but with given hand boxes (N, 4) in frame pixels instead of the detector's.
 
         For evaluation and benchmarks (e.g. ground-truth boxes). scores: (N,), default 1.
-        Every box gives a hand; the followed hands are forgotten (the next process call
-        detects).
+        Every box gives a hand, from one landmark pass on that box (no refine); the followed
+        hands are forgotten (the next process call detects).
         """
         timer = StageTimer(self.stage_clock)
         frame, notes = self.check_frame(frame)
@@ -206,5 +219,5 @@ class HandPipeline(TwoStagePipeline):
         self.tracker.reset()
         with timer.stage("regions"):
             tracks = self.settle([Track(None, box, float(score)) for box, score in zip(boxes, scores)])
-        hands, _ = self._landmarks(frame, tracks, timer)
+        hands, _ = self._landmarks(frame, tracks, timer, refine=False)
         return self._result(hands, timer, notes)

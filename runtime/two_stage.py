@@ -8,9 +8,11 @@ A pipeline subclasses TwoStagePipeline and gives:
 - ``tracker``: a HandTracker with the pipeline's RegionRules;
 - ``crop(frame, region) -> (tensor, matrix)``, ``infer(tensor) -> outputs`` and
   ``decode(outputs, matrix) -> RegionLandmarks``: the landmark stage of one region;
-- ``hand(track, landmarks) -> Hand``: the reported hand;
+- ``hand(track, landmarks, frame_size) -> Hand``: the reported hand;
 - optionally ``settle(tracks) -> tracks``: the regions' final boxes and ids (default: the
   tracker numbers new ones).
+With ``refine`` (False here, FastHand's default: runtime/pipeline.py) a new detection's
+landmarks come from a second pass on the region its first landmarks frame (``refined``).
 It also implements the Pipeline protocol's ``describe()`` (runtime/protocol.py). The
 reported landmarks of each followed hand pass through a LandmarkSmoother
 (runtime/landmark_filter.py; ``smoothing`` "off" by default); tracking follows the
@@ -22,7 +24,7 @@ from __future__ import annotations
 import logging
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -63,7 +65,8 @@ def timed_detection(detector, frame: np.ndarray, timer: StageTimer) -> list:
 
 class TwoStagePipeline(ABC):
     """Base of the pipelines (see the module docstring). Subclasses set detector, tracker,
-    tracking (False: the detector runs on every frame) and the landmark stage.
+    tracking (False: the detector runs on every frame), refine (a second landmark pass on
+    new detections) and the landmark stage.
 
     smoothing: a runtime/landmark_filter.py preset name ("off", "default", "strong"), a
     SmoothingConfig or None (off); frame_rate: frames per second of the video (reset()
@@ -73,6 +76,7 @@ class TwoStagePipeline(ABC):
 
     tracker: HandTracker
     tracking: bool = True
+    refine: bool = False
     stage_clock: Callable[[], float] = staticmethod(CLOCKS["wall"])
 
     def __init__(self, smoothing: str | SmoothingConfig | None = "off",
@@ -95,8 +99,8 @@ class TwoStagePipeline(ABC):
         """The landmark model's outputs mapped back to the frame with the frame -> crop matrix."""
 
     @abstractmethod
-    def hand(self, track: Track, found: RegionLandmarks) -> Hand:
-        """The Hand reported for what was found in a track's region."""
+    def hand(self, track: Track, found: RegionLandmarks, frame_size: tuple[int, int]) -> Hand:
+        """The Hand reported for what was found in a track's region of a (width, height) frame."""
 
     def settle(self, tracks: list[Track]) -> list[Track]:
         """This frame's tracks with their final regions and ids: new ones numbered."""
@@ -135,11 +139,27 @@ class TwoStagePipeline(ABC):
         with timer.stage("postprocess"):
             return self.decode(outputs, matrix)
 
-    def _landmarks(self, frame: np.ndarray, tracks: list[Track], timer: StageTimer) -> tuple[list[Hand], list[float]]:
+    def refined(self, frame: np.ndarray, track: Track, found: RegionLandmarks,
+                timer: StageTimer | None = None) -> tuple[Track, RegionLandmarks]:
+        """A new hand's second landmark pass, on the region its first landmarks frame (the crop
+        tracking would give it in the next frame): (the track with that region, what the
+        pass found); the track and found unchanged when the landmarks frame no region.
+        Timed into timer when one is given."""
+        height, width = frame.shape[:2]
+        region = self.tracker.rules.from_landmarks(found.landmarks, (width, height))
+        if region is None:
+            return track, found
+        return replace(track, region=region), self.region_landmarks(frame, region, timer)
+
+    def _landmarks(self, frame: np.ndarray, tracks: list[Track], timer: StageTimer,
+                   refine: bool) -> tuple[list[Hand], list[float]]:
         hands, confidences = [], []
+        frame_size = frame.shape[1], frame.shape[0]
         for track in tracks:
             found = self.region_landmarks(frame, track.region, timer)
-            hands.append(self.hand(track, found))
+            if refine and not track.followed:
+                track, found = self.refined(frame, track, found, timer)
+            hands.append(self.hand(track, found, frame_size))
             confidences.append(found.confidence)
         return hands, confidences
 
@@ -161,7 +181,7 @@ class TwoStagePipeline(ABC):
         detections = self.detect(frame, timer) if self.tracker.needs_detection else []
         with timer.stage("regions"):
             tracks = self.settle(self.tracker.regions(detections))
-        hands, confidences = self._landmarks(frame, tracks, timer)
+        hands, confidences = self._landmarks(frame, tracks, timer, self.refine)
         with timer.stage("postprocess"):
             height, width = frame.shape[:2]
             hands = self.smoother(self.tracker.follow(tracks, hands, confidences, (width, height)))

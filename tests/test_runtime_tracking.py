@@ -7,8 +7,9 @@ import pytest
 
 from runtime import camera
 from runtime.pipeline_choice import make_pipeline
-from runtime.boxes import box_iou
-from runtime.pipeline import DEFAULT_TRACKING_CROP, HandPipeline
+from runtime.boxes import box_iou, hand_box
+from runtime.peer.pipeline import PeerPipeline
+from runtime.pipeline import DEFAULT_REFINE, DEFAULT_TRACKING_CROP, HandPipeline
 from runtime.results import STAGES, Hand
 from runtime.stabilizer import BoxStabilizer
 from runtime.detector import Detection
@@ -245,7 +246,8 @@ def test_the_rotated_tracking_crop_follows_turned_boxes(exported_models, demo_fr
         region = turned_landmark_box(previous.hands[0].landmarks, pipeline.landmark_session.info.box_margin,
                                      (width, height))
         previous = pipeline.process(sample.image)
-        np.testing.assert_allclose(previous.hands[0].box, region.bounds(), atol=1e-3)
+        np.testing.assert_allclose(previous.hands[0].box, hand_box(region.bounds().reshape(2, 2), 0.0, (width, height)),
+                                   atol=1e-3)
     assert spy.calls == 1 and len({h.track_id for h in previous.hands}) == 1
 
 
@@ -256,3 +258,38 @@ def test_tracking_crop_is_one_flag_for_cli_and_api(exported_models):
     assert make_pipeline("fasthand", str(exported_models), tracking_crop="rotated").tracking_crop == "rotated"
     with pytest.raises(ValueError, match="tracking_crop"):
         HandPipeline(exported_models, tracking_crop="sideways")
+
+
+class LandmarkSpy:
+    """Counts the landmark network's runs of one pipeline (wraps pipeline.estimator.infer)."""
+
+    def __init__(self, pipeline):
+        self.calls, self._infer = 0, pipeline.estimator.infer
+        pipeline.estimator.infer = self
+
+    def __call__(self, tensor):
+        self.calls += 1
+        return self._infer(tensor)
+
+
+def test_a_new_detection_gets_a_second_pass_on_the_crop_its_landmarks_frame(exported_models, demo_frames):
+    refining = _followed(exported_models, stabilize=False, tracking_crop="box")
+    single = _followed(exported_models, stabilize=False, tracking_crop="box", refine=False)
+    spies = LandmarkSpy(refining), LandmarkSpy(single)
+    frame = demo_frames[0].image
+    height, width = frame.shape[:2]
+    first = single.process(frame).hands[0]
+    refined = refining.process(frame).hands[0]
+    np.testing.assert_allclose(refined.box, landmarks_to_box(first.landmarks, (width, height)), atol=1e-4)
+    assert (spies[0].calls, spies[1].calls) == (2, 1)
+    followed = refining.process(demo_frames[1].image)
+    single.process(demo_frames[1].image)
+    assert (spies[0].calls, spies[1].calls) == (3, 2) and followed.hands[0].track_id == refined.track_id
+
+
+def test_refine_is_one_flag_for_cli_and_api(exported_models):
+    parser = camera.build_parser()
+    assert parser.parse_args([]).refine is DEFAULT_REFINE is True
+    assert parser.parse_args(["--no-refine"]).refine is False
+    assert make_pipeline("fasthand", str(exported_models), refine=False).refine is False
+    assert PeerPipeline.refine is False  # the peers stay as MediaPipe runs them

@@ -17,7 +17,8 @@ Both models run through the runtime (onnxruntime), opened by the evaluation libr
   MIN_INSIDE of it lies in the image and it overlaps every labelled box by IoU <
   NEGATIVE_MAX_IOU. The threshold kept maximises Youden's J = TPR - FPR.
 * For a landmarks file with hand heads the pipeline reports a new detection only when its
-  crop's presence reaches tracking_confidence too, so both thresholds are chosen together
+  crop's presence (that of the second landmark pass, as the pipeline refines new detections:
+  runtime/pipeline.py DEFAULT_REFINE) reaches tracking_confidence too, so both thresholds are chosen together
   on what the pipeline reports (section "pipeline"): for each presence threshold of
   PRESENCE_GRID (and Youden's), the detections whose presence is below it are dropped and
   the score threshold of highest F1 is found; the pair of highest F1 (the lower presence
@@ -47,6 +48,8 @@ with interruptible_imports(__name__):
     from runtime import options
     from runtime.landmarks import region_confidence
     from runtime.model_info import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE, TRACKING_CONFIDENCE
+    from runtime.pipeline import HandPipeline
+    from runtime.tracking import Track
     from training import metrics
     from training.evaluation.data import EvalData, data_entries, open_data, read_samples, spec_parser
     from training.evaluation.detections import DETECTION_FLOOR, DetectionRecords, labelled_boxes
@@ -215,15 +218,26 @@ def tracking_signal(models: Models, image: np.ndarray, box) -> float:
     return region_confidence(outputs, estimator.postprocess(outputs, matrix))
 
 
-def gather_sample(sample: Sample, models: Models, gathered: Gathered) -> None:
-    """Run both models on one sample and add what they gave."""
+def detection_signal(pipeline: HandPipeline, image: np.ndarray, box) -> float:
+    """What the pipeline compares with tracking_confidence for a new detection in box (4,):
+    the confidence of its landmark pass, that of the second pass where the pipeline refines
+    new detections (runtime/two_stage.py TwoStagePipeline.refined)."""
+    found = pipeline.region_landmarks(image, box)
+    if pipeline.refine:
+        _, found = pipeline.refined(image, Track(None, box, 0.0), found)
+    return found.confidence
+
+
+def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: HandPipeline | None) -> None:
+    """Run both models on one sample and add what they gave (pipeline: FastHand's, on the
+    same files, for the detections' presence; None for files without hand heads)."""
     image = sample.image
     size = image.shape[1], image.shape[0]
     truths = labelled_boxes(sample)
     found = models.detector.detect(image)[:MAX_DETECTIONS]
     gathered.frames.add(found, sample)
-    if models.estimator.session.info.hand_outputs:
-        gathered.presence.append(np.array([tracking_signal(models, image, d.box) for d in found], dtype=np.float64))
+    if pipeline is not None:
+        gathered.presence.append(np.array([detection_signal(pipeline, image, d.box) for d in found], dtype=np.float64))
     for hand in scored_hands(sample):
         gathered.positives.append(tracking_signal(models, image, hand.box))
         gathered.negatives.extend(tracking_signal(models, image, box) for box in negative_boxes(hand.box, size, truths))
@@ -232,10 +246,15 @@ def gather_sample(sample: Sample, models: Models, gathered: Gathered) -> None:
 def gather(models: Models, datasets: list[EvalData]) -> Gathered:
     """Gathered over the datasets; InputError for an unreadable sample."""
     gathered = Gathered()
+    pipeline = None
+    if models.estimator.session.info.hand_outputs:
+        pipeline = HandPipeline(detector_path=models.detector.session.path, landmarks_path=models.estimator.session.path,
+                                provider=models.estimator.session.provider, max_hands=1,
+                                intra_op_threads=models.estimator.session.threads)
     with tqdm(total=sum(d.count for d in datasets), desc="calibrate", unit="sample") as bar:
         for data in datasets:
             for sample in read_samples(data):
-                gather_sample(sample, models, gathered)
+                gather_sample(sample, models, gathered, pipeline)
                 bar.update()
     return gathered
 

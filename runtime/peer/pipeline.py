@@ -105,6 +105,6 @@ class PeerPipeline(TwoStagePipeline):
         values, presence, handedness = outputs
         return RegionLandmarks(landmarks_to_frame(values, presence, matrix), presence, handedness_of(handedness))
 
-    def hand(self, track: Track, found: RegionLandmarks) -> Hand:
+    def hand(self, track: Track, found: RegionLandmarks, frame_size: tuple[int, int]) -> Hand:
         return Hand(landmark_box(found.landmarks), found.confidence, track.track_id, found.landmarks,
                     found.handedness, presence=found.confidence)
