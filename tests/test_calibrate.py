@@ -232,7 +232,9 @@ def test_pipeline_choice_drops_low_presence_detections_and_writes_both_threshold
     # frame 2: a hand-free photo with one false box (presence 0.3)
     frames.detections.append(np.array([[5, 5, 30, 30, 0.92]]))
     frames.truths.append(np.zeros((0, 4)))
-    gathered = Gathered(frames=frames, presence=[np.array([0.8, 0.1]), np.array([0.3])])
+    # the pipeline reports the hand in a box of its own (its second pass), IoU 0.39 with the label
+    reported = [np.array([[20, 20, 60, 60, 0.9], [60, 60, 90, 90, 0.95]]), frames.detections[1]]
+    gathered = Gathered(frames=frames, presence=[np.array([0.8, 0.1]), np.array([0.3])], reported=reported)
     section = pipeline_section(gathered, youden=0.62)
     chosen = section["chosen"]
     assert chosen["f1"] == pytest.approx(1.0) and 0.3 < chosen["tracking_confidence"] <= 0.8

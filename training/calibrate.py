@@ -21,7 +21,9 @@ Both models run through the runtime (onnxruntime), opened by the evaluation libr
   runtime/pipeline.py DEFAULT_REFINE) reaches tracking_confidence too, so both thresholds are chosen together
   on what the pipeline reports (section "pipeline"): for each presence threshold of
   PRESENCE_GRID (and Youden's), the detections whose presence is below it are dropped and
-  the score threshold of highest F1 is found; the pair of highest F1 (the lower presence
+  the score threshold of highest F1 is found, each detection matched to the labelled boxes
+  by the box the pipeline reports for it (with refine, the region of its second pass) at
+  the pipeline evaluation's MATCH_IOU (training/evaluation/full_pipeline.py); the pair of highest F1 (the lower presence
   threshold on ties: followed hands are then kept longer) is written. Youden's choice
   stays in the report, for comparison.
 
@@ -53,6 +55,7 @@ with interruptible_imports(__name__):
     from training import metrics
     from training.evaluation.data import EvalData, data_entries, open_data, read_samples, spec_parser
     from training.evaluation.detections import DETECTION_FLOOR, DetectionRecords, labelled_boxes
+    from training.evaluation.full_pipeline import MATCH_IOU
     from training.evaluation.landmarks import scored_hands
     from training.evaluation.model_files import ModelNames, Models, open_models, resolve_models
     from training.evaluation.report import json_safe, write_json
@@ -98,14 +101,17 @@ class Gathered:
     """What the models gave on the data.
 
     frames: the detector's detections and the labelled boxes per frame; positives /
-    negatives: the tracking signal on each hand's box / each negative box; presence: per
-    frame, (D,) float64 presence of each detection's crop (files with hand heads only).
+    negatives: the tracking signal on each hand's box / each negative box; presence and
+    reported (files with hand heads only): per frame, (D,) float64 presence of each
+    detection as the pipeline measures it, and (D, 5) float64 rows x1, y1, x2, y2, score
+    of the box the pipeline reports for it with its detector score.
     """
 
     frames: DetectionRecords = field(default_factory=DetectionRecords)
     positives: list = field(default_factory=list)
     negatives: list = field(default_factory=list)
     presence: list = field(default_factory=list)
+    reported: list = field(default_factory=list)
 
 
 def _cut_threshold(values_desc: np.ndarray, index: int) -> float:
@@ -218,14 +224,14 @@ def tracking_signal(models: Models, image: np.ndarray, box) -> float:
     return region_confidence(outputs, estimator.postprocess(outputs, matrix))
 
 
-def detection_signal(pipeline: HandPipeline, image: np.ndarray, box) -> float:
-    """What the pipeline compares with tracking_confidence for a new detection in box (4,):
-    the confidence of its landmark pass, that of the second pass where the pipeline refines
-    new detections (runtime/two_stage.py TwoStagePipeline.refined)."""
-    found = pipeline.region_landmarks(image, box)
+def detection_signal(pipeline: HandPipeline, image: np.ndarray, box) -> tuple[float, np.ndarray]:
+    """(what the pipeline compares with tracking_confidence, the (4,) box it reports) for a
+    new detection in box (4,): from its landmark pass, or from the second pass where the
+    pipeline refines new detections (runtime/two_stage.py TwoStagePipeline.refined)."""
+    track, found = Track(None, box, 0.0), pipeline.region_landmarks(image, box)
     if pipeline.refine:
-        _, found = pipeline.refined(image, Track(None, box, 0.0), found)
-    return found.confidence
+        track, found = pipeline.refined(image, track, found)
+    return found.confidence, pipeline.hand(track, found, (image.shape[1], image.shape[0])).box
 
 
 def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: HandPipeline | None) -> None:
@@ -237,7 +243,10 @@ def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: 
     found = models.detector.detect(image)[:MAX_DETECTIONS]
     gathered.frames.add(found, sample)
     if pipeline is not None:
-        gathered.presence.append(np.array([detection_signal(pipeline, image, d.box) for d in found], dtype=np.float64))
+        signals = [detection_signal(pipeline, image, d.box) for d in found]
+        gathered.presence.append(np.array([presence for presence, _ in signals], dtype=np.float64))
+        gathered.reported.append(np.array([[*box, d.score] for (_, box), d in zip(signals, found)],
+                                          dtype=np.float64).reshape(-1, 5))
     for hand in scored_hands(sample):
         gathered.positives.append(tracking_signal(models, image, hand.box))
         gathered.negatives.extend(tracking_signal(models, image, box) for box in negative_boxes(hand.box, size, truths))
@@ -302,8 +311,8 @@ def pipeline_section(gathered: Gathered, youden: float | None) -> dict:
     grid = sorted(set(PRESENCE_GRID) | ({round(youden, 4)} if youden is not None else set()))
     tried = []
     for presence in grid:
-        kept = [dets[p >= presence] for dets, p in zip(frames.detections, gathered.presence)]
-        scores, hits, total = metrics.match_detections(kept, frames.truths, DETECTION_IOU)
+        kept = [rows[p >= presence] for rows, p in zip(gathered.reported, gathered.presence)]
+        scores, hits, total = metrics.match_detections(kept, frames.truths, MATCH_IOU)
         try:
             figures = best_f1_threshold(scores, hits, total)
         except NotCalibrated:
@@ -329,7 +338,7 @@ def operating_points(report: dict) -> dict[str, dict]:
         return {
             "detector": {"score_threshold": joint["score_threshold"],
                          "calibrated_on": {"data": data, "frames": det["frames"], "gt_boxes": det["gt_boxes"],
-                                           "iou": DETECTION_IOU, "rule": "pipeline F1 with presence", **figures}},
+                                           "iou": MATCH_IOU, "rule": "pipeline F1 with presence", **figures}},
             "landmarks": {"tracking_confidence": joint["tracking_confidence"],
                           "calibrated_on": {"data": data, "frames": det["frames"], "gt_boxes": det["gt_boxes"],
                                             "rule": "pipeline F1 with the detector's score", **figures,
