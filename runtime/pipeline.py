@@ -13,7 +13,8 @@ followed (at the start, or after a hand's confidence fell below tracking_confide
 "detector" and "detector_model" are 0 on frames without detection. tracking=False runs
 the detector on every frame. Either way the stabilizer smooths the boxes and keeps track
 ids, and a newly detected hand's landmarks come from a second landmark pass on the crop its
-first landmarks frame (refine, on by default; TwoStagePipeline.refined). The frame loop is runtime/two_stage.py's, shared with the MediaPipe peers.
+first landmarks frame (refine, on by default; TwoStagePipeline.refined). The frame loop is
+runtime/two_stage.py's, shared with the MediaPipe peers.
 """
 
 from __future__ import annotations

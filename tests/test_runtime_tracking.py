@@ -100,12 +100,13 @@ def test_stabilizer_continues_the_track_it_is_told():
         stabilizer.update([[0, 0, 10, 10]], [1], track_ids=[99])
 
 
-class DetectorSpy:
-    """Counts the detector network's runs of one pipeline (wraps pipeline.detector.infer)."""
+class InferSpy:
+    """Counts the network runs of one pipeline stage (wraps stage.infer: pipeline.detector or
+    pipeline.estimator)."""
 
-    def __init__(self, pipeline):
-        self.calls, self._infer = 0, pipeline.detector.infer
-        pipeline.detector.infer = self
+    def __init__(self, stage):
+        self.calls, self._infer = 0, stage.infer
+        stage.infer = self
 
     def __call__(self, tensor):
         self.calls += 1
@@ -126,7 +127,7 @@ def _followed(exported_models, **kwargs):
 
 def test_detector_runs_only_until_the_hand_is_followed(exported_models, demo_frames):
     pipeline = _followed(exported_models)
-    spy = DetectorSpy(pipeline)
+    spy = InferSpy(pipeline.detector)
     results = [pipeline.process(sample.image) for sample in demo_frames]
     assert spy.calls == 1 and results[0].time_ms["detector_model"] > 0
     for result in results:
@@ -149,7 +150,7 @@ def test_next_box_comes_from_the_landmarks(exported_models, demo_frames):
 
 def test_a_hand_below_the_confidence_is_lost_and_the_detector_runs_again(exported_models, demo_frames):
     pipeline = _followed(exported_models)
-    spy = DetectorSpy(pipeline)
+    spy = InferSpy(pipeline.detector)
     first = pipeline.process(demo_frames[0].image)
     assert pipeline.process(demo_frames[1].image).hands and spy.calls == 1
     confidence = float(first.hands[0].landmarks[:, 2].mean())
@@ -165,7 +166,7 @@ def test_a_hand_below_the_confidence_is_lost_and_the_detector_runs_again(exporte
 
 def test_without_tracking_the_detector_runs_on_every_frame(exported_models, demo_frames):
     pipeline = _followed(exported_models, tracking=False)
-    spy = DetectorSpy(pipeline)
+    spy = InferSpy(pipeline.detector)
     results = [pipeline.process(sample.image) for sample in demo_frames]
     assert spy.calls == len(demo_frames) and not pipeline.tracking
     assert all(r.time_ms["detector_model"] > 0 for r in results)
@@ -173,7 +174,7 @@ def test_without_tracking_the_detector_runs_on_every_frame(exported_models, demo
 
 def test_reset_and_new_frame_sizes_restart_detection(exported_models, demo_frames):
     pipeline = _followed(exported_models)
-    spy = DetectorSpy(pipeline)
+    spy = InferSpy(pipeline.detector)
     pipeline.process(demo_frames[0].image)
     pipeline.reset()
     pipeline.process(demo_frames[1].image)
@@ -186,7 +187,7 @@ def test_reset_and_new_frame_sizes_restart_detection(exported_models, demo_frame
 
 def test_process_with_boxes_forgets_the_followed_hands(exported_models, demo_frames):
     pipeline = _followed(exported_models)
-    spy = DetectorSpy(pipeline)
+    spy = InferSpy(pipeline.detector)
     pipeline.process(demo_frames[0].image)
     given = pipeline.process_with_boxes(demo_frames[1].image, [demo_frames[1].hands[0].box])
     assert given.time_ms["detector"] == given.time_ms["detector_model"] == 0.0 and spy.calls == 1
@@ -224,7 +225,7 @@ def test_shipped_weights_follow_the_demo_hand_and_lose_it_on_a_blank_frame(train
     pipeline = HandPipeline(trained_models, max_hands=1)
     if pipeline.weights_warnings:
         pytest.skip("the shipped weights did not load")
-    spy = DetectorSpy(pipeline)
+    spy = InferSpy(pipeline.detector)
     results = [pipeline.process(sample.image) for sample in demo_frames]
     assert spy.calls == 1 and all(len(r.hands) == 1 for r in results)
     assert len({r.hands[0].track_id for r in results}) == 1
@@ -239,7 +240,7 @@ def test_shipped_weights_follow_the_demo_hand_and_lose_it_on_a_blank_frame(train
 
 def test_the_rotated_tracking_crop_follows_turned_boxes(exported_models, demo_frames):
     pipeline = _followed(exported_models, stabilize=False, tracking_crop="rotated")
-    spy = DetectorSpy(pipeline)
+    spy = InferSpy(pipeline.detector)
     height, width = demo_frames[0].image.shape[:2]
     previous = pipeline.process(demo_frames[0].image)
     for sample in demo_frames[1:]:
@@ -260,22 +261,10 @@ def test_tracking_crop_is_one_flag_for_cli_and_api(exported_models):
         HandPipeline(exported_models, tracking_crop="sideways")
 
 
-class LandmarkSpy:
-    """Counts the landmark network's runs of one pipeline (wraps pipeline.estimator.infer)."""
-
-    def __init__(self, pipeline):
-        self.calls, self._infer = 0, pipeline.estimator.infer
-        pipeline.estimator.infer = self
-
-    def __call__(self, tensor):
-        self.calls += 1
-        return self._infer(tensor)
-
-
 def test_a_new_detection_gets_a_second_pass_on_the_crop_its_landmarks_frame(exported_models, demo_frames):
     refining = _followed(exported_models, stabilize=False, tracking_crop="box")
     single = _followed(exported_models, stabilize=False, tracking_crop="box", refine=False)
-    spies = LandmarkSpy(refining), LandmarkSpy(single)
+    spies = InferSpy(refining.estimator), InferSpy(single.estimator)
     frame = demo_frames[0].image
     height, width = frame.shape[:2]
     first = single.process(frame).hands[0]

@@ -17,13 +17,14 @@ Both models run through the runtime (onnxruntime), opened by the evaluation libr
   MIN_INSIDE of it lies in the image and it overlaps every labelled box by IoU <
   NEGATIVE_MAX_IOU. The threshold kept maximises Youden's J = TPR - FPR.
 * For a landmarks file with hand heads the pipeline reports a new detection only when its
-  crop's presence (that of the second landmark pass, as the pipeline refines new detections:
-  runtime/pipeline.py DEFAULT_REFINE) reaches tracking_confidence too, so both thresholds are chosen together
-  on what the pipeline reports (section "pipeline"): for each presence threshold of
-  PRESENCE_GRID (and Youden's), the detections whose presence is below it are dropped and
-  the score threshold of highest F1 is found, each detection matched to the labelled boxes
-  by the box the pipeline reports for it (with refine, the region of its second pass) at
-  the pipeline evaluation's MATCH_IOU (training/evaluation/full_pipeline.py); the pair of highest F1 (the lower presence
+  crop's presence (that of the second landmark pass, as the pipeline refines new
+  detections: runtime/pipeline.py DEFAULT_REFINE) reaches tracking_confidence too, so both
+  thresholds are chosen together on what the pipeline reports (section "pipeline"): for
+  each presence threshold of PRESENCE_GRID (and Youden's), the detections whose presence is
+  below it are dropped and the score threshold of highest F1 is found, each detection
+  matched to the labelled boxes by the box the pipeline reports for it (with refine, the
+  region of its second pass) at the pipeline evaluation's MATCH_IOU
+  (training/evaluation/full_pipeline.py); the pair of highest F1 (the lower presence
   threshold on ties: followed hands are then kept longer) is written. Youden's choice
   stays in the report, for comparison.
 
@@ -236,7 +237,8 @@ def detection_signal(pipeline: HandPipeline, image: np.ndarray, box) -> tuple[fl
 
 def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: HandPipeline | None) -> None:
     """Run both models on one sample and add what they gave (pipeline: FastHand's, on the
-    same files, for the detections' presence; None for files without hand heads)."""
+    same files, for the detections' presence and reported boxes; None for files without
+    hand heads)."""
     image = sample.image
     size = image.shape[1], image.shape[0]
     truths = labelled_boxes(sample)
