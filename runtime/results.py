@@ -63,9 +63,9 @@ class Hand:
     box: (4,) float32 x1, y1, x2, y2 in frame pixels (FastHand: the stabilised box its
     landmarks were found in, clipped to the frame; peers: the box of the landmarks); score:
     FastHand's detector score (in tracking mode, of the detection that started the track),
-    a peer's hand presence; track_id: stable id while the hand is followed; landmarks: (21, 3) float32
-    [x, y, confidence] in frame pixels; handedness: a Handedness, or None where the
-    pipeline's models do not tell; presence: P(this is a hand) from the landmark model (the
+    a peer's hand presence; track_id: stable id while the hand is followed;
+    landmarks: (21, 3) float32 [x, y, confidence] in frame pixels; handedness: a Handedness,
+    or None where the pipeline's models do not tell; presence: P(this is a hand) from the landmark model (the
     peers' hand presence, FastHand's presence output), None where the model has none;
     gesture: a Gesture where gestures are recognised, else None.
     """

@@ -182,7 +182,8 @@ def test_official_teacher_labels_real_photos_with_handedness(peer_dir, tmp_path)
 
 
 def test_second_look_replaces_an_unsure_first_look_only_when_it_is_better():
-    teacher, bright, dark = MovingHandTeacher(), np.full((100, 100, 3), 230, np.uint8), np.full((100, 100, 3), 90, np.uint8)
+    teacher = MovingHandTeacher()
+    bright, dark = np.full((100, 100, 3), 230, np.uint8), np.full((100, 100, 3), 90, np.uint8)
     sure = lambda hands: judge(hands, 100, 100, CONFIG) is None  # noqa: E731
     hands, second = teacher.label_still(bright, sure)
     assert second and hands[0].presence == 0.99

@@ -259,9 +259,9 @@ def gather(models: Models, datasets: list[EvalData]) -> Gathered:
     gathered = Gathered()
     pipeline = None
     if models.estimator.session.info.hand_outputs:
-        pipeline = HandPipeline(detector_path=models.detector.session.path, landmarks_path=models.estimator.session.path,
-                                provider=models.estimator.session.provider, max_hands=1,
-                                intra_op_threads=models.estimator.session.threads)
+        landmarks = models.estimator.session
+        pipeline = HandPipeline(detector_path=models.detector.session.path, landmarks_path=landmarks.path,
+                                provider=landmarks.provider, max_hands=1, intra_op_threads=landmarks.threads)
     with tqdm(total=sum(d.count for d in datasets), desc="calibrate", unit="sample") as bar:
         for data in datasets:
             for sample in read_samples(data):

@@ -5,8 +5,8 @@ confident labels, write a dataset in the data engine's format (training/labels_j
         --source clip.mp4 --out data/distilled/train
 
 Stills are labelled on their own, with a second look inside a black border at those the
-teacher was not sure of (teacher.py ``label_still``); videos are tracked over every frame and every
---frame-step-th frame is labelled, if its hands move smoothly against the frames beside it.
+teacher was not sure of (teacher.py ``label_still``); videos are tracked over every frame
+and every --frame-step-th frame is labelled, if its hands move smoothly against the frames beside it.
 An image is kept only when every hand the teacher found is confident (confidence.py).
 The output folder gets images/, labels.json (read it with ``--data labels:DIR``),
 info.json (teacher, model hashes, thresholds, counts and rejection reasons per source)
@@ -101,7 +101,8 @@ class Tally:
             "images_seen": sum(self.seen.values()), "images_kept": sum(self.kept.values()),
             "hands_kept": sum(self.hands.values()), "unreadable": self.unreadable,
             "sources": {g: {"seen": self.seen[g], "kept": self.kept[g], "hands": self.hands[g],
-                           "kept_from_second_look": self.second_look[g], "rejected": dict(self.rejected.get(g, {}))} for g in groups},
+                           "kept_from_second_look": self.second_look[g],
+                           "rejected": dict(self.rejected.get(g, {}))} for g in groups},
         }
 
 

@@ -57,16 +57,22 @@ class TeacherHand:
 
 def with_border(frame: np.ndarray, share: float) -> tuple[np.ndarray, int]:
     """(frame HxWx3 inside a black border of round(share x its longer side) pixels, that
-    border in pixels); the frame itself and 0 when share <= 0."""
-    border = int(round(share * max(frame.shape[:2]))) if share > 0 else 0
+    border in pixels); the frame itself and 0 when that rounds to no pixel (share <= 0)."""
+    border = round(max(share, 0.0) * max(frame.shape[:2]))
     if border == 0:
         return frame, 0
     return cv2.copyMakeBorder(frame, border, border, border, border, cv2.BORDER_CONSTANT, value=(0, 0, 0)), border
 
 
+def best_hand(hands: list[TeacherHand]) -> TeacherHand | None:
+    """The hand of highest presence, None when there are none."""
+    return max(hands, key=lambda hand: hand.presence, default=None)
+
+
 def best_presence(hands: list[TeacherHand]) -> float:
     """The highest presence among hands, 0 when there are none."""
-    return max((hand.presence for hand in hands), default=0.0)
+    best = best_hand(hands)
+    return best.presence if best is not None else 0.0
 
 
 def _remove_duplicates(hands: list[TeacherHand]) -> list[TeacherHand]:

@@ -1,7 +1,7 @@
 """The landmark cache the gesture classifiers learn from: for every still of a source, the
 teacher's hand (the official MediaPipe peer, two passes, with handedness, and a second
-look inside a border at stills it was not sure of: training/distill/teacher.py) and FastHand's hand (runtime/pipeline.py HandPipeline on the
-shipped exports, detector on the frame, as a user runs it), one file per source. Where the
+look inside a border at stills it was not sure of: training/distill/teacher.py) and
+FastHand's hand (runtime/pipeline.py HandPipeline on the shipped exports, detector on the frame, as a user runs it), one file per source. Where the
 teacher found a hand, FastHand's is the one of its hands that lies on the teacher's (a
 label made for one hand of an image must not be scored on another), none when no hand of
 FastHand's does (match_teacher).
@@ -28,7 +28,7 @@ from runtime.keypoints import NUM_KEYPOINTS
 from runtime.pipeline import HandPipeline
 from runtime.sources import read_image
 from training.distill.confidence import ConfidenceConfig, hand_problem
-from training.distill.teacher import PeerTeacher, TeacherHand
+from training.distill.teacher import PeerTeacher, TeacherHand, best_hand
 from training.labels_json import iter_records
 from training.media import IMAGE, find_media
 
@@ -85,8 +85,8 @@ class LandmarkExtractor:
         teacher = (no_hand(2), "", np.nan)
         height, width = image.shape[:2]
         found, _ = self.teacher.label_still(image, lambda hands: confident_best(hands, width, height))
-        if found:
-            best = max(found, key=lambda hand: hand.presence)
+        best = best_hand(found)
+        if best is not None:
             teacher = (best.keypoints, best.handedness.label if best.handedness else "", best.presence)
         return teacher, fasthand_hand(self.fasthand, image, teacher[0])
 
@@ -94,7 +94,7 @@ class LandmarkExtractor:
 def confident_best(hands: list[TeacherHand], width: int, height: int) -> bool:
     """Whether the teacher's best hand (highest presence) in a width x height still is a
     confident label by the distillation's rules (confidence.py, default thresholds)."""
-    best = max(hands, key=lambda hand: hand.presence, default=None)
+    best = best_hand(hands)
     return best is not None and hand_problem(best, width, height, ConfidenceConfig()) is None
 
 
