@@ -47,6 +47,8 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     defaults = replace(config, lr_scale=None)
     assert "--lr 3e-05 " in " ".join(train_command("detector", defaults, tmp_path / "detector-x.pt"))
     assert "--lr 4.95e-05 " in " ".join(train_command("landmarks", defaults, tmp_path / "lm.pt"))
+    balanced = " ".join(train_command("landmarks", replace(config, source_power=0.5), tmp_path / "lm.pt"))
+    assert f"--data labels-by-source:{tmp_path / 'd' / 'train'}:0.5@0.5" in balanced
 
 
 def test_the_clock_stops_a_job_that_runs_too_long(tmp_path):

@@ -61,3 +61,29 @@ def test_real_val_opens():
     x1, y1, x2, y2 = hand.box
     inside = (hand.keypoints[:, 0] >= x1 - 1) & (hand.keypoints[:, 0] <= x2 + 1)
     assert inside.mean() > 0.9  # keypoints lie in the labelled box
+
+
+def test_source_balanced_labels_draw_sources_by_size_power(tmp_path):
+    """Nine images of one source and one of another: at power 0 each source gets half
+    the indices, at power 1 they keep their sizes; unknown powers are refused."""
+    (tmp_path / "images").mkdir()
+    kp = np.column_stack([np.linspace(10, 50, 21), np.linspace(10, 50, 21), np.ones(21)]).tolist()
+    records = []
+    for i in range(10):
+        source = "teacher:mediapipe:" + ("big/a" if i < 9 else "small/b") + f"/{i}.jpg"
+        cv2.imwrite(str(tmp_path / "images" / f"{i}.jpg"), np.full((60, 60, 3), i * 20, np.uint8))
+        records.append({"image": f"images/{i}.jpg", "hands": [{"keypoints": kp, "box": [5, 5, 55, 55],
+                                                              "source": source}]})
+    (tmp_path / "labels.json").write_text(json.dumps(records))
+    equal = open_dataset(f"labels-by-source:{tmp_path}:0")
+    origins = [equal[i].source.split(":")[2].split("/")[0] for i in range(len(equal))]
+    assert len(equal) == 10 and origins.count("small") == 5 and origins.count("big") == 5
+    assert equal.shares == {"big": 0.5, "small": 0.5}
+    assert sorted(int(equal.order[i]) for i in range(10) if origins[i] == "big") == [0, 1, 2, 3, 4]
+    plain = open_dataset(f"labels-by-source:{tmp_path}:1")
+    assert sorted(plain.order.tolist()) == list(range(10))
+    assert open_dataset(f"labels-by-source:{tmp_path}").shares["big"] == pytest.approx(3 / 4)
+    with pytest.raises(ValueError, match=r"in \[0, 1\]"):
+        open_dataset(f"labels-by-source:{tmp_path}:2")
+    with pytest.raises(ValueError, match="POWER must be a number"):
+        open_dataset(f"labels-by-source:{tmp_path}:half")

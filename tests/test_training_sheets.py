@@ -25,3 +25,18 @@ def test_help_names_the_sheet_options_and_points_to_training(capsys):
     assert main(["--help"]) == 0
     text = capsys.readouterr().out
     assert "--sheet" in text and "--count" in text and "training.train" in text
+
+
+def test_a_sheet_from_weights_with_hand_heads_shows_their_slid_off_crops(tmp_path):
+    """Weights with hand heads make --negative-share valid, as in training (the campaign's
+    landmark sheets pass both)."""
+    from models.checkpoint import save_weights
+    from models.landmark_net import LandmarkNet
+
+    tiny = dict(stem_channels=8, low_channels=8, middle_channels=[8, 8, 8], high_channels=[8, 16],
+                decoder_channels=[8, 8, 8], repeats=1)
+    weights = save_weights(tmp_path / "lm.pt", LandmarkNet(**tiny, hand_heads=True), "landmarks", {})
+    sheet = tmp_path / "heads.png"
+    assert main(["--sheet", str(sheet), "--count", "6", "landmarks", "--data", "synth-crops:20:1",
+                 "--init-weights", str(weights), "--hand-heads-weight", "1e-3", "--negative-share", "0.2"]) == 0
+    assert cv2.imread(str(sheet)).shape == (256, 6 * 256, 3)

@@ -30,6 +30,7 @@ with interruptible_imports(__name__):
     from training.datasets.base import keypoint_box
     from training.loops.data_specs import split_sources
     from training.loops.tasks import make_task
+    from training.train import initial_weights
     from training.sample import HandAnnotation, Sample
     from training.synth.sheet import contact_sheet, draw_sample
 
@@ -62,7 +63,10 @@ def detector_tile(item: dict) -> np.ndarray:
 
 def training_sheet(config: TrainConfig, count: int = 24, seed: int = 0) -> np.ndarray:
     """Grid (uint8 BGR) of ``count`` augmented training items of the run ``config``
-    describes, drawn at random draws (seeded by ``seed``)."""
+    describes, drawn at random draws (seeded by ``seed``); a run from --init-weights
+    takes their architecture, as training does (hand heads decide its crops)."""
+    if config.init_weights:
+        config = replace(config, arch=initial_weights(config).arch)
     task = make_task(config, torch.device("cpu"))
     train_source, _ = split_sources(replace(config, val_size=0))
     dataset = task.train_dataset(train_source)

@@ -199,6 +199,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "(default: landmarks 0.33, detector 0.1, recipe.py LR_SCALES)")
     parser.add_argument("--fold-bn", action=argparse.BooleanOptionalAction, default=defaults.fold_bn,
                         help="fold BatchNorm into the convolutions while training (faster steps, statistics frozen)")
+    parser.add_argument("--source-power", type=float, default=defaults.source_power, metavar="P",
+                        help="draw each whole teacher-labelled source in proportion to its size ** P "
+                             "(0: equal shares, 1 or unset: in proportion to its size)")
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of the data stream and augmentation (default: a new one per campaign, "
                              "from the clock; campaign.json records it)")

@@ -48,6 +48,9 @@ class CampaignConfig:
     faster steps, BatchNorm statistics frozen at the shipped weights' (on since 2026-12-21: at
     the same rate and seed the detector gained selection AP with it and lost none without).
     threads / workers: torch threads and loader processes per network.
+    source_power: None: the teacher-labelled training images are drawn uniformly (a source
+    holding 44% of them is 44% of the real samples); a power p in [0, 1]: each whole source
+    is drawn in proportion to its size ** p (``labels-by-source:``, training/datasets/labels.py).
     seed: seed of the synthetic data, shuffling and augmentation; campaign_config draws a new
     one per campaign (recorded in campaign.json) so that campaigns resuming from the same
     weights do not replay the same sample stream.
@@ -62,6 +65,7 @@ class CampaignConfig:
     min_gain: float = 0.0
     lr_scale: float | None = None
     fold_bn: bool = True
+    source_power: float | None = None
     threads: int = 1
     workers: int = 1
     seed: int = 6
@@ -113,7 +117,8 @@ DETECTOR_OPTIONS = ["--epochs", "1000", "--epoch-size", "4000", "--batch-size", 
 def training_data(kind: str, config: CampaignConfig, hand_heads: bool = False) -> list[str]:
     """The weighted --data specs of one network's training mix (hand_heads: the landmark
     network's heads train too, on hand-free photos among the rest)."""
-    real = f"labels:{config.distilled / 'train'}"
+    train = config.distilled / "train"
+    real = f"labels:{train}" if config.source_power is None else f"labels-by-source:{train}:{config.source_power:g}"
     if kind == "landmarks" and hand_heads:
         return [f"synth-crops:10000000:{config.seed}:{config.backgrounds}@0.475", f"{real}@0.475",
                 f"backgrounds:{config.backgrounds}@0.05"]

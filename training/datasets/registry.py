@@ -7,6 +7,9 @@ Kinds:
 
     labels:PATH                          a labels.json file or the folder holding one
                                          (data-engine output folders, ../shared/data/real_val)
+    labels-by-source:PATH[:POWER]        the same, each whole source (teacher source folder)
+                                         drawn in proportion to its size ** POWER (default
+                                         0.5), so one large source does not dominate a mix
     synth-crops:N[:SEED[:BG_DIR]]        N 256x256 landmark crops rendered on the fly by the
                                          data engine (training/synth/; seed 0 by default)
     synth-frames:N[:SEED[:BG_DIR]]       N 640x480 frames with 0-3 hands, likewise; with
@@ -42,6 +45,16 @@ def _labels(path: str) -> HandDataset:
     from training.datasets.labels import LabelsDataset
 
     return LabelsDataset(path)
+
+
+def _labels_by_source(path: str, power: str = "0.5") -> HandDataset:
+    from training.datasets.labels import SourceBalancedLabels
+
+    try:
+        value = float(power)
+    except ValueError:
+        raise ValueError(f"POWER must be a number in [0, 1], got {power!r}") from None
+    return SourceBalancedLabels(path, value)
 
 
 def _synth(kind: str) -> Callable[..., HandDataset]:
@@ -104,6 +117,7 @@ def _paste(labels: str, background_dir: str, count: str = "100000", seed: str = 
 
 KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "labels": (_labels, "labels:PATH"),
+    "labels-by-source": (_labels_by_source, "labels-by-source:PATH[:POWER]"),
     "synth-crops": (_synth("crops"), "synth-crops:N[:SEED[:BG_DIR]]"),
     "synth-frames": (_synth("frames"), "synth-frames:N[:SEED[:BG_DIR]]"),
     "backgrounds": (_backgrounds, "backgrounds:DIR[:train|val|test|all]"),
