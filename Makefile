@@ -17,6 +17,9 @@ TRAIN_THREADS ?= 1
 # and thresholds, TEST is only reported (never trained on, never used to choose).
 DISTILL_VAL_SOURCES ?= dwivedi1997__Hand-Gesture-YOLOv8
 DISTILL_TEST_SOURCES ?= ragadag621__hand-tracking-project-using-YOLOv5 dexsuite__dex-retargeting sign-language-processing__pose
+# Every N-th frame of the training sources' videos is labelled (their hands in rooms, holding
+# cups and blocks, are what the photos lack); the held-out sets keep every 10th.
+DISTILL_TRAIN_FRAME_STEP ?= 3
 DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES) $(DISTILL_TEST_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))
 
 .PHONY: setup test export peer-models demo demo-clip bench eval accuracy distill train-landmarks train-detector \
@@ -65,7 +68,7 @@ accuracy: export peer-models
 # confident labels only, with handedness.
 distill: peer-models
 	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_TRAIN_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
-		--out $(DISTILLED)/train --overwrite
+		--frame-step $(DISTILL_TRAIN_FRAME_STEP) --out $(DISTILLED)/train --overwrite
 	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_VAL_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
 		--out $(DISTILLED)/val --overwrite
 	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_TEST_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
