@@ -233,7 +233,8 @@ def open_pipeline(args, model: str, tracking: bool):
     pipeline = make_pipeline(model, folder, provider=args.provider, max_hands=args.max_hands, fp16=args.fp16,
                              tracking=tracking, detection_threshold=threshold, tracking_crop=args.tracking_crop,
                              intra_op_threads=args.threads, spinning=args.spin, int8=args.int8 and model == "fasthand",
-                             refine=args.refine)
+                             refine=args.refine, tracking_confidence=args.tracking_confidence,
+                             follow_confidence=args.follow_confidence)
     pipeline.stage_clock = CLOCKS[args.clock]
     return pipeline
 

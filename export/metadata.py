@@ -106,6 +106,9 @@ def landmark_metadata(checkpoint: Path | None, meta: dict | None, hand_outputs: 
     })
     if hand_outputs and isinstance(agreement, (int, float)) and 0.0 <= agreement <= 1.0:
         props["handedness_agreement"] = str(agreement)
+    follow = operating_point(meta, "follow_confidence", -1.0)
+    if follow >= 0.0:
+        props["follow_confidence"] = str(follow)
     return props
 
 

@@ -180,7 +180,8 @@ def run(args: argparse.Namespace) -> int:
     pipeline = make_pipeline(args.model, folder, provider=args.provider, max_hands=args.max_hands,
                              detection_threshold=args.detection_threshold, allow_fallback=args.allow_fallback,
                              fp16=args.fp16, stabilize=not args.no_stabilize, tracking=args.tracking,
-                             tracking_confidence=args.tracking_confidence, smoothing=args.smoothing,
+                             tracking_confidence=args.tracking_confidence, follow_confidence=args.follow_confidence,
+                             smoothing=args.smoothing,
                              gestures=args.gestures, tracking_crop=args.tracking_crop,
                              intra_op_threads=args.threads, spinning=args.spin, int8=args.int8,
                              refine=args.refine)

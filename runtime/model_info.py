@@ -69,7 +69,9 @@ class ModelInfo:
     (landmarks): the growth of a hand's keypoint box on each side in training, which
     tracking uses for the next frame's box (LEGACY_BOX_MARGIN for files without it).
     hand_outputs (landmarks): the file has the HAND_OUTPUTS (presence, handedness); its
-    tracking_confidence is then a presence threshold. handedness_agreement (landmarks): the
+    tracking_confidence is then a presence threshold. follow_confidence (landmarks): the
+    calibrated least confidence that keeps a followed hand (a hysteresis below
+    tracking_confidence, chosen on video); None: tracking_confidence. handedness_agreement (landmarks): the
     share of held-out hands on which the handedness output agreed with the teacher (None
     when the file does not say).
     """
@@ -94,6 +96,7 @@ class ModelInfo:
     letterbox_pad_value: float | None = None
     score_threshold: float | None = None
     tracking_confidence: float | None = None
+    follow_confidence: float | None = None
     box_margin: float | None = None
     hand_outputs: bool = False
     handedness_agreement: float | None = None
@@ -235,6 +238,7 @@ def _landmark_fields(path: str, metadata: dict[str, str], input_size: tuple[int,
         crop_scale=_positive_float(path, metadata, "crop_scale"),
         heatmap_sigma=_positive_float(path, metadata, "heatmap_sigma"),
         tracking_confidence=_optional_unit_float(path, metadata, "tracking_confidence"),
+        follow_confidence=_optional_unit_float(path, metadata, "follow_confidence"),
         box_margin=_first_given(_optional_unit_float(path, metadata, "box_margin"), LEGACY_BOX_MARGIN),
         hand_outputs=all(name in _json_object(path, metadata, "output_layout") for name in HAND_OUTPUTS),
         handedness_agreement=_optional_unit_float(path, metadata, "handedness_agreement"),

@@ -7,7 +7,8 @@
     --provider {cpu,cuda,tensorrt}, --allow-fallback, --fp16
     --max-hands N             most hands per frame (default 2)
     --detection-threshold T   least detector score (default: the calibrated value in the file)
-    --tracking-confidence C   least confidence of a followed hand (default: the file's)
+    --tracking-confidence C   least confidence of a new hand to be followed (default: the file's)
+    --follow-confidence C     least confidence that keeps a followed hand (default: the file's)
     --tracking / --no-tracking   follow hands, or run the detector on every frame
     --tracking-crop {box,rotated}   crop followed hands upright along their own axes
     --refine / --no-refine    a second landmark pass on each new detection (default on)
@@ -141,7 +142,7 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:
     """--max-hands, --detection-threshold, --refine / --no-refine and (tracking=True)
-    --tracking-confidence, --tracking / --no-tracking and --tracking-crop."""
+    --tracking-confidence, --follow-confidence, --tracking / --no-tracking and --tracking-crop."""
     parser.add_argument("--max-hands", type=at_least_one, default=DEFAULT_MAX_HANDS,
                         help=f"most hands per frame (default {DEFAULT_MAX_HANDS})")
     parser.add_argument("--detection-threshold", "--threshold", "--fasthand-threshold", "--score-threshold",
@@ -156,9 +157,14 @@ def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> 
     if not tracking:
         return
     parser.add_argument("--tracking-confidence", type=unit_interval, default=None,
-                        help="FastHand's least confidence of a followed hand: its presence, or its mean "
-                             "landmark confidence for landmarks files without hand heads (default: the "
-                             "calibrated value in the landmarks file)")
+                        help="FastHand's least confidence of a new hand for it to be followed (and, for "
+                             "landmarks files with hand heads, reported): its presence, or its mean landmark "
+                             "confidence for files without hand heads (default: the calibrated value in the "
+                             "landmarks file)")
+    parser.add_argument("--follow-confidence", type=unit_interval, default=None,
+                        help="FastHand's least confidence that keeps a followed hand, at most "
+                             "--tracking-confidence (default: the value calibrated on video in the landmarks "
+                             "file, else the tracking confidence; docs/stability.md)")
     parser.add_argument("--tracking", action=argparse.BooleanOptionalAction, default=True,
                         help="follow hands by their landmarks and run the detector only while fewer than "
                              "--max-hands hands are followed (default); --no-tracking runs the detector on "

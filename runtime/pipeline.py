@@ -9,7 +9,7 @@
 Two modes. Tracking (the default, for video): a hand's crop in the next frame comes from
 its landmarks (runtime/tracking.py BoxRules; turned upright along the hand with the default
 tracking_crop "rotated"), and the detector runs only while fewer than max_hands hands are
-followed (at the start, or after a hand's confidence fell below tracking_confidence);
+followed (at the start, or after a hand's confidence fell below follow_confidence);
 "detector" and "detector_model" are 0 on frames without detection. tracking=False runs
 the detector on every frame. Either way the stabilizer smooths the boxes and keeps track
 ids, and a newly detected hand's landmarks come from a second landmark pass on the crop its
@@ -73,13 +73,15 @@ class HandPipeline(TwoStagePipeline):
     score_threshold of the detector file, else DETECTION_THRESHOLD); nms_iou: NMS overlap;
     stabilize: exponential box smoothing over the last frames (track ids are kept either
     way). tracking: follow hands by their landmarks and skip the detector while max_hands
-    are followed (see the module docstring); tracking_confidence: least confidence of a
-    followed hand, its presence when the landmarks file has hand heads (then new detections
-    below it are not reported either), else its mean landmark confidence (None: the
-    calibrated tracking_confidence of the landmarks file, else runtime/model_info.py
-    TRACKING_CONFIDENCE). smoothing: landmark smoothing of followed hands, "off",
-    "default", "strong" (runtime/landmark_filter.py) or a SmoothingConfig; frame_rate: the
-    video's frames per second, for smoothing. tracking_crop: "box" (a followed hand's
+    are followed (see the module docstring); tracking_confidence: least confidence of a new
+    detection to be followed, its presence when the landmarks file has hand heads (then new
+    detections below it are not reported either), else its mean landmark confidence (None:
+    the calibrated tracking_confidence of the landmarks file, else runtime/model_info.py
+    TRACKING_CONFIDENCE); follow_confidence: least confidence that keeps a followed hand (a
+    hysteresis; None: the landmarks file's calibrated follow_confidence, else
+    tracking_confidence; never above tracking_confidence). smoothing: landmark smoothing of
+    followed hands, "off", "default", "strong" (runtime/landmark_filter.py) or a
+    SmoothingConfig; frame_rate: the video's frames per second, for smoothing. tracking_crop: "box" (a followed hand's
     axis-aligned landmark box) or "rotated" (that box along the hand's own axes, turned
     upright; runtime/tracking.py TurnedBox); detections are cropped upright either way.
     intra_op_threads: CPU threads of each network's session (0: onnxruntime's default, one
@@ -96,13 +98,13 @@ class HandPipeline(TwoStagePipeline):
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /
     landmark_session (ModelSession, with .info metadata), provider (the provider that
-    actually runs), weights_warnings, detection_threshold and tracking_confidence (the
-    values in use).
+    actually runs), weights_warnings, detection_threshold, tracking_confidence and
+    follow_confidence (the values in use).
     """
 
     def __init__(self, models_dir="exports", *, detector_path=None, landmarks_path=None, provider="cpu",
                  max_hands=2, detection_threshold=None, nms_iou=0.45, allow_fallback=False, fp16=False,
-                 stabilize=True, tracking=True, tracking_confidence=None, smoothing="off",
+                 stabilize=True, tracking=True, tracking_confidence=None, follow_confidence=None, smoothing="off",
                  frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP, intra_op_threads=0,
                  spinning=SPINNING_DEFAULT, int8=False, refine=DEFAULT_REFINE) -> None:
         super().__init__(smoothing, frame_rate)
@@ -110,8 +112,9 @@ class HandPipeline(TwoStagePipeline):
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
         if tracking_crop not in TRACKING_CROPS:
             raise ValueError(f"tracking_crop must be one of {', '.join(TRACKING_CROPS)}, got {tracking_crop!r}")
-        if tracking_confidence is not None and not 0.0 <= tracking_confidence <= 1.0:
-            raise ValueError(f"tracking_confidence is a landmark confidence in [0, 1], got {tracking_confidence}")
+        for name, value in (("tracking_confidence", tracking_confidence), ("follow_confidence", follow_confidence)):
+            if value is not None and not 0.0 <= value <= 1.0:
+                raise ValueError(f"{name} is a confidence in [0, 1], got {value}")
         if intra_op_threads < 0:
             raise ValueError(f"intra_op_threads must be 0 (onnxruntime's default) or more, got {intra_op_threads}")
         trt_int8 = int8 and provider == "tensorrt"
@@ -133,12 +136,18 @@ class HandPipeline(TwoStagePipeline):
         self.tracking_crop = tracking_crop
         self.tracker = HandTracker(BoxRules(info.box_margin, report_unsure_detections=not info.hand_outputs,
                                             turned=tracking_crop == "rotated"),
-                                   max_hands, self.tracking_confidence)
+                                   max_hands, self.tracking_confidence,
+                                   follow_confidence if follow_confidence is not None else info.follow_confidence)
         self.tracking = tracking
         self.refine = refine
         self.max_hands = max_hands
         for warning in self.weights_warnings:
             log.warning("\n%s\n!!! %s\n%s", "!" * 78, warning, "!" * 78)
+
+    @property
+    def follow_confidence(self) -> float:
+        """Least confidence that keeps a followed hand (the tracker's, at most tracking_confidence)."""
+        return self.tracker.follow_confidence
 
     @property
     def provider(self) -> str:
@@ -165,7 +174,8 @@ class HandPipeline(TwoStagePipeline):
             files={role: s.path for role, s in sessions.items()},
             weights={role: "random" if s.info.weights_are_random else "trained" for role, s in sessions.items()},
             thresholds={"detection_threshold": self.detection_threshold,
-                        "tracking_confidence": self.tracking_confidence},
+                        "tracking_confidence": self.tracking_confidence,
+                        "follow_confidence": self.follow_confidence},
             checkpoints={role: s.info.training.get("checkpoint") for role, s in sessions.items()},
             engines={role: s.engine for role, s in sessions.items()}, warnings=tuple(self.weights_warnings))
 

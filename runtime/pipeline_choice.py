@@ -19,7 +19,7 @@ LABELS = {"fasthand": "FastHand", **{name: models.label for name, models in MODE
 def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = "cpu", max_hands: int = 2,
                   detection_threshold: float | None = None, allow_fallback: bool = False, fp16: bool = False,
                   stabilize: bool = True, tracking: bool = True, tracking_confidence: float | None = None,
-                  smoothing: str = "off", frame_rate: float | None = None,
+                  follow_confidence: float | None = None, smoothing: str = "off", frame_rate: float | None = None,
                   gestures: str = GESTURES_OFF, tracking_crop: str = DEFAULT_TRACKING_CROP,
                   intra_op_threads: int = 0, spinning: bool = SPINNING_DEFAULT, int8: bool = False,
                   refine: bool = DEFAULT_REFINE):
@@ -30,7 +30,7 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     landmarks and skip the detector while max_hands are followed; False = detector on every
     frame) to both. detection_threshold
     None = the model's default (for fasthand the calibrated value in its detector file);
-    tracking_confidence (None = the landmarks file's value), tracking_crop ("box",
+    tracking_confidence and follow_confidence (None = the landmarks file's values), tracking_crop ("box",
     "rotated": runtime/pipeline.py TRACKING_CROPS) and refine (a second landmark pass on new
     detections) apply to fasthand only.
     smoothing ("off", "default", "strong": runtime/landmark_filter.py) and frame_rate (the
@@ -53,7 +53,8 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
         common["detection_threshold"] = detection_threshold
     if model == "fasthand":
         pipeline = HandPipeline(folder, stabilize=stabilize, tracking=tracking, int8=int8, refine=refine,
-                                tracking_confidence=tracking_confidence, tracking_crop=tracking_crop, **common)
+                                tracking_confidence=tracking_confidence, follow_confidence=follow_confidence,
+                                tracking_crop=tracking_crop, **common)
     else:
         pipeline = PeerPipeline(folder, model=model, tracking=tracking, **common)
     return pipeline if gestures == GESTURES_OFF else GesturePipeline(pipeline, open_gestures(gestures))

@@ -15,8 +15,11 @@ One HandTracker serves FastHand (runtime/pipeline.py) and the MediaPipe peers
 
 The detector runs only while fewer than max_hands hands are followed. A followed hand is
 lost when its confidence (the hand presence of the peers and of FastHand files with hand
-heads; else FastHand's mean landmark confidence) falls below the tracking confidence, or
-when its next region repeats an older hand's.
+heads; else FastHand's mean landmark confidence) falls below the follow confidence, or
+when its next region repeats an older hand's. The follow confidence is the tracking
+confidence unless a lower one is given: a hysteresis, so that a hand once found is not
+dropped on the first frame its crop looks a little less like a hand (FastHand's is chosen
+on video: training/calibrate_follow.py).
 
 FastHand's threshold travels with the weights: ``python -m training.calibrate`` picks it
 on labelled data (mean landmark confidence on true boxes against boxes slid one side off
@@ -182,16 +185,25 @@ class HandTracker:
     """The hands a pipeline follows between frames (see the module docstring).
 
     rules: the pipeline's RegionRules; max_hands: most hands followed; confidence: least
-    confidence that keeps a hand followed. followed: the hands to look for in the next
-    frame, oldest first.
+    confidence of a new detection for it to be followed (and, with rules that do not report
+    unsure detections, reported); follow_confidence: least confidence that keeps a followed
+    hand followed (None: confidence; never above it). followed: the hands to look for in
+    the next frame, oldest first.
     """
 
-    def __init__(self, rules: RegionRules, max_hands: int, confidence: float) -> None:
+    def __init__(self, rules: RegionRules, max_hands: int, confidence: float,
+                 follow_confidence: float | None = None) -> None:
         self.rules = rules
         self.max_hands = max_hands
         self.confidence = confidence
+        self._follow_confidence = follow_confidence
         self.followed: list[Track] = []
         self._next_id = 1
+
+    @property
+    def follow_confidence(self) -> float:
+        """Least confidence that keeps a followed hand: the one given, at most confidence."""
+        return self.confidence if self._follow_confidence is None else min(self._follow_confidence, self.confidence)
 
     def reset(self) -> None:
         """Follow no hand (ids keep increasing)."""
@@ -224,15 +236,15 @@ class HandTracker:
 
         tracks: this frame's numbered regions; hands: the runtime.results.Hand found in
         each; confidences: each hand's confidence; frame_size: (width, height). A followed
-        hand below ``confidence``, or whose next region repeats an older hand's, is lost and
-        not reported; a new detection is reported when the rules report unsure detections
-        or it is confident, and followed when it is confident and no duplicate.
+        hand below ``follow_confidence``, or whose next region repeats an older hand's, is
+        lost and not reported; a new detection is reported when the rules report unsure
+        detections or it reaches ``confidence``, and followed when it does and is no duplicate.
         Returns the hands to report.
         """
         reported, self.followed = [], []
         for track, hand, confidence in zip(tracks, hands, confidences):
             next_region = self.rules.from_landmarks(hand.landmarks, frame_size)
-            confident = confidence >= self.confidence
+            confident = confidence >= (self.follow_confidence if track.followed else self.confidence)
             duplicate = next_region is not None and self.rules.is_duplicate(
                 next_region, [t.region for t in self.followed])
             must_be_sure = track.followed or not self.rules.report_unsure_detections

@@ -51,6 +51,24 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     assert f"--data labels-by-source:{tmp_path / 'd' / 'train'}:0.5@0.5" in balanced
 
 
+def test_the_follow_confidence_is_chosen_on_the_videos_of_the_training_sources(tmp_path):
+    from training.campaign.recipe import follow_command, training_videos
+
+    source, held_out = tmp_path / "src", tmp_path / "held_out"
+    for folder in (source, held_out):
+        (folder / "clips").mkdir(parents=True)
+        (folder / "clips" / "a.mp4").write_bytes(b"")
+        (folder / "b.jpg").write_bytes(b"")
+    (tmp_path / "d" / "train").mkdir(parents=True)
+    (tmp_path / "d" / "train" / "info.json").write_text(json.dumps({"config": {"sources": [str(source)]}}))
+    config = CampaignConfig(distilled=tmp_path / "d", run_dir=tmp_path / "run")
+    assert training_videos(config) == [source / "clips" / "a.mp4"]
+    assert training_videos(CampaignConfig(distilled=tmp_path / "none")) == []
+    command = follow_command(config, tmp_path / "lm.pt", training_videos(config))
+    assert command[1:3] == ["-m", "training.calibrate_follow"] and command[-1] == str(source / "clips" / "a.mp4")
+    assert f"--write-weights {tmp_path / 'lm.pt'}" in " ".join(command)
+
+
 def test_the_clock_stops_a_job_that_runs_too_long(tmp_path):
     script = "import signal, sys, time\nsignal.signal(signal.SIGTERM, lambda *a: sys.exit(0))\ntime.sleep(60)\n"
     job = TrainingJob("landmarks", [sys.executable, "-c", script], tmp_path / "job.log")

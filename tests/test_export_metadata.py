@@ -18,3 +18,19 @@ def test_heatmap_sigma_defaults_without_a_training_config():
     assert float(landmark_metadata(None, None)["heatmap_sigma"]) == HEATMAP_SIGMA
     old_meta = {"data": ["synth-crops:8"], "steps": 3}
     assert float(landmark_metadata(Path("old.pt"), old_meta)["heatmap_sigma"]) == HEATMAP_SIGMA
+
+
+def test_the_follow_confidence_is_written_only_when_calibrated_and_read_back():
+    from runtime.model_info import parse_model_info
+
+    calibrated = landmark_metadata(Path("lm.pt"), {"operating_point": {"tracking_confidence": 0.5,
+                                                                       "follow_confidence": 0.03}})
+    assert calibrated["follow_confidence"] == "0.03" and calibrated["tracking_confidence"] == "0.5"
+    assert "follow_confidence" not in landmark_metadata(Path("lm.pt"), {"operating_point": {"tracking_confidence": 0.5}})
+    assert "follow_confidence" not in landmark_metadata(None, None)
+    metadata = {**calibrated, "fasthand.kind": "landmarks", "fasthand.version": "1", "input_name": "image",
+                "input_size": "[256, 256]", "layout": "NCHW", "color_order": "RGB",
+                "normalization": json.dumps({"mean": [0, 0, 0], "std": [255, 255, 255]}),
+                "output_layout": json.dumps({"heatmaps": "x"})}
+    info = parse_model_info(metadata, "lm.onnx", "landmarks")
+    assert info.follow_confidence == 0.03 and info.tracking_confidence == 0.5

@@ -77,7 +77,8 @@ def test_tracking_is_the_default_and_detect_every_frame_turns_it_off(exported_mo
         assert result.returncode == 0, result.stderr
         report = json.loads((tmp_path / "r.json").read_text())
         assert report["pipeline_mode"] == mode and f"model: FastHand ({mode}, detection threshold 0.5, " in result.stdout
-        assert report["thresholds"] == {"detection_threshold": 0.5, "tracking_confidence": 0.38}
+        assert report["thresholds"] == {"detection_threshold": 0.5, "tracking_confidence": 0.38,
+                                        "follow_confidence": 0.38}
 
 
 def test_cpu_clock_with_one_thread_and_resized_frames(exported_models, tmp_path):

@@ -18,6 +18,7 @@ def test_defaults_are_the_same_everywhere():
     args = parser(options.add_model, options.add_folders, options.add_provider, options.add_detection).parse_args([])
     assert (args.model, args.exports, args.peer_models, args.provider) == ("fasthand", "exports", "peer_models", "cpu")
     assert args.max_hands == 2 and args.detection_threshold is None and args.tracking_confidence is None
+    assert args.follow_confidence is None
     assert args.tracking and not args.allow_fallback and not args.fp16
 
 

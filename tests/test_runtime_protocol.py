@@ -12,7 +12,8 @@ from runtime.results import STAGES
 
 
 def test_fasthand_describes_its_files_weights_and_operating_point(exported_models):
-    pipeline = make_pipeline("fasthand", str(exported_models), detection_threshold=0.3, tracking=False)
+    pipeline = make_pipeline("fasthand", str(exported_models), detection_threshold=0.3, tracking=False,
+                             follow_confidence=0.05)
     assert isinstance(pipeline, Pipeline)
     described = pipeline.describe()
     assert (described.name, described.label, described.provider) == ("fasthand", "FastHand", "cpu")
@@ -20,7 +21,8 @@ def test_fasthand_describes_its_files_weights_and_operating_point(exported_model
                                "landmarks": str(exported_models / "fasthand_landmarks.onnx")}
     assert described.weights == {"detector": "random", "landmarks": "random"}
     assert described.thresholds == {"detection_threshold": 0.3,
-                                    "tracking_confidence": pipeline.tracking_confidence}
+                                    "tracking_confidence": pipeline.tracking_confidence,
+                                    "follow_confidence": min(0.05, pipeline.tracking_confidence)}
     assert not described.tracking and described.max_hands == 2 and len(described.warnings) == 2
     assert described.engines["landmarks"]["runtime"] == "onnxruntime"
     assert json.loads(json.dumps(described.to_json()))["files"] == described.files

@@ -91,6 +91,21 @@ def test_follow_drops_lost_and_duplicate_hands_and_keeps_detected_ones():
     np.testing.assert_allclose(tracker.followed[0].region, landmarks_to_box(hands[0].landmarks))
 
 
+def test_a_followed_hand_is_kept_down_to_the_follow_confidence_a_new_one_needs_more():
+    """Hysteresis: presence 0.2 keeps a followed hand at follow_confidence 0.1 but does not
+    let a new detection be followed or (rules that need sure detections) reported."""
+    rules = BoxRules(margin=0.1, report_unsure_detections=False)
+    tracker = HandTracker(rules, max_hands=4, confidence=0.5, follow_confidence=0.1)
+    xy = np.random.default_rng(3).uniform(100, 200, (21, 2))
+    hands = [Hand(np.zeros(4, np.float32), 0.9, k + 1, _landmarks(xy + 300.0 * k, 0.9)) for k in range(3)]
+    tracks = [Track(1, hands[0].box, 0.9, followed=True), Track(2, hands[1].box, 0.9, followed=False),
+              Track(3, hands[2].box, 0.9, followed=True)]
+    reported = tracker.follow(tracks, hands, [0.2, 0.2, 0.05], frame_size=(1000, 1000))
+    assert [h.track_id for h in reported] == [1] and [t.track_id for t in tracker.followed] == [1]
+    assert HandTracker(rules, 2, confidence=0.3, follow_confidence=0.6).follow_confidence == 0.3
+    assert HandTracker(rules, 2, confidence=0.3).follow_confidence == 0.3
+
+
 def test_stabilizer_continues_the_track_it_is_told():
     stabilizer = BoxStabilizer()
     first = stabilizer.update([[0, 0, 10, 10], [50, 50, 60, 60]], [1, 1])

@@ -390,9 +390,10 @@ def plan_writes(paths: list[Path], models: Models | None = None) -> dict[str, Pa
 
 
 def write_operating_points(planned: dict[str, Path], points: dict[str, dict]) -> list[Path]:
-    """Set meta["operating_point"] = points[kind] in each planned weights file; the rest of meta
-    and the weights stay as they are (float16 -> float32 -> float16 is exact). Every file is
-    loaded before any is written; each write is atomic. Returns the written paths."""
+    """Set the values of points[kind] in meta["operating_point"] of each planned weights file;
+    its other values (the follow confidence training/calibrate_follow.py chose on video), the
+    rest of meta and the weights stay as they are (float16 -> float32 -> float16 is exact).
+    Every file is loaded before any is written; each write is atomic. Returns the written paths."""
     from models.checkpoint import CheckpointError, load_weights, save_weights
 
     loaded = {}
@@ -403,7 +404,7 @@ def write_operating_points(planned: dict[str, Path], points: dict[str, dict]) ->
             raise InputError(f"--write-weights: {exc}") from None
     written = []
     for kind, (model, meta) in loaded.items():
-        meta["operating_point"] = points[kind]
+        meta["operating_point"] = {**(meta.get("operating_point") or {}), **points[kind]}
         written.append(save_weights(planned[kind], model, kind, meta))
     return written
 

@@ -24,7 +24,8 @@ from training.train_config import parse_config
 from training.sheets import write_sheet
 from training.campaign.card import append_row
 from training.campaign.jobs import StepFailed, TrainingJob, run_step, run_until, training_figures
-from training.campaign.recipe import NETWORKS, CampaignConfig, hand_heads_command, missing_inputs, train_command
+from training.campaign.recipe import (NETWORKS, CampaignConfig, follow_command, hand_heads_command, missing_inputs,
+                                      train_command, training_videos)
 from training.campaign.report import measure, selection_score
 
 SUMMARY_FILE = "campaign.json"
@@ -90,9 +91,11 @@ def carry_operating_point(kind: str, old: Path, new: Path) -> None:
 
 def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, say=print) -> dict:
     """Calibrate the exported pair on the selection set, store the thresholds in both
-    weights files and export again. When the data cannot calibrate them (exit code 1,
-    nothing written) the thresholds the files already hold stay. Returns
-    {"calibrated": bool, "score_threshold": float or None}."""
+    weights files, choose the follow confidence on the training sources' videos where the
+    teacher's files are there (training.calibrate_follow), and export again. When the data
+    cannot calibrate them (exit code 1, nothing written) the thresholds the files already
+    hold stay. Returns {"calibrated": bool, "follow_calibrated": bool, "score_threshold":
+    float or None}."""
     command = [config.python, "-m", "training.calibrate", "--exports", str(config.exports),
                "--json", str(config.run_dir / "calibration.json"),
                "--write-weights", str(weights["detector"]), str(weights["landmarks"])]
@@ -105,8 +108,18 @@ def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, 
         calibrated = False
         say(f"[campaign] {exc}: the weights keep the thresholds they had")
     export_pair(config, weights, log)
+    clips = training_videos(config)
+    follow_calibrated = bool(clips) and config.peer_models.is_dir()
+    if follow_calibrated:
+        try:
+            run_step("calibrate follow", follow_command(config, weights["landmarks"], clips), log)
+            export_pair(config, weights, log)
+        except StepFailed as exc:
+            follow_calibrated = False
+            say(f"[campaign] {exc}: the landmarks keep the follow confidence they had")
     point = read_checkpoint(weights["detector"], mmap=True)["meta"].get("operating_point", {})
-    return {"calibrated": calibrated, "score_threshold": point.get("score_threshold")}
+    return {"calibrated": calibrated, "follow_calibrated": follow_calibrated,
+            "score_threshold": point.get("score_threshold")}
 
 
 def write_sheets(config: CampaignConfig, folder: Path, say=print) -> list[Path]:

@@ -17,6 +17,7 @@ Data sets (all specs of training/datasets/registry.py):
 
 from __future__ import annotations
 
+import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -159,6 +160,33 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_he
     if config.resume:
         command.append("--resume")
     return command
+
+
+FOLLOW_MAX_FRAMES = 120
+"""Frames of each training-source video the follow confidence is chosen on."""
+
+
+def training_videos(config: CampaignConfig) -> list[Path]:
+    """The videos of the sources DISTILLED/train was distilled from (its info.json), where
+    they still exist: the clips the follow confidence is chosen on (the held-out sources'
+    videos are reported on instead)."""
+    from training.media import VIDEO, find_media
+
+    info = config.distilled / "train" / "info.json"
+    if not info.is_file():
+        return []
+    sources = json.loads(info.read_text()).get("config", {}).get("sources", [])
+    return [media.path for source in sources if Path(source).exists()
+            for media in find_media(source) if media.kind == VIDEO]
+
+
+def follow_command(config: CampaignConfig, landmarks: Path, clips: list[Path]) -> list[str]:
+    """The ``python -m training.calibrate_follow`` command that chooses the landmarks weights'
+    follow confidence on clips (against the teacher) and writes it into them."""
+    return [config.python, "-m", "training.calibrate_follow", "--exports", str(config.exports),
+            "--peer-models", str(config.peer_models), "--max-frames", str(FOLLOW_MAX_FRAMES),
+            "--threads", str(config.threads), "--write-weights", str(landmarks),
+            "--json", str(config.run_dir / "follow_calibration.json"), "--clips", *map(str, clips)]
 
 
 HEADS_TRAINING_LIMIT = 2000
