@@ -43,7 +43,8 @@ class TrainSettings:
 
 
 SET_SETTINGS = {"commands": TrainSettings(epochs=100, augment=AugmentSettings(copies=1, mixed=20000,
-                                                                            rule_rotation=180.0, upside_down=4))}
+                                                                            rule_rotation=180.0, upside_down=4,
+                                                                            point_noise=0.03))}
 """Each set's training settings where they differ from TrainSettings(): chosen on the
 validation split (docs/gestures.md, "Choosing the command training")."""
 
