@@ -81,9 +81,10 @@ class HandPipeline(TwoStagePipeline):
     hysteresis; None: the landmarks file's calibrated follow_confidence, else
     tracking_confidence; never above tracking_confidence). smoothing: landmark smoothing of
     followed hands, "off", "default", "strong" (runtime/landmark_filter.py) or a
-    SmoothingConfig; frame_rate: the video's frames per second, for smoothing. tracking_crop: "box" (a followed hand's
-    axis-aligned landmark box) or "rotated" (that box along the hand's own axes, turned
-    upright; runtime/tracking.py TurnedBox); detections are cropped upright either way.
+    SmoothingConfig; frame_rate: the video's frames per second, for smoothing.
+    tracking_crop: "box" (a followed hand's axis-aligned landmark box) or "rotated" (that
+    box along the hand's own axes, turned upright; runtime/tracking.py TurnedBox);
+    detections are cropped upright either way.
     intra_op_threads: CPU threads of each network's session (0: onnxruntime's default, one
     per physical core; 1 runs each network on the calling thread); spinning: idle threads
     spin-wait between operators (runtime/session.py SPINNING_DEFAULT; docs/speed.md). int8:

@@ -121,6 +121,8 @@ def test_missing_data_is_reported_before_anything_runs(tmp_path, capsys):
     assert main(["--distilled", str(tmp_path / "nothing"), "--minutes", "1"]) == 2
     assert "make distill" in capsys.readouterr().err
     assert main(["--minutes", "0"]) == 2
+    assert main(["--distilled", str(tmp_path / "nothing"), "--source-power", "2"]) == 2
+    assert "--source-power must be in [0, 1]" in capsys.readouterr().err
 
 
 def labelled_folder(folder, spec, count):

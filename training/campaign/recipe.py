@@ -214,6 +214,8 @@ def missing_inputs(config: CampaignConfig) -> list[str]:
             problems.append(f"{config.distilled / split}/labels.json is missing: run `make distill` first")
     if not config.backgrounds.is_dir():
         problems.append(f"background photos {config.backgrounds} not found: pass --backgrounds DIR")
+    if config.source_power is not None and not 0.0 <= config.source_power <= 1.0:
+        problems.append(f"--source-power must be in [0, 1], got {config.source_power}")
     unknown = [n for n in config.networks if n not in NETWORKS]
     if unknown:
         problems.append(f"unknown network(s) {', '.join(unknown)}: use {', '.join(NETWORKS)}")
