@@ -163,6 +163,20 @@ def test_the_stage_refuses_to_overwrite_its_input(tmp_path, capsys):
     source = save_weights(tmp_path / "lm.pt", LandmarkNet(**TINY), "landmarks", {})
     assert main(["--weights", str(source), "--out", str(source), "--data", "x", "--val-data", "y"]) == 2
     assert "--out" in capsys.readouterr().err
+    assert main(["--weights", str(source), "--out", str(tmp_path / "o.pt"), "--data", "x", "--val-data", "y",
+                 "--camera-effects", "1.5"]) == 2
+    assert "--camera-effects is a share" in capsys.readouterr().err
+
+
+def test_camera_effects_change_a_share_of_the_crops_and_nothing_else():
+    from training.hand_heads.fit import degraded
+
+    crop = np.random.default_rng(0).integers(0, 255, (3, 64, 64), np.uint8)
+    rng = np.random.default_rng(1)
+    assert degraded(crop, rng, 0.0) is crop
+    changed = [degraded(crop, rng, 1.0) for _ in range(4)]
+    assert all(c.shape == crop.shape and c.dtype == np.uint8 for c in changed)
+    assert sum(not np.array_equal(c, crop) for c in changed) >= 3
 
 
 def test_the_campaign_retrains_heads_only_for_weights_that_have_them(tmp_path):

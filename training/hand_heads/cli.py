@@ -55,6 +55,7 @@ class HeadsConfig:
     limit: int = 0
     seed: int = 0
     threads: int = 1
+    camera_effects: float = 0.0
 
 
 def with_hand_heads(weights: Path) -> tuple[LandmarkNet, dict]:
@@ -84,7 +85,7 @@ def run(config: HeadsConfig, command: str) -> dict:
         if specs:
             coded[name] = code_datasets(network, open_data(specs, config.limit), config.seed + len(coded),
                                         config.per_background, mirror_share=0.5 if name == "train" else 0.0,
-                                        desc=f"{name} crops")
+                                        desc=f"{name} crops", camera=config.camera_effects if name == "train" else 0.0)
     best, history = train_heads(network.hand_heads, coded["train"], coded["val"], config.epochs, config.lr,
                                 config.batch_size, config.seed)
     presence, _ = probabilities(network.hand_heads, coded["val"])
@@ -124,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--limit", type=int, default=defaults.limit, help="samples per dataset at most (0: all)")
     parser.add_argument("--seed", type=int, default=defaults.seed, help="seed of crops, mirroring and training")
     parser.add_argument("--threads", type=int, default=defaults.threads, help="torch threads")
+    parser.add_argument("--camera-effects", type=float, default=defaults.camera_effects, metavar="P",
+                        help="share of the training crops given camera effects (motion blur, defocus, low "
+                             "light, noise, JPEG), hands and no-hand crops alike")
     return parser
 
 
@@ -133,6 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.epochs < 1 or args.batch_size < 1 or not args.lr > 0 or args.per_background < 0 or args.limit < 0:
         raise InputError("--epochs and --batch-size must be >= 1, --lr > 0, --per-background and --limit >= 0")
+    if not 0.0 <= args.camera_effects <= 1.0:
+        raise InputError(f"--camera-effects is a share of the crops in [0, 1], got {args.camera_effects}")
     config = HeadsConfig(**vars(args))
     check_outputs({"--weights": config.weights}, {"--out": config.out})
     check_writable("--out", config.out)

@@ -14,6 +14,7 @@ import torch
 from tqdm import tqdm
 
 from models.landmark_net import HandHeads, LandmarkNet
+from training.augment import camera_effects
 from training.evaluation.data import EvalData, read_samples
 from training.hand_heads.crops import UNKNOWN, CropLabel, background_crops, crop_pixels, hand_crops
 from training.loops.tasks import hand_heads_loss, to_input
@@ -45,9 +46,11 @@ def encode(network: LandmarkNet, crops: list[np.ndarray]) -> torch.Tensor:
 
 
 def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per_background: int,
-                  mirror_share: float, batch: int = 32, desc: str = "crops") -> CodedCrops:
+                  mirror_share: float, batch: int = 32, desc: str = "crops", camera: float = 0.0) -> CodedCrops:
     """Crops of every sample of the datasets (hand_crops, or background_crops for a sample
-    without hands), encoded batch by batch."""
+    without hands), encoded batch by batch; camera: the share of crops, hands and no-hand
+    crops alike, given training/augment.py's camera effects (motion blur, defocus, low
+    light, noise, JPEG), so that presence learns blurred hands without blur meaning "hand"."""
     rng = np.random.default_rng(seed)
     codes, presence, right, palm_rule, pending = [], [], [], [], []
 
@@ -62,7 +65,7 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
                 labels: list[CropLabel] = (hand_crops(sample, rng, mirror_share) if sample.hands
                                            else background_crops(sample, rng, per_background))
                 for label in labels:
-                    pending.append(crop_pixels(sample.image, label))
+                    pending.append(degraded(crop_pixels(sample.image, label), rng, camera))
                     presence.append(label.presence)
                     right.append(label.right)
                     palm_rule.append(label.palm_rule)
@@ -73,6 +76,14 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
     if not presence:
         raise ValueError("the data gave no crops: it has no labelled hands and no hand-free photos")
     return CodedCrops(torch.cat(codes), torch.tensor(presence), torch.tensor(right), torch.tensor(palm_rule))
+
+
+def degraded(crop: np.ndarray, rng: np.random.Generator, camera: float) -> np.ndarray:
+    """crop (3, H, W) uint8 with camera_effects applied with probability camera (same shape)."""
+    if camera <= 0:
+        return crop
+    return np.ascontiguousarray(camera_effects(np.ascontiguousarray(crop.transpose(1, 2, 0)), rng, camera)
+                                .transpose(2, 0, 1))
 
 
 def losses(heads: HandHeads, crops: CodedCrops, index: torch.Tensor) -> torch.Tensor:
