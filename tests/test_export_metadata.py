@@ -26,7 +26,8 @@ def test_the_follow_confidence_is_written_only_when_calibrated_and_read_back():
     calibrated = landmark_metadata(Path("lm.pt"), {"operating_point": {"tracking_confidence": 0.5,
                                                                        "follow_confidence": 0.03}})
     assert calibrated["follow_confidence"] == "0.03" and calibrated["tracking_confidence"] == "0.5"
-    assert "follow_confidence" not in landmark_metadata(Path("lm.pt"), {"operating_point": {"tracking_confidence": 0.5}})
+    uncalibrated = landmark_metadata(Path("lm.pt"), {"operating_point": {"tracking_confidence": 0.5}})
+    assert "follow_confidence" not in uncalibrated
     assert "follow_confidence" not in landmark_metadata(None, None)
     metadata = {**calibrated, "fasthand.kind": "landmarks", "fasthand.version": "1", "input_name": "image",
                 "input_size": "[256, 256]", "layout": "NCHW", "color_order": "RGB",
