@@ -42,7 +42,7 @@ with interruptible_imports(__name__):
     from runtime.output_paths import check_outputs, check_writable
     from runtime.pipeline_choice import LABELS, make_pipeline
     from runtime.results import FrameResult
-    from runtime.sources import DemoSource, open_source
+    from runtime.sources import DemoSource, read_frames
     from training.evaluation.video_stability import (Tracks, as_references, finite_mean, jitter, lag,
                                                      off_hand_frames, reference_errors)
 
@@ -91,15 +91,8 @@ def clip_frames(spec: str, max_frames: int | None) -> tuple[list[np.ndarray], li
         samples = list(source.samples())[:max_frames]
         truth = [[hand.keypoints.astype(np.float64) for hand in s.hands if hand.visible.any()] for s in samples]
         return [s.image for s in samples], truth, source.fps
-    with open_source(spec) as source:
-        frames = []
-        for frame in source:
-            frames.append(frame)
-            if max_frames and len(frames) >= max_frames:
-                break
-        if not frames:
-            raise InputError(f"{spec}: no frames could be read")
-        return frames, None, source.fps
+    frames, fps = read_frames(spec, max_frames or 0)
+    return frames, None, fps
 
 
 def open_pipeline(args, model: str):

@@ -70,7 +70,7 @@ def training_heatmap_sigma(meta: dict | None) -> float:
     return conventions.HEATMAP_SIGMA
 
 
-def operating_point(meta: dict | None, key: str, default: float) -> float:
+def operating_point(meta: dict | None, key: str, default: float | None) -> float | None:
     """``meta["operating_point"][key]`` as training/calibrate.py writes it when it is a number
     in [0, 1], else ``default``."""
     point = (meta or {}).get("operating_point")
@@ -106,8 +106,8 @@ def landmark_metadata(checkpoint: Path | None, meta: dict | None, hand_outputs: 
     })
     if hand_outputs and isinstance(agreement, (int, float)) and 0.0 <= agreement <= 1.0:
         props["handedness_agreement"] = str(agreement)
-    follow = operating_point(meta, "follow_confidence", -1.0)
-    if follow >= 0.0:
+    follow = operating_point(meta, "follow_confidence", None)
+    if follow is not None:
         props["follow_confidence"] = str(follow)
     return props
 

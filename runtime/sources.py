@@ -227,6 +227,21 @@ class DemoSource(FrameSource):
             yield sample.image
 
 
+def read_frames(spec, max_frames: int = 0) -> tuple[list[np.ndarray], float]:
+    """The first max_frames frames (HxWx3 uint8 BGR; 0: all) of the source spec names
+    (open_source) and its frames per second; SourceError when it gives none."""
+    frames = []
+    with open_source(spec) as source:
+        for frame in source:
+            frames.append(frame)
+            if max_frames and len(frames) >= max_frames:
+                break
+        fps = source.fps
+    if not frames:
+        raise SourceError(f"{spec}: no frame could be read; is it a video OpenCV can decode?")
+    return frames, fps
+
+
 def open_source(spec, demo_frames: int = DEMO_FRAMES) -> FrameSource:
     """The source a CLI argument names.
 

@@ -205,6 +205,10 @@ class HandTracker:
         """Least confidence that keeps a followed hand: the one given, at most confidence."""
         return self.confidence if self._follow_confidence is None else min(self._follow_confidence, self.confidence)
 
+    @follow_confidence.setter
+    def follow_confidence(self, value: float | None) -> None:
+        self._follow_confidence = value
+
     def reset(self) -> None:
         """Follow no hand (ids keep increasing)."""
         self.followed = []

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from runtime.errors import SourceError
-from runtime.sources import CameraSource, DemoSource, FolderSource, ImageSource, VideoSource, open_source
+from runtime.sources import CameraSource, DemoSource, FolderSource, ImageSource, VideoSource, open_source, read_frames
 
 
 def write_video(path, frames=6, size=(96, 64)):
@@ -36,6 +36,13 @@ def test_video(tmp_path):
     with source:
         frames = list(source)
     assert len(frames) == 6 and frames[0].shape == (64, 96, 3) and frames[0].dtype == np.uint8
+
+
+def test_read_frames_stops_at_the_cap_and_gives_the_frame_rate(tmp_path):
+    clip = write_video(tmp_path / "clip.mp4")
+    frames, fps = read_frames(str(clip), 4)
+    assert len(frames) == 4 and fps == pytest.approx(10, abs=0.5)
+    assert len(read_frames(str(clip))[0]) == 6
 
 
 def test_grayscale_png_comes_out_bgr(tmp_path):

@@ -104,6 +104,10 @@ def test_a_followed_hand_is_kept_down_to_the_follow_confidence_a_new_one_needs_m
     assert [h.track_id for h in reported] == [1] and [t.track_id for t in tracker.followed] == [1]
     assert HandTracker(rules, 2, confidence=0.3, follow_confidence=0.6).follow_confidence == 0.3
     assert HandTracker(rules, 2, confidence=0.3).follow_confidence == 0.3
+    tracker.follow_confidence = 0.25                          # the 0.2 hand is now lost
+    assert tracker.follow(tracks[:1], hands[:1], [0.2], frame_size=(1000, 1000)) == []
+    tracker.follow_confidence = None
+    assert tracker.follow_confidence == 0.5
 
 
 def test_stabilizer_continues_the_track_it_is_told():

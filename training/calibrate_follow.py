@@ -39,7 +39,7 @@ with interruptible_imports(__name__):
     from runtime import options
     from runtime.pipeline import HandPipeline
     from runtime.pipeline_choice import make_pipeline
-    from runtime.sources import open_source
+    from runtime.sources import read_frames
     from training.evaluation.video_stability import OFF_HAND, nearest_distance
 
 FOLLOW_GRID = (0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.3)
@@ -63,19 +63,6 @@ class FollowConfig:
     threads: int = 1
     write_weights: Path | None = None
     json: Path | None = None
-
-
-def read_clip(path: Path, max_frames: int) -> list[np.ndarray]:
-    """The first max_frames frames (HxWx3 uint8 BGR; 0: all) of a video; InputError when none can be read."""
-    frames = []
-    with open_source(str(path)) as source:
-        for frame in source:
-            frames.append(frame)
-            if max_frames and len(frames) >= max_frames:
-                break
-    if not frames:
-        raise InputError(f"{path}: no frame could be read; is it a video file?")
-    return frames
 
 
 def hand_points(pipeline, frames: list[np.ndarray]) -> list[list[np.ndarray]]:
@@ -117,16 +104,16 @@ def calibrate_follow(config: FollowConfig) -> dict:
     "clips", "reference", "max_frames"}."""
     if not config.clips:
         raise InputError("no clip given: pass --clips VIDEO [VIDEO ...]")
-    clips = {str(path): read_clip(path, config.max_frames) for path in config.clips}
+    clips = {str(path): read_frames(str(path), config.max_frames)[0] for path in config.clips}
     folder = config.exports if config.reference == "fasthand" else config.peer_models
     reference = make_pipeline(config.reference, str(folder), max_hands=MAX_HANDS, intra_op_threads=config.threads)
     references = {name: hand_points(reference, frames)
                   for name, frames in tqdm(clips.items(), desc=config.reference, unit="clip", file=sys.stderr)}
-    tracking_confidence = HandPipeline(config.exports, intra_op_threads=config.threads).tracking_confidence
+    pipeline = HandPipeline(config.exports, max_hands=MAX_HANDS, intra_op_threads=config.threads)
+    tracking_confidence = pipeline.tracking_confidence
     tried = []
     for follow in tqdm(candidates(tracking_confidence), desc="follow confidences", unit="value", file=sys.stderr):
-        pipeline = HandPipeline(config.exports, max_hands=MAX_HANDS, follow_confidence=follow,
-                                intra_op_threads=config.threads)
+        pipeline.tracker.follow_confidence = follow
         per_clip = {name: agreement(hand_points(pipeline, frames), references[name]) for name, frames in clips.items()}
         total = {key: sum(c[key] for c in per_clip.values()) for key in ("on", "off", "reference_hands")}
         tried.append({"follow_confidence": follow, **scores(total), "clips": per_clip})
