@@ -14,8 +14,9 @@ landmark-network-only FPS (the paper's figure), the process's peak RSS and the
 provider that actually ran. A provider that cannot load is an error, never a CPU number.
 Both models run in tracking mode (the detector runs only while fewer than --max-hands
 hands are followed; detector stages count 0 on the other frames) unless --no-tracking.
---max-hands is 2 as everywhere; give --max-hands 1 for one-hand figures in tracking mode
-(with 2, the detector keeps looking for a second hand on every frame).
+--max-hands is 2 as everywhere; with 2 and one hand followed, the detector keeps looking
+for a second hand on every --detection-interval-th frame (FastHand's default 3, the peers'
+1 as MediaPipe Hands); give --max-hands 1 for figures without that search.
 
 With untrained detector weights the detector finds arbitrary boxes, so on the demo
 source the landmark stage is fed the ground-truth hand boxes by default
@@ -234,7 +235,7 @@ def open_pipeline(args, model: str, tracking: bool):
                              tracking=tracking, detection_threshold=threshold, tracking_crop=args.tracking_crop,
                              intra_op_threads=args.threads, spinning=args.spin, int8=args.int8 and model == "fasthand",
                              refine=args.refine, tracking_confidence=args.tracking_confidence,
-                             follow_confidence=args.follow_confidence)
+                             follow_confidence=args.follow_confidence, detection_interval=args.detection_interval)
     pipeline.stage_clock = CLOCKS[args.clock]
     return pipeline
 
@@ -294,6 +295,7 @@ def benchmark(args) -> dict:
     return {
         "model": described.label,
         "pipeline_mode": "tracking" if args.tracking and not use_labels else "detect-every-frame",
+        "detection_interval": described.detection_interval,
         "provider_requested": args.provider,
         "provider": described.provider,
         "engines": described.engines,
@@ -357,7 +359,8 @@ def time_alternating(pipelines: dict, warm_frames: list, frames: list, fasthand_
     return {name: {"timed": (records[name], hands[name], sum(r["total"] for r in records[name]) / 1e3),
                    "hands_per_frame": float(np.mean(hands[name])), "provider": described[name].provider,
                    "models": described[name].files, "weights": described[name].weights,
-                   "engines": described[name].engines, "thresholds": described[name].thresholds}
+                   "engines": described[name].engines, "thresholds": described[name].thresholds,
+                   "detection_interval": described[name].detection_interval}
             for name in names}
 
 
@@ -405,7 +408,9 @@ def format_compare(report: dict) -> str:
         f"source: {report['source']} {report['frame_size'][0]}x{report['frame_size'][1]}, {report['frames']} timed "
         f"frames ({report['distinct_frames']} distinct) after {report['warmup']} warm-up, provider "
         f"{report['modes']['tracking'][names[0]]['provider']}, max hands {report['max_hands']}",
-        "both models track in the tracking mode" if report["fasthand_boxes"] == "detector" else
+        "both models track in the tracking mode (detection interval: " + ", ".join(
+            f"{report['labels'][n]} {report['modes']['tracking'][n]['detection_interval']}" for n in names) + ")"
+        if report["fasthand_boxes"] == "detector" else
         "FastHand runs its detector on every frame in both modes (it is fed boxes); only the peer tracks",
         f"FastHand's landmark stage gets the boxes of: {report['fasthand_boxes']}"
         + (" (the peer's hand boxes on the same frame, found before the timing; FastHand's detector still runs "
@@ -447,7 +452,9 @@ def _ms(value) -> str:
 def format_report(report: dict) -> str:
     """The report as a readable table."""
     lines = [
-        f"model: {report['model']} ({report['pipeline_mode']}, {thresholds_text(report['thresholds'])})",
+        f"model: {report['model']} ({report['pipeline_mode']}"
+        + (f", detection interval {report['detection_interval']}" if report["pipeline_mode"] == "tracking" else "")
+        + f", {thresholds_text(report['thresholds'])})",
         f"provider: {report['provider']} (requested {report['provider_requested']}{', fp16' if report['fp16'] else ''})"
         f"  {engine_text(report['engines']['landmarks'])}",
         f"weights: detector {report['weights']['detector']}, landmarks {report['weights']['landmarks']}",

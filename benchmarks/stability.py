@@ -57,6 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-hands", type=options.at_least_one, default=options.DEFAULT_MAX_HANDS,
                         help=f"most hands per frame (default {options.DEFAULT_MAX_HANDS})")
     options.add_tracking_crop(parser)
+    options.add_detection_interval(parser)
     parser.add_argument("--smoothing", type=options.comma_separated(), default=list(SMOOTHING_PRESETS),
                         help=f"comma-separated presets of {', '.join(SMOOTHING_PRESETS)} or MIN_CUTOFF:BETA "
                              "One-Euro settings (default: every preset)")
@@ -99,7 +100,7 @@ def open_pipeline(args, model: str):
     """One pipeline of --models in tracking mode, without smoothing."""
     folder = args.exports if model == "fasthand" else args.peer_models
     return make_pipeline(model, folder, provider=args.provider, max_hands=args.max_hands,
-                         tracking_crop=args.tracking_crop)
+                         tracking_crop=args.tracking_crop, detection_interval=args.detection_interval)
 
 
 def run_pipeline(pipeline, frames: list[np.ndarray], label: str) -> list[FrameResult]:

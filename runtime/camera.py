@@ -8,7 +8,8 @@
     python -m runtime.camera --device 0 --gestures commands      # each hand's gesture (docs/gestures.md)
 
 Both models track by default: each hand's next crop comes from its landmarks, and the
-detector runs only while fewer than --max-hands hands are followed. Images and folders
+detector runs only while fewer than --max-hands hands are followed (while one is, on every
+--detection-interval-th frame: FastHand 3, the peers 1). Images and folders
 of images are unrelated frames: the pipeline forgets its hands before each one.
 
 Bad input (a camera that does not open, a file that is not a video or an image, a bad
@@ -184,14 +185,14 @@ def run(args: argparse.Namespace) -> int:
                              smoothing=args.smoothing,
                              gestures=args.gestures, tracking_crop=args.tracking_crop,
                              intra_op_threads=args.threads, spinning=args.spin, int8=args.int8,
-                             refine=args.refine)
+                             refine=args.refine, detection_interval=args.detection_interval)
     described = pipeline.describe()
     check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
                                                for role, path in described.files.items()}},
                   {"--output": args.output, "--json": args.json})
     check_writable("--output", args.output)
     check_writable("--json", args.json)
-    mode = "tracking" if described.tracking else "detector on every frame"
+    mode = described.mode_text()
     _say(f"model: {described.label} ({mode}, {described.thresholds_text()}, smoothing {args.smoothing}), "
          f"provider: {described.provider} "
          f"(requested {args.provider})")

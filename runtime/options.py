@@ -10,6 +10,7 @@
     --tracking-confidence C   least confidence of a new hand to be followed (default: the file's)
     --follow-confidence C     least confidence that keeps a followed hand (default: the file's)
     --tracking / --no-tracking   follow hands, or run the detector on every frame
+    --detection-interval N    while a hand is followed, look for more on every Nth frame
     --tracking-crop {box,rotated}   crop followed hands upright along their own axes
     --refine / --no-refine    a second landmark pass on each new detection (default on)
     --smoothing {off,default,strong}   landmark smoothing of followed hands on video
@@ -27,7 +28,7 @@ import argparse
 
 from runtime.landmark_filter import SMOOTHING_PRESETS
 from runtime.gestures import GESTURE_SETS, GESTURES_OFF
-from runtime.pipeline import DEFAULT_REFINE, DEFAULT_TRACKING_CROP, TRACKING_CROPS
+from runtime.pipeline import DEFAULT_DETECTION_INTERVAL, DEFAULT_REFINE, DEFAULT_TRACKING_CROP, TRACKING_CROPS
 from runtime.pipeline_choice import MODEL_NAMES
 from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.session import PROVIDER_NAMES, SPINNING_DEFAULT
@@ -142,7 +143,8 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:
     """--max-hands, --detection-threshold, --refine / --no-refine and (tracking=True)
-    --tracking-confidence, --follow-confidence, --tracking / --no-tracking and --tracking-crop."""
+    --tracking-confidence, --follow-confidence, --tracking / --no-tracking, --detection-interval
+    and --tracking-crop."""
     parser.add_argument("--max-hands", type=at_least_one, default=DEFAULT_MAX_HANDS,
                         help=f"most hands per frame (default {DEFAULT_MAX_HANDS})")
     parser.add_argument("--detection-threshold", "--threshold", "--fasthand-threshold", "--score-threshold",
@@ -170,7 +172,18 @@ def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> 
                              "--max-hands hands are followed (default); --no-tracking runs the detector on "
                              "every frame")
     parser.add_argument("--detect-every-frame", dest="tracking", action="store_false", help=argparse.SUPPRESS)
+    add_detection_interval(parser)
     add_tracking_crop(parser)
+
+
+def add_detection_interval(parser: argparse.ArgumentParser) -> None:
+    """--detection-interval N: in tracking mode, how often the detector looks for more hands
+    while some are followed (args.detection_interval; None: each pipeline's default)."""
+    parser.add_argument("--detection-interval", type=at_least_one, default=None, metavar="N",
+                        help="in tracking mode, while some but fewer than --max-hands hands are followed, run "
+                             "the detector on every Nth frame only (a new hand waits at most N - 1 frames; "
+                             f"default: FastHand {DEFAULT_DETECTION_INTERVAL}, the peers 1 as MediaPipe "
+                             "Hands; docs/speed.md)")
 
 
 def add_tracking_crop(parser: argparse.ArgumentParser) -> None:

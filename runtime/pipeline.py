@@ -9,7 +9,8 @@
 Two modes. Tracking (the default, for video): a hand's crop in the next frame comes from
 its landmarks (runtime/tracking.py BoxRules; turned upright along the hand with the default
 tracking_crop "rotated"), and the detector runs only while fewer than max_hands hands are
-followed (at the start, or after a hand's confidence fell below follow_confidence);
+followed (at the start, or after a hand's confidence fell below follow_confidence), and
+while one is, on every detection_interval-th frame (DEFAULT_DETECTION_INTERVAL);
 "detector" and "detector_model" are 0 on frames without detection. tracking=False runs
 the detector on every frame. Either way the stabilizer smooths the boxes and keeps track
 ids, and a newly detected hand's landmarks come from a second landmark pass on the crop its
@@ -53,6 +54,16 @@ hands with 11 false ones, PCK@0.2 of the box 0.793 (misses count as wrong); with
 pass 487 hands, 24 false, PCK 0.840, F1 0.938 -> 0.946 (docs/stability.md)."""
 
 
+DEFAULT_DETECTION_INTERVAL = 3
+"""While some but fewer than max_hands hands are followed, the detector runs on every third
+frame (runtime/tracking.py HandTracker). Chosen on the training sources' clips (7 clips,
+1409 frames, shipped 2026-12-22 pair, max_hands 2), counting FastHand's hands that match
+the official MediaPipe's: interval 1 matched 735 of its 1416 hands with 302 extra hands
+and the detector on 1134 frames; 3 matched 753 with 267 extra and the detector on 821
+frames; 5 matched 752 with 250 extra (docs/speed.md). A second hand waits at most two
+frames for its detection."""
+
+
 def _model_path(explicit, models_dir, filename: str) -> Path:
     return Path(explicit) if explicit is not None else Path(models_dir) / filename
 
@@ -79,7 +90,10 @@ class HandPipeline(TwoStagePipeline):
     the calibrated tracking_confidence of the landmarks file, else runtime/model_info.py
     TRACKING_CONFIDENCE); follow_confidence: least confidence that keeps a followed hand (a
     hysteresis; None: the landmarks file's calibrated follow_confidence, else
-    tracking_confidence; never above tracking_confidence). smoothing: landmark smoothing of
+    tracking_confidence; never above tracking_confidence). detection_interval: while some
+    but fewer than max_hands hands are followed, the detector runs on every
+    detection_interval-th frame only (a new hand waits at most detection_interval - 1
+    frames; DEFAULT_DETECTION_INTERVAL). smoothing: landmark smoothing of
     followed hands, "off", "default", "strong" (runtime/landmark_filter.py) or a
     SmoothingConfig; frame_rate: the video's frames per second, for smoothing.
     tracking_crop: "box" (a followed hand's axis-aligned landmark box) or "rotated" (that
@@ -107,7 +121,8 @@ class HandPipeline(TwoStagePipeline):
                  max_hands=2, detection_threshold=None, nms_iou=0.45, allow_fallback=False, fp16=False,
                  stabilize=True, tracking=True, tracking_confidence=None, follow_confidence=None, smoothing="off",
                  frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP, intra_op_threads=0,
-                 spinning=SPINNING_DEFAULT, int8=False, refine=DEFAULT_REFINE) -> None:
+                 spinning=SPINNING_DEFAULT, int8=False, refine=DEFAULT_REFINE,
+                 detection_interval=DEFAULT_DETECTION_INTERVAL) -> None:
         super().__init__(smoothing, frame_rate)
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
@@ -138,7 +153,8 @@ class HandPipeline(TwoStagePipeline):
         self.tracker = HandTracker(BoxRules(info.box_margin, report_unsure_detections=not info.hand_outputs,
                                             turned=tracking_crop == "rotated"),
                                    max_hands, self.tracking_confidence,
-                                   follow_confidence if follow_confidence is not None else info.follow_confidence)
+                                   follow_confidence if follow_confidence is not None else info.follow_confidence,
+                                   detection_interval)
         self.tracking = tracking
         self.refine = refine
         self.max_hands = max_hands
@@ -172,6 +188,7 @@ class HandPipeline(TwoStagePipeline):
         return PipelineDescription(
             name="fasthand", label="FastHand", provider=self.provider, tracking=self.tracking,
             max_hands=self.max_hands, smoothing=self.smoother.describe(),
+            detection_interval=self.tracker.detection_interval,
             files={role: s.path for role, s in sessions.items()},
             weights={role: "random" if s.info.weights_are_random else "trained" for role, s in sessions.items()},
             thresholds={"detection_threshold": self.detection_threshold,

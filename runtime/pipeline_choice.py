@@ -22,13 +22,16 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
                   follow_confidence: float | None = None, smoothing: str = "off", frame_rate: float | None = None,
                   gestures: str = GESTURES_OFF, tracking_crop: str = DEFAULT_TRACKING_CROP,
                   intra_op_threads: int = 0, spinning: bool = SPINNING_DEFAULT, int8: bool = False,
-                  refine: bool = DEFAULT_REFINE):
+                  refine: bool = DEFAULT_REFINE, detection_interval: int | None = None):
     """A HandPipeline or PeerPipeline: either implements runtime/protocol.py Pipeline.
 
     model: one of MODEL_NAMES. models_dir None = the model's default folder (exports,
     peer_models). stabilize applies to fasthand only; tracking (follow hands by their
     landmarks and skip the detector while max_hands are followed; False = detector on every
-    frame) to both. detection_threshold
+    frame) to both, and so does detection_interval (while some but fewer than max_hands
+    hands are followed, the detector runs on every detection_interval-th frame; None = the
+    model's default: runtime/pipeline.py DEFAULT_DETECTION_INTERVAL for fasthand, 1 for the
+    peers, as MediaPipe Hands). detection_threshold
     None = the model's default (for fasthand the calibrated value in its detector file);
     tracking_confidence and follow_confidence (None = the landmarks file's values), tracking_crop ("box",
     "rotated": runtime/pipeline.py TRACKING_CROPS) and refine (a second landmark pass on new
@@ -51,6 +54,8 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
                   spinning=spinning)
     if detection_threshold is not None:
         common["detection_threshold"] = detection_threshold
+    if detection_interval is not None:
+        common["detection_interval"] = detection_interval
     if model == "fasthand":
         pipeline = HandPipeline(folder, stabilize=stabilize, tracking=tracking, int8=int8, refine=refine,
                                 tracking_confidence=tracking_confidence, follow_confidence=follow_confidence,

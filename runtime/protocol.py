@@ -23,6 +23,12 @@ def thresholds_text(thresholds: dict[str, float]) -> str:
     return ", ".join(f"{name.replace('_', ' ')} {value:g}" for name, value in thresholds.items())
 
 
+def ordinal(number: int) -> str:
+    """2 -> "2nd", 3 -> "3rd", 11 -> "11th", 21 -> "21st"."""
+    suffix = "th" if 10 <= number % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(number % 10, "th")
+    return f"{number}{suffix}"
+
+
 @dataclass(frozen=True)
 class PipelineDescription:
     """What a pipeline is and runs.
@@ -30,6 +36,8 @@ class PipelineDescription:
     name: its --model name ("fasthand", "mediapipe", ...); label: the name to print;
     provider: the provider that actually runs ("cpu", "cuda", "tensorrt", or "a/b" when the
     two models differ); tracking: True in tracking mode; max_hands: most hands per frame;
+    detection_interval: in tracking mode, while some but fewer than max_hands hands are
+    followed, the detector runs on every detection_interval-th frame (1: every frame);
     smoothing: the landmark smoothing in use ("off", or its One-Euro settings as text);
     files: {"detector", "landmarks"} model file paths; weights: {"detector", "landmarks"}
     "trained", "random" or "pretrained (MODEL SET)"; thresholds: the operating point in use,
@@ -52,6 +60,16 @@ class PipelineDescription:
     checkpoints: dict[str, str | None] = field(default_factory=dict)
     engines: dict[str, dict] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    detection_interval: int = 1
+
+    def mode_text(self) -> str:
+        """"tracking", "tracking, detector every 3rd frame while a hand is followed" or "detector
+        on every frame"."""
+        if not self.tracking:
+            return "detector on every frame"
+        if self.detection_interval == 1:
+            return "tracking"
+        return f"tracking, detector every {ordinal(self.detection_interval)} frame while a hand is followed"
 
     def thresholds_text(self) -> str:
         """The thresholds as text (thresholds_text)."""

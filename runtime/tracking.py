@@ -13,7 +13,9 @@ One HandTracker serves FastHand (runtime/pipeline.py) and the MediaPipe peers
 - ``report_unsure_detections``: whether a newly detected hand below the tracking
   confidence is still reported (FastHand) or dropped (the peers).
 
-The detector runs only while fewer than max_hands hands are followed. A followed hand is
+The detector runs only while fewer than max_hands hands are followed, and while at least one
+is followed only on every detection_interval-th frame (1: on each such frame, as MediaPipe
+does; a new hand then waits at most detection_interval - 1 frames). A followed hand is
 lost when its confidence (the hand presence of the peers and of FastHand files with hand
 heads; else FastHand's mean landmark confidence) falls below the follow confidence, or
 when its next region repeats an older hand's. The follow confidence is the tracking
@@ -187,18 +189,24 @@ class HandTracker:
     rules: the pipeline's RegionRules; max_hands: most hands followed; confidence: least
     confidence of a new detection for it to be followed (and, with rules that do not report
     unsure detections, reported); follow_confidence: least confidence that keeps a followed
-    hand followed (None: confidence; never above it). followed: the hands to look for in
-    the next frame, oldest first.
+    hand followed (None: confidence; never above it); detection_interval: while some but
+    fewer than max_hands hands are followed, the detector runs on every detection_interval-th
+    frame only (1: every frame; with no hand followed it always runs). followed: the hands to
+    look for in the next frame, oldest first.
     """
 
     def __init__(self, rules: RegionRules, max_hands: int, confidence: float,
-                 follow_confidence: float | None = None) -> None:
+                 follow_confidence: float | None = None, detection_interval: int = 1) -> None:
+        if detection_interval < 1:
+            raise ValueError(f"detection_interval must be at least 1 (frames), got {detection_interval}")
         self.rules = rules
         self.max_hands = max_hands
         self.confidence = confidence
         self._follow_confidence = follow_confidence
+        self.detection_interval = detection_interval
         self.followed: list[Track] = []
         self._next_id = 1
+        self._frames_since_detection = 0
 
     @property
     def follow_confidence(self) -> float:
@@ -212,11 +220,20 @@ class HandTracker:
     def reset(self) -> None:
         """Follow no hand (ids keep increasing)."""
         self.followed = []
+        self._frames_since_detection = 0
 
-    @property
-    def needs_detection(self) -> bool:
-        """True while fewer than max_hands hands are followed."""
-        return len(self.followed) < self.max_hands
+    def detection_due(self) -> bool:
+        """Whether the detector runs on this frame (call once per frame, before regions): with
+        no hand followed, yes; with max_hands followed, no; in between, when the last
+        detection was detection_interval or more frames ago (so on every frame at interval 1)."""
+        if len(self.followed) >= self.max_hands:
+            due = False
+        elif not self.followed:
+            due = True
+        else:
+            due = self._frames_since_detection + 1 >= self.detection_interval
+        self._frames_since_detection = 0 if due else self._frames_since_detection + 1
+        return due
 
     def regions(self, detections: list) -> list[Track]:
         """This frame's regions: the rules' merge of the detections (best first; none on frames

@@ -178,7 +178,7 @@ class TwoStagePipeline(ABC):
             self.smoother.reset()
         elif not self.tracking:
             self.tracker.reset()
-        detections = self.detect(frame, timer) if self.tracker.needs_detection else []
+        detections = self.detect(frame, timer) if self.tracker.detection_due() else []
         with timer.stage("regions"):
             tracks = self.settle(self.tracker.regions(detections))
         hands, confidences = self._landmarks(frame, tracks, timer, self.refine)

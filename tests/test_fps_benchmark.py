@@ -71,12 +71,14 @@ def test_tracking_is_the_default_and_detect_every_frame_turns_it_off(exported_mo
     for i in range(3):
         writer.write(np.full((96, 128, 3), 50 * i, np.uint8))
     writer.release()
-    for extra, mode in (((), "tracking"), (("--no-tracking",), "detect-every-frame")):
+    for extra, mode, text in (((), "tracking", "tracking, detection interval 3"),
+                              (("--detection-interval", "2"), "tracking", "tracking, detection interval 2"),
+                              (("--no-tracking",), "detect-every-frame", "detect-every-frame")):
         result = fps("--exports", exported_models, "--source", tmp_path / "clip.mp4", "--frames", "3", "--warmup", "0",
                      "--json", tmp_path / "r.json", *extra)
         assert result.returncode == 0, result.stderr
         report = json.loads((tmp_path / "r.json").read_text())
-        assert report["pipeline_mode"] == mode and f"model: FastHand ({mode}, detection threshold 0.5, " in result.stdout
+        assert report["pipeline_mode"] == mode and f"model: FastHand ({text}, detection threshold 0.5, " in result.stdout
         assert report["thresholds"] == {"detection_threshold": 0.5, "tracking_confidence": 0.38,
                                         "follow_confidence": 0.38}
 

@@ -7,7 +7,7 @@ import pytest
 
 from conftest import fetched_peer_dir
 from runtime.pipeline_choice import make_pipeline
-from runtime.protocol import Pipeline, thresholds_text
+from runtime.protocol import Pipeline, ordinal, thresholds_text
 from runtime.results import STAGES
 
 
@@ -38,6 +38,8 @@ def test_a_peer_describes_itself_the_same_way(name):
     assert set(described.files) == {"detector", "landmarks"} and not described.warnings
     assert described.weights["detector"] == f"pretrained ({name})"
     assert described.thresholds == {"detection_threshold": 0.5, "presence_threshold": 0.5}
+    assert described.detection_interval == 1                  # the palm detector on every frame, as MediaPipe
+    assert make_pipeline(name, str(folder), detection_interval=4).describe().detection_interval == 4
     result = pipeline.process(np.zeros((120, 160, 3), np.uint8))
     assert set(result.time_ms) == set(STAGES) and result.hands == []
 
@@ -46,3 +48,8 @@ def test_thresholds_text_names_each_threshold():
     assert thresholds_text({"detection_threshold": 0.283, "tracking_confidence": 0.5}) == \
         "detection threshold 0.283, tracking confidence 0.5"
 
+
+
+def test_ordinal_numbers():
+    assert [ordinal(n) for n in (1, 2, 3, 4, 11, 12, 13, 21, 22, 103, 111)] == \
+        ["1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "103rd", "111th"]

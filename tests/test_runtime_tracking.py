@@ -1,5 +1,6 @@
 """Tracking mode of HandPipeline: landmarks -> next box, when the detector runs, lost hands, stable ids."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,7 @@ from runtime import camera
 from runtime.pipeline_choice import make_pipeline
 from runtime.boxes import box_iou, hand_box
 from runtime.peer.pipeline import PeerPipeline
-from runtime.pipeline import DEFAULT_REFINE, DEFAULT_TRACKING_CROP, HandPipeline
+from runtime.pipeline import DEFAULT_DETECTION_INTERVAL, DEFAULT_REFINE, DEFAULT_TRACKING_CROP, HandPipeline
 from runtime.results import STAGES, Hand
 from runtime.stabilizer import BoxStabilizer
 from runtime.detector import Detection
@@ -110,6 +111,27 @@ def test_a_followed_hand_is_kept_down_to_the_follow_confidence_a_new_one_needs_m
     assert tracker.follow_confidence == 0.5
 
 
+def test_with_a_hand_followed_the_detector_is_due_on_every_interval_th_frame():
+    """None followed: every frame; some followed: every third; max_hands followed: never, and
+    when one of them is lost after a long while, at once."""
+    tracker = HandTracker(BoxRules(margin=0.1), max_hands=2, confidence=0.5, detection_interval=3)
+    hand = Track(1, np.array([100, 100, 200, 200], np.float32), 0.9, followed=True)
+    assert [tracker.detection_due() for _ in range(3)] == [True, True, True]
+    tracker.followed = [hand]
+    assert [tracker.detection_due() for _ in range(7)] == [False, False, True, False, False, True, False]
+    tracker.followed = [hand, replace(hand, track_id=2)]
+    assert [tracker.detection_due() for _ in range(4)] == [False] * 4
+    tracker.followed = [hand]
+    assert tracker.detection_due()
+    tracker.reset()
+    assert tracker.detection_due()
+    every_frame = HandTracker(BoxRules(margin=0.1), max_hands=2, confidence=0.5)
+    every_frame.followed = [hand]
+    assert every_frame.detection_interval == 1 and all(every_frame.detection_due() for _ in range(4))
+    with pytest.raises(ValueError, match="detection_interval"):
+        HandTracker(BoxRules(margin=0.1), max_hands=2, confidence=0.5, detection_interval=0)
+
+
 def test_stabilizer_continues_the_track_it_is_told():
     stabilizer = BoxStabilizer()
     first = stabilizer.update([[0, 0, 10, 10], [50, 50, 60, 60]], [1, 1])
@@ -155,6 +177,35 @@ def test_detector_runs_only_until_the_hand_is_followed(exported_models, demo_fra
         assert result.time_ms["detector"] == 0.0 and result.time_ms["detector_model"] == 0.0
         assert result.time_ms["landmark_model"] > 0
     assert len({r.hands[0].track_id for r in results}) == 1
+
+
+@pytest.mark.parametrize("interval, calls", [(1, 6), (3, 2)])
+def test_room_for_a_second_hand_is_looked_at_every_interval_th_frame(exported_models, demo_frames, interval, calls):
+    """max_hands 2 and one hand on the demo clip: the detector runs on frames 0 and 3 of 6 at
+    interval 3, on every frame at interval 1."""
+    pipeline = HandPipeline(exported_models, detection_threshold=0.0, max_hands=2, tracking_confidence=0.0,
+                            detection_interval=interval)
+    spy = InferSpy(pipeline.detector)
+    results = [pipeline.process(sample.image) for sample in demo_frames]
+    assert spy.calls == calls and all(r.hands for r in results)
+    assert [r.time_ms["detector_model"] > 0 for r in results][:4] == [True, interval == 1, interval == 1, True]
+
+
+def test_detection_interval_is_one_flag_for_cli_and_api(exported_models):
+    parser = camera.build_parser()
+    assert parser.parse_args([]).detection_interval is None
+    assert parser.parse_args(["--detection-interval", "5"]).detection_interval == 5
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--detection-interval", "0"])
+    default = make_pipeline("fasthand", str(exported_models))
+    assert default.tracker.detection_interval == DEFAULT_DETECTION_INTERVAL
+    assert default.describe().detection_interval == DEFAULT_DETECTION_INTERVAL
+    chosen = make_pipeline("fasthand", str(exported_models), detection_interval=5)
+    assert chosen.tracker.detection_interval == 5
+    assert chosen.describe().mode_text() == "tracking, detector every 5th frame while a hand is followed"
+    assert make_pipeline("fasthand", str(exported_models), detection_interval=1).describe().mode_text() == "tracking"
+    assert make_pipeline("fasthand", str(exported_models), tracking=False).describe().mode_text() == \
+        "detector on every frame"
 
 
 def test_next_box_comes_from_the_landmarks(exported_models, demo_frames):

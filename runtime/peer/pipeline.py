@@ -54,13 +54,15 @@ class PeerPipeline(TwoStagePipeline):
     LiteRT, which has no spinning setting).
     detection_threshold: least palm score; presence_threshold: least hand presence to keep
     a hand; nms_iou: weighted-NMS overlap; tracking: see the module docstring; smoothing /
-    frame_rate: landmark smoothing as HandPipeline (off by default, as MediaPipe Hands).
+    frame_rate: landmark smoothing as HandPipeline (off by default, as MediaPipe Hands);
+    detection_interval: as HandPipeline (default 1: the palm detector runs on every frame
+    with fewer than max_hands hands followed, as MediaPipe Hands does).
     """
 
     def __init__(self, models_dir="peer_models", *, model=DEFAULT_PEER, provider="cpu", max_hands=2,
                  detection_threshold=0.5, presence_threshold=0.5, nms_iou=0.3, tracking=True, allow_fallback=False,
                  fp16=False, intra_op_threads=0, spinning=SPINNING_DEFAULT, smoothing="off",
-                 frame_rate=DEFAULT_FRAME_RATE) -> None:
+                 frame_rate=DEFAULT_FRAME_RATE, detection_interval=1) -> None:
         super().__init__(smoothing, frame_rate)
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
@@ -72,7 +74,8 @@ class PeerPipeline(TwoStagePipeline):
         self.landmark_session = open_peer_session(paths["landmarks"], config)
         self.detector = PalmDetector(self.detector_session, detection_threshold, nms_iou, max_hands)
         self.landmark_model = PeerLandmarkModel(self.landmark_session)
-        self.tracker = HandTracker(MediaPipeRules(), max_hands, presence_threshold)
+        self.tracker = HandTracker(MediaPipeRules(), max_hands, presence_threshold,
+                                   detection_interval=detection_interval)
         self.max_hands, self.tracking = max_hands, tracking
         self.detection_threshold, self.presence_threshold = detection_threshold, presence_threshold
 
@@ -89,6 +92,7 @@ class PeerPipeline(TwoStagePipeline):
         return PipelineDescription(
             name=self.model_set.name, label=self.model_set.label, provider=self.provider, tracking=self.tracking,
             max_hands=self.max_hands, smoothing=self.smoother.describe(),
+            detection_interval=self.tracker.detection_interval,
             files={role: s.path for role, s in sessions.items()},
             weights=dict.fromkeys(sessions, weights),
             thresholds={"detection_threshold": self.detection_threshold,
