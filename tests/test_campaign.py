@@ -29,9 +29,9 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     command = train_command("detector", config, tmp_path / "detector-x.pt")
     text = " ".join(command)
     assert command[1:4] == ["-m", "training.train", "detector"]
-    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.35" in text
-    assert f"--data paste:{tmp_path / 'd' / 'train'}:{tmp_path / 'bg'}:" in text
-    assert f"--data backgrounds:{tmp_path / 'bg'}@0.15" in text
+    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.5" in text and "synth-frames" not in text
+    assert f"--data paste:{tmp_path / 'd' / 'train'}:{tmp_path / 'bg'}:10000000:6@0.3" in text
+    assert f"--data backgrounds:{tmp_path / 'bg'}@0.2" in text
     assert f"--val-data labels:{tmp_path / 'd' / 'val'} --val-data backgrounds:{tmp_path / 'bg'}:val" in text
     assert f"--init-weights {tmp_path / 'detector-x.pt'}" in text and f"--out {tmp_path / 'run' / 'detector'}" in text
     assert "--max-steps 7" in text and command[-1] == "--resume"
@@ -48,7 +48,20 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     assert "--lr 3e-05 " in " ".join(train_command("detector", defaults, tmp_path / "detector-x.pt"))
     assert "--lr 4.95e-05 " in " ".join(train_command("landmarks", defaults, tmp_path / "lm.pt"))
     balanced = " ".join(train_command("landmarks", replace(config, source_power=0.5), tmp_path / "lm.pt"))
-    assert f"--data labels-by-source:{tmp_path / 'd' / 'train'}:0.5@0.5" in balanced
+    assert f"--data labels-by-source:{tmp_path / 'd' / 'train'}:0.5@0.525" in balanced
+    assert f"--data synth-crops:10000000:6:{tmp_path / 'bg'}@0.475" in balanced
+
+
+def test_the_synthetic_share_sets_each_mix_and_the_rest_keeps_its_proportions(tmp_path):
+    config = CampaignConfig(distilled=tmp_path / "d", backgrounds=tmp_path / "bg", synthetic_share=0.3)
+    detector = " ".join(train_command("detector", config, tmp_path / "detector-x.pt"))
+    assert f"--data synth-frames:10000000:6:{tmp_path / 'bg'}@0.3" in detector
+    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.35" in detector
+    assert f"--data backgrounds:{tmp_path / 'bg'}@0.14" in detector and ":6@0.21" in detector
+    joint = " ".join(train_command("landmarks", replace(config, synthetic_share=0.0), tmp_path / "lm.pt",
+                                   hand_heads=True))
+    assert "synth-crops" not in joint and f"--data labels:{tmp_path / 'd' / 'train'}@0.95" in joint
+    assert f"--data backgrounds:{tmp_path / 'bg'}@0.05" in joint
 
 
 def test_the_follow_confidence_is_chosen_on_the_videos_of_the_training_sources(tmp_path):
@@ -117,12 +130,25 @@ def test_card_rows_append_under_their_heading(tmp_path):
     assert later.split("## Later section")[0].count("| 2026-12-15") == 3
 
 
+def test_card_rows_name_the_recipe_settings_of_the_networks_trained(tmp_path):
+    card = tmp_path / "README.md"
+    described = {**summary([]), "config": {"synthetic_share": None, "lr_scale": 0.05, "source_power": 0.5}}
+    append_row(card, described)
+    assert "(recipe: landmarks synthetic share 0.475, lr x0.05; sources by size ** 0.5)" in card.read_text()
+    described["config"] = {"synthetic_share": 0.0, "lr_scale": None, "source_power": None}
+    described["training"] = {"detector": {"steps": 10, "minutes": 1.0, "images_per_s": 9.0}}
+    append_row(card, described)
+    assert "(recipe: detector synthetic share 0, lr x0.1; sources by size)" in card.read_text()
+
+
 def test_missing_data_is_reported_before_anything_runs(tmp_path, capsys):
     assert main(["--distilled", str(tmp_path / "nothing"), "--minutes", "1"]) == 2
     assert "make distill" in capsys.readouterr().err
     assert main(["--minutes", "0"]) == 2
     assert main(["--distilled", str(tmp_path / "nothing"), "--source-power", "2"]) == 2
     assert "--source-power must be in [0, 1]" in capsys.readouterr().err
+    assert main(["--distilled", str(tmp_path / "nothing"), "--synthetic-share", "0.95"]) == 2
+    assert "--synthetic-share must be in [0, 0.95)" in capsys.readouterr().err
 
 
 def labelled_folder(folder, spec, count):

@@ -30,6 +30,12 @@ the full rates only pulled both networks away from it (2026-12-21); at 0.33 the 
 peaked within 250 steps and fell, at 0.1 its selection AP rose from 0.865 to 0.875 (judged)
 by step 1000 (2026-12-21, fourth session); the landmarks gained at neither 0.33 nor 0.1
 (0.892 -> 0.891 both times, 40-76 minutes)."""
+SYNTHETIC_SHARES = {"landmarks": 0.475, "detector": 0.0}
+"""Default share of synthetic samples (synth-crops, synth-frames) in each network's training
+mix (training_data). The detector's was 0.3 until 2026-12-23, when the same fine-tuning
+without synthetic frames (real 0.5, paste 0.3, backgrounds 0.2; sources drawn by size **
+0.5) raised its selection AP from 0.863 to 0.875 within 1000 steps, where six campaigns with
+them had gained at most 0.001 (models/weights/README.md)."""
 SELECTION_METRIC = {"landmarks": ("landmarks", "pck@0.2_box"), "detector": ("detector", "ap@0.5")}
 """Per network: (section, key) of a training.evaluate report that decides shipping."""
 
@@ -45,6 +51,8 @@ class CampaignConfig:
     max_steps: stop each network after this many steps (0: only the clock stops it).
     min_gain: the selection metric must beat the shipped weights by more than this.
     lr_scale: multiplies both networks' learning rates; None: each network's LR_SCALES.
+    synthetic_share: share of synthetic samples in both networks' mixes (training_data);
+    None: each network's SYNTHETIC_SHARES.
     fold_bn: train with each BatchNorm folded into its convolution (training.batchnorm_folding):
     faster steps, BatchNorm statistics frozen at the shipped weights' (on since 2026-12-21: at
     the same rate and seed the detector gained selection AP with it and lost none without).
@@ -65,6 +73,7 @@ class CampaignConfig:
     max_steps: int = 0
     min_gain: float = 0.0
     lr_scale: float | None = None
+    synthetic_share: float | None = None
     fold_bn: bool = True
     source_power: float | None = None
     threads: int = 1
@@ -85,6 +94,10 @@ class CampaignConfig:
     def learning_rate_scale(self, kind: str) -> float:
         """What ``kind``'s recipe learning rate is multiplied by: lr_scale, else LR_SCALES[kind]."""
         return LR_SCALES[kind] if self.lr_scale is None else self.lr_scale
+
+    def synthetic_share_of(self, kind: str) -> float:
+        """The share of synthetic samples in ``kind``'s mix: synthetic_share, else SYNTHETIC_SHARES[kind]."""
+        return SYNTHETIC_SHARES[kind] if self.synthetic_share is None else self.synthetic_share
 
     def selection_specs(self, kind: str = "detector") -> list[str]:
         """The selection set of one network: the held-out hands, and for the detector the
@@ -115,19 +128,30 @@ DETECTOR_OPTIONS = ["--epochs", "1000", "--epoch-size", "4000", "--batch-size", 
                     "--ema-decay", "0.998"]
 
 
+HEADS_BACKGROUND_SHARE = 0.05
+"""Share of hand-free photos in the landmark mix when its hand heads train."""
+DETECTOR_REAL_MIX = (("real", 0.5), ("paste", 0.3), ("backgrounds", 0.2))
+"""The detector's non-synthetic samples: teacher-labelled frames, real hands pasted onto
+backgrounds, hand-free photos; their weights are scaled to 1 - the synthetic share."""
+
+
 def training_data(kind: str, config: CampaignConfig, hand_heads: bool = False) -> list[str]:
     """The weighted --data specs of one network's training mix (hand_heads: the landmark
-    network's heads train too, on hand-free photos among the rest)."""
+    network's heads train too, on hand-free photos among the rest). The synthetic share
+    (CampaignConfig.synthetic_share_of) is taken first; specs of weight 0 are left out."""
     train = config.distilled / "train"
     real = f"labels:{train}" if config.source_power is None else f"labels-by-source:{train}:{config.source_power:g}"
-    if kind == "landmarks" and hand_heads:
-        return [f"synth-crops:10000000:{config.seed}:{config.backgrounds}@0.475", f"{real}@0.475",
-                f"backgrounds:{config.backgrounds}@0.05"]
+    synthetic = config.synthetic_share_of(kind)
     if kind == "landmarks":
-        return [f"synth-crops:10000000:{config.seed}:{config.backgrounds}@0.5", f"{real}@0.5"]
-    return [f"synth-frames:10000000:{config.seed}:{config.backgrounds}@0.3", f"{real}@0.35",
-            f"paste:{config.distilled / 'train'}:{config.backgrounds}:10000000:{config.seed}@0.2",
-            f"backgrounds:{config.backgrounds}@0.15"]
+        backgrounds = HEADS_BACKGROUND_SHARE if hand_heads else 0.0
+        weighted = [(f"synth-crops:10000000:{config.seed}:{config.backgrounds}", synthetic),
+                    (real, 1.0 - backgrounds - synthetic), (f"backgrounds:{config.backgrounds}", backgrounds)]
+    else:
+        specs = {"real": real, "paste": f"paste:{train}:{config.backgrounds}:10000000:{config.seed}",
+                 "backgrounds": f"backgrounds:{config.backgrounds}"}
+        weighted = [(f"synth-frames:10000000:{config.seed}:{config.backgrounds}", synthetic)]
+        weighted += [(specs[name], weight * (1.0 - synthetic)) for name, weight in DETECTOR_REAL_MIX]
+    return [f"{spec}@{weight:.4g}" for spec, weight in weighted if weight > 0]
 
 
 def scaled_learning_rate(options: list[str], scale: float) -> list[str]:
@@ -216,6 +240,10 @@ def missing_inputs(config: CampaignConfig) -> list[str]:
         problems.append(f"background photos {config.backgrounds} not found: pass --backgrounds DIR")
     if config.source_power is not None and not 0.0 <= config.source_power <= 1.0:
         problems.append(f"--source-power must be in [0, 1], got {config.source_power}")
+    most = 1.0 - HEADS_BACKGROUND_SHARE
+    if config.synthetic_share is not None and not 0.0 <= config.synthetic_share < most:
+        problems.append(f"--synthetic-share must be in [0, {most:g}) (real samples must stay in the mix), "
+                        f"got {config.synthetic_share}")
     unknown = [n for n in config.networks if n not in NETWORKS]
     if unknown:
         problems.append(f"unknown network(s) {', '.join(unknown)}: use {', '.join(NETWORKS)}")
