@@ -30,12 +30,15 @@ the full rates only pulled both networks away from it (2026-12-21); at 0.33 the 
 peaked within 250 steps and fell, at 0.1 its selection AP rose from 0.865 to 0.875 (judged)
 by step 1000 (2026-12-21, fourth session); the landmarks gained at neither 0.33 nor 0.1
 (0.892 -> 0.891 both times, 40-76 minutes)."""
-SYNTHETIC_SHARES = {"landmarks": 0.475, "detector": 0.0}
+SYNTHETIC_SHARES = {"landmarks": 0.475, "detector": 0.3}
 """Default share of synthetic samples (synth-crops, synth-frames) in each network's training
-mix (training_data). The detector's was 0.3 until 2026-12-23, when the same fine-tuning
-without synthetic frames (real 0.5, paste 0.3, backgrounds 0.2; sources drawn by size **
-0.5) raised its selection AP from 0.863 to 0.875 within 1000 steps, where six campaigns with
-them had gained at most 0.001 (models/weights/README.md)."""
+mix (training_data). Without synthetic frames (2026-12-23: share 0, sources drawn by size **
+0.5, 4000 steps) the detector's selection AP rose from 0.863 to 0.893, where six campaigns
+with them had gained at most 0.001, but the sets that choose nothing did not follow (the
+held-out test sources: AP 0.913 -> 0.914 and 483 -> 469 hands found at the calibrated
+thresholds; held-out video frames 0.929 -> 0.857; real_val 4 -> 3 of 12), so it was not
+kept and the default stays (models/weights/README.md, campaign log). The landmark network
+without synthetic crops fell on the selection set (0.880 -> 0.877 in 640 steps)."""
 SELECTION_METRIC = {"landmarks": ("landmarks", "pck@0.2_box"), "detector": ("detector", "ap@0.5")}
 """Per network: (section, key) of a training.evaluate report that decides shipping."""
 
@@ -130,7 +133,7 @@ DETECTOR_OPTIONS = ["--epochs", "1000", "--epoch-size", "4000", "--batch-size", 
 
 HEADS_BACKGROUND_SHARE = 0.05
 """Share of hand-free photos in the landmark mix when its hand heads train."""
-DETECTOR_REAL_MIX = (("real", 0.5), ("paste", 0.3), ("backgrounds", 0.2))
+DETECTOR_REAL_MIX = (("real", 7 / 14), ("paste", 4 / 14), ("backgrounds", 3 / 14))
 """The detector's non-synthetic samples: teacher-labelled frames, real hands pasted onto
 backgrounds, hand-free photos; their weights are scaled to 1 - the synthetic share."""
 
