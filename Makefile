@@ -15,8 +15,10 @@ TRAIN_WORKERS ?= 1
 TRAIN_THREADS ?= 1
 # Whole sources of $(REAL_UNLABELLED) kept out of distillation training: VAL chooses snapshots
 # and thresholds, TEST is only reported (never trained on, never used to choose).
-DISTILL_VAL_SOURCES ?= dwivedi1997__Hand-Gesture-YOLOv8
-DISTILL_TEST_SOURCES ?= ragadag621__hand-tracking-project-using-YOLOv5 dexsuite__dex-retargeting sign-language-processing__pose
+# VAL holds two sources (since 2026-12-23): on dwivedi alone a detector gained 0.03 AP whose
+# calibrated threshold lost hands on every other held-out set (models/weights/README.md).
+DISTILL_VAL_SOURCES ?= dwivedi1997__Hand-Gesture-YOLOv8 ragadag621__hand-tracking-project-using-YOLOv5
+DISTILL_TEST_SOURCES ?= dexsuite__dex-retargeting sign-language-processing__pose
 # Every N-th frame of the training sources' videos is labelled (their hands in rooms, holding
 # cups and blocks, are what the photos lack); the held-out sets keep every 10th.
 DISTILL_TRAIN_FRAME_STEP ?= 3

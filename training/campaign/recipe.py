@@ -7,8 +7,9 @@ Data sets (all specs of training/datasets/registry.py):
   slid off the real hands) and, for the detector, those real hands pasted onto the
   backgrounds at every scale (``paste:``);
 - selection (chooses snapshots, ship decisions and thresholds): DISTILLED/val, whole
-  sources never trained on, and the ``val`` split of the backgrounds, on which every
-  detection is a false hand that counts against the detector's AP;
+  sources never trained on (two since 2026-12-23: on one alone, a detector's gain and its
+  calibrated threshold did not carry over to the others), and the ``val`` split of the
+  backgrounds, on which every detection is a false hand that counts against the detector's AP;
 - report (chooses nothing): real_val (human labels), DISTILLED/test (other whole sources,
   held-out videos among them), held-out synthetic data, the ``test`` split of the
   backgrounds (false positives), and frames of held-out videos on which FastHand and the
