@@ -29,10 +29,9 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     command = train_command("detector", config, tmp_path / "detector-x.pt")
     text = " ".join(command)
     assert command[1:4] == ["-m", "training.train", "detector"]
-    assert f"--data synth-frames:10000000:6:{tmp_path / 'bg'}@0.3" in text
-    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.35" in text
-    assert f"--data paste:{tmp_path / 'd' / 'train'}:{tmp_path / 'bg'}:10000000:6@0.2" in text
-    assert f"--data backgrounds:{tmp_path / 'bg'}@0.15" in text
+    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.5" in text and "synth-frames" not in text
+    assert f"--data paste:{tmp_path / 'd' / 'train'}:{tmp_path / 'bg'}:10000000:6@0.2857" in text
+    assert f"--data backgrounds:{tmp_path / 'bg'}@0.2143" in text
     assert f"--val-data labels:{tmp_path / 'd' / 'val'} --val-data backgrounds:{tmp_path / 'bg'}:val" in text
     assert f"--init-weights {tmp_path / 'detector-x.pt'}" in text and f"--out {tmp_path / 'run' / 'detector'}" in text
     assert "--max-steps 7" in text and command[-1] == "--resume"
@@ -54,10 +53,11 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
 
 
 def test_the_synthetic_share_sets_each_mix_and_the_rest_keeps_its_proportions(tmp_path):
-    config = CampaignConfig(distilled=tmp_path / "d", backgrounds=tmp_path / "bg", synthetic_share=0.0)
+    config = CampaignConfig(distilled=tmp_path / "d", backgrounds=tmp_path / "bg", synthetic_share=0.3)
     detector = " ".join(train_command("detector", config, tmp_path / "detector-x.pt"))
-    assert "synth-frames" not in detector and f"--data labels:{tmp_path / 'd' / 'train'}@0.5" in detector
-    assert f"--data backgrounds:{tmp_path / 'bg'}@0.2143" in detector and ":6@0.2857" in detector
+    assert f"--data synth-frames:10000000:6:{tmp_path / 'bg'}@0.3" in detector
+    assert f"--data labels:{tmp_path / 'd' / 'train'}@0.35" in detector
+    assert f"--data backgrounds:{tmp_path / 'bg'}@0.15" in detector and ":6@0.2 " in detector
     joint = " ".join(train_command("landmarks", replace(config, synthetic_share=0.0), tmp_path / "lm.pt",
                                    hand_heads=True))
     assert "synth-crops" not in joint and f"--data labels:{tmp_path / 'd' / 'train'}@0.95" in joint

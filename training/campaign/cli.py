@@ -212,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "(default: landmarks 0.33, detector 0.1, recipe.py LR_SCALES)")
     parser.add_argument("--synthetic-share", type=float, default=defaults.synthetic_share, metavar="S",
                         help="share of synthetic samples in both networks' mixes (default: landmarks 0.475, "
-                             "detector 0.3, recipe.py SYNTHETIC_SHARES)")
+                             "detector 0, recipe.py SYNTHETIC_SHARES)")
     parser.add_argument("--fold-bn", action=argparse.BooleanOptionalAction, default=defaults.fold_bn,
                         help="fold BatchNorm into the convolutions while training (faster steps, statistics frozen)")
     parser.add_argument("--source-power", type=float, default=defaults.source_power, metavar="P",

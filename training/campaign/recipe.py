@@ -31,15 +31,15 @@ the full rates only pulled both networks away from it (2026-12-21); at 0.33 the 
 peaked within 250 steps and fell, at 0.1 its selection AP rose from 0.865 to 0.875 (judged)
 by step 1000 (2026-12-21, fourth session); the landmarks gained at neither 0.33 nor 0.1
 (0.892 -> 0.891 both times, 40-76 minutes)."""
-SYNTHETIC_SHARES = {"landmarks": 0.475, "detector": 0.3}
+SYNTHETIC_SHARES = {"landmarks": 0.475, "detector": 0.0}
 """Default share of synthetic samples (synth-crops, synth-frames) in each network's training
-mix (training_data). Without synthetic frames (2026-12-23: share 0, sources drawn by size **
-0.5, 4000 steps) the detector's selection AP rose from 0.863 to 0.893, where six campaigns
-with them had gained at most 0.001, but the sets that choose nothing did not follow (the
-held-out test sources: AP 0.913 -> 0.914 and 483 -> 469 hands found at the calibrated
-thresholds; held-out video frames 0.929 -> 0.857; real_val 4 -> 3 of 12), so it was not
-kept and the default stays (models/weights/README.md, campaign log). The landmark network
-without synthetic crops fell on the selection set (0.880 -> 0.877 in 640 steps)."""
+mix (training_data). The detector's was 0.3 until 2026-12-23. Without synthetic frames
+(teacher-labelled frames, pasted hands and hand-free photos 7:4:3) its selection AP rose
+steadily where six campaigns with them had gained at most 0.001: on dwivedi1997 alone 0.863
+-> 0.893, a gain the held-out sets did not share (taken back), then on the two-source
+selection set 0.893 -> 0.903, shipped, with held-out video frames 0.929 -> 0.957
+(models/weights/README.md). The landmark network without synthetic crops fell on the
+selection set (0.880 -> 0.877 in 640 steps), so it keeps them."""
 SELECTION_METRIC = {"landmarks": ("landmarks", "pck@0.2_box"), "detector": ("detector", "ap@0.5")}
 """Per network: (section, key) of a training.evaluate report that decides shipping."""
 
