@@ -132,11 +132,12 @@ def test_card_rows_append_under_their_heading(tmp_path):
 
 def test_card_rows_name_the_recipe_settings_of_the_networks_trained(tmp_path):
     card = tmp_path / "README.md"
-    described = {**summary([]), "config": {"synthetic_share": None, "lr_scale": 0.05, "source_power": 0.5}}
-    append_row(card, described)
+    config = CampaignConfig(networks=("landmarks",), lr_scale=0.05, source_power=0.5)
+    append_row(card, {**summary([]), "recipe": config.recipe()})
     assert "(recipe: landmarks synthetic share 0.475, lr x0.05; sources by size ** 0.5)" in card.read_text()
-    described["config"] = {"synthetic_share": 0.0, "lr_scale": None, "source_power": None}
-    described["training"] = {"detector": {"steps": 10, "minutes": 1.0, "images_per_s": 9.0}}
+    config = CampaignConfig(networks=("detector",), synthetic_share=0.0)
+    described = {**summary([]), "recipe": json.loads(json.dumps(config.recipe())),
+                 "training": {"detector": {"steps": 10, "minutes": 1.0, "images_per_s": 9.0}}}
     append_row(card, described)
     assert "(recipe: detector synthetic share 0, lr x0.1; sources by size)" in card.read_text()
 

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from training.campaign.recipe import LR_SCALES, SYNTHETIC_SHARES
-
 CAMPAIGN_HEADING = "## Campaign log"
 COLUMNS = ("date", "trained", "selection (distilled val; detector: + val backgrounds): before -> after", "shipped",
            "real_val (12): found / pipeline PCK@0.2 box / det AP", "test: det AP / landmark PCK / found",
@@ -22,17 +20,12 @@ def _num(value, digits: int = 3) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
-def recipe_text(config: dict, kinds) -> str:
-    """The mix settings of a campaign's networks, from its campaign.json "config": "recipe:
-    detector synthetic share 0, lr x0.1; sources by size ** 0.5" (a network's defaults from
-    training/campaign/recipe.py where the campaign left them unset)."""
-    parts = []
-    for kind in kinds:
-        share = config.get("synthetic_share")
-        scale = config.get("lr_scale")
-        parts.append(f"{kind} synthetic share {SYNTHETIC_SHARES[kind] if share is None else share:g}, "
-                     f"lr x{LR_SCALES[kind] if scale is None else scale:g}")
-    power = config.get("source_power")
+def recipe_text(recipe: dict) -> str:
+    """A campaign's mix settings (its campaign.json "recipe", CampaignConfig.recipe) as text:
+    "recipe: detector synthetic share 0, lr x0.1; sources by size ** 0.5"."""
+    parts = [f"{kind} synthetic share {settings['synthetic_share']:g}, lr x{settings['lr_scale']:g}"
+             for kind, settings in recipe["networks"].items()]
+    power = recipe["source_power"]
     sources = "sources by size" if power is None else f"sources by size ** {power:g}"
     return "recipe: " + ", ".join(parts) + f"; {sources}"
 
@@ -41,8 +34,8 @@ def row_cells(summary: dict) -> list[str]:
     """The cells of one campaign's row from its campaign.json summary."""
     trained = "; ".join(f"{kind} {t['steps']} steps, {_num(t['minutes'], 0)} min, {_num(t['images_per_s'], 1)} img/s"
                         for kind, t in summary["training"].items())
-    if "config" in summary:
-        trained += f" ({recipe_text(summary['config'], summary['training'])})"
+    if "recipe" in summary:
+        trained += f" ({recipe_text(summary['recipe'])})"
     selection = "; ".join(f"{kind} {_num(s['shipped_score'])} -> {_num(s['candidate_score'])}"
                           for kind, s in summary["selection"].items())
     shipped = ", ".join(Path(p).name for p in summary["shipped"]) or "nothing (no gain)"

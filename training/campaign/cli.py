@@ -153,6 +153,7 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
             if code != 0:
                 say(f"[campaign] {kind}: training exited with code {code}; see {config.run_dir / f'train_{kind}.log'}")
     summary = {"date": time.strftime("%Y-%m-%d"), "config": json.loads(json.dumps(asdict(config), default=str)),
+               "recipe": config.recipe(),
                "start_weights": {k: str(v) for k, v in start_weights.items()},
                "training": {}, "selection": {}, "shipped": []}
     for kind in config.networks:

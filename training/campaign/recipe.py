@@ -103,6 +103,13 @@ class CampaignConfig:
         """The share of synthetic samples in ``kind``'s mix: synthetic_share, else SYNTHETIC_SHARES[kind]."""
         return SYNTHETIC_SHARES[kind] if self.synthetic_share is None else self.synthetic_share
 
+    def recipe(self) -> dict:
+        """The mix settings in effect, for the campaign's summary: {"source_power": p or None,
+        "networks": {network: {"synthetic_share", "lr_scale"}} of the networks trained}."""
+        return {"source_power": self.source_power,
+                "networks": {kind: {"synthetic_share": self.synthetic_share_of(kind),
+                                    "lr_scale": self.learning_rate_scale(kind)} for kind in self.networks}}
+
     def selection_specs(self, kind: str = "detector") -> list[str]:
         """The selection set of one network: the held-out hands, and for the detector the
         held-out background photos too (the landmark network is only judged on hands)."""
