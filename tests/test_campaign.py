@@ -50,6 +50,8 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     balanced = " ".join(train_command("landmarks", replace(config, source_power=0.5), tmp_path / "lm.pt"))
     assert f"--data labels-by-source:{tmp_path / 'd' / 'train'}:0.5@0.525" in balanced
     assert f"--data synth-crops:10000000:6:{tmp_path / 'bg'}@0.475" in balanced
+    views = " ".join(train_command("detector", replace(config, balance_views=True), tmp_path / "detector-x.pt"))
+    assert f"--data labels-by-source:{tmp_path / 'd' / 'train'}:1:views@" in views
 
 
 def test_the_synthetic_share_sets_each_mix_and_the_rest_keeps_its_proportions(tmp_path):
@@ -140,6 +142,8 @@ def test_card_rows_name_the_recipe_settings_of_the_networks_trained(tmp_path):
                  "training": {"detector": {"steps": 10, "minutes": 1.0, "images_per_s": 9.0}}}
     append_row(card, described)
     assert "(recipe: detector synthetic share 0, lr x0.1; sources by size)" in card.read_text()
+    append_row(card, {**described, "recipe": replace(config, source_power=0.5, balance_views=True).recipe()})
+    assert "sources by size ** 0.5, backs of hands as often as palms)" in card.read_text()
 
 
 def test_missing_data_is_reported_before_anything_runs(tmp_path, capsys):

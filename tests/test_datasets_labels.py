@@ -87,3 +87,29 @@ def test_source_balanced_labels_draw_sources_by_size_power(tmp_path):
         open_dataset(f"labels-by-source:{tmp_path}:2")
     with pytest.raises(ValueError, match="POWER must be a number"):
         open_dataset(f"labels-by-source:{tmp_path}:half")
+
+
+def test_balanced_views_give_backs_of_hands_half_of_each_source(tmp_path):
+    """One source of eight palms and two backs of right hands, another of palms only: with
+    ``views`` the first source's backs take half of its share; the second keeps its own."""
+    (tmp_path / "images").mkdir()
+    palm = np.zeros((21, 3))
+    palm[:, 2] = 1
+    palm[0, :2], palm[5, :2], palm[17, :2] = (30, 55), (40, 20), (20, 22)  # right palm, fingers up
+    back = palm.copy()
+    back[[5, 17]] = back[[17, 5]]
+    records = []
+    for i in range(14):
+        source, keypoints = ("a", back if i in (3, 7) else palm) if i < 10 else ("b", palm)
+        cv2.imwrite(str(tmp_path / "images" / f"{i}.jpg"), np.full((60, 60, 3), i * 10, np.uint8))
+        records.append({"image": f"images/{i}.jpg", "hands": [{"keypoints": keypoints.tolist(), "box": [5, 5, 55, 55],
+                                                              "source": f"teacher:mediapipe:{source}/{i}.jpg",
+                                                              "handedness": "right"}]})
+    (tmp_path / "labels.json").write_text(json.dumps(records))
+    balanced = open_dataset(f"labels-by-source:{tmp_path}:1:views")
+    drawn = balanced.order.tolist()
+    assert balanced.back_share == pytest.approx(10 / 14 / 2)
+    assert sum(drawn.count(i) for i in (3, 7)) == 5 and sum(drawn.count(i) for i in range(10, 14)) == 4
+    assert open_dataset(f"labels-by-source:{tmp_path}:1").back_share == 0.0
+    with pytest.raises(ValueError, match="'views'"):
+        open_dataset(f"labels-by-source:{tmp_path}:1:backs")

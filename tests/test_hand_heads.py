@@ -99,16 +99,6 @@ def test_mirroring_swaps_the_side_and_unknown_stays_unknown():
     assert right_label("left", True) == 1 and right_label("unknown", True) == UNKNOWN
 
 
-def test_the_palm_rule_gives_the_side_of_a_palm_facing_the_camera():
-    from training.hand_heads.crops import palm_facing_side
-
-    points = np.zeros((21, 2))
-    points[0], points[5], points[17] = (100, 200), (130, 120), (70, 125)  # wrist low, index MCP right of pinky
-    assert palm_facing_side(points) == 1 and palm_facing_side(points, mirror=True) == 0
-    points[[5, 17]] = points[[17, 5]]
-    assert palm_facing_side(points) == 0
-
-
 def hand_at(x, y, side=60.0, handedness="right"):
     points = np.random.default_rng(0).uniform([x, y], [x + side, y + side], (21, 2))
     return HandAnnotation(points, np.ones(21, bool), np.array([x, y, x + side, y + side]), handedness)

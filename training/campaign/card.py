@@ -27,7 +27,8 @@ def recipe_text(recipe: dict) -> str:
              for kind, settings in recipe["networks"].items()]
     power = recipe["source_power"]
     sources = "sources by size" if power is None else f"sources by size ** {power:g}"
-    return "recipe: " + ", ".join(parts) + f"; {sources}"
+    views = ", backs of hands as often as palms" if recipe.get("balance_views") else ""
+    return "recipe: " + ", ".join(parts) + f"; {sources}{views}"
 
 
 def row_cells(summary: dict) -> list[str]:

@@ -219,6 +219,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--source-power", type=float, default=defaults.source_power, metavar="P",
                         help="draw each whole teacher-labelled source in proportion to its size ** P "
                              "(0: equal shares, 1 or unset: in proportion to its size)")
+    parser.add_argument("--balance-views", action="store_true", default=defaults.balance_views,
+                        help="within each teacher-labelled source, draw images with the back of a hand in view "
+                             "as often as the others")
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of the data stream and augmentation (default: a new one per campaign, "
                              "from the clock; campaign.json records it)")

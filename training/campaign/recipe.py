@@ -64,6 +64,10 @@ class CampaignConfig:
     source_power: None: the teacher-labelled training images are drawn uniformly (a source
     holding 44% of them is 44% of the real samples); a power p in [0, 1]: each whole source
     is drawn in proportion to its size ** p (``labels-by-source:``, training/datasets/labels.py).
+    balance_views: within each teacher-labelled source, images with the back of a hand in
+    view and the others are drawn equally often (``labels-by-source:...:views``): 30% of the
+    draws showed a back of the hand at source power 0.5 (21% of the training hands), 48% of
+    the selection set's hands do.
     seed: seed of the synthetic data, shuffling and augmentation; campaign_config draws a new
     one per campaign (recorded in campaign.json) so that campaigns resuming from the same
     weights do not replay the same sample stream.
@@ -80,6 +84,7 @@ class CampaignConfig:
     synthetic_share: float | None = None
     fold_bn: bool = True
     source_power: float | None = None
+    balance_views: bool = False
     threads: int = 1
     workers: int = 1
     seed: int = 6
@@ -105,8 +110,9 @@ class CampaignConfig:
 
     def recipe(self) -> dict:
         """The mix settings in effect, for the campaign's summary: {"source_power": p or None,
-        "networks": {network: {"synthetic_share", "lr_scale"}} of the networks trained}."""
-        return {"source_power": self.source_power,
+        "balance_views": bool, "networks": {network: {"synthetic_share", "lr_scale"}} of the
+        networks trained}."""
+        return {"source_power": self.source_power, "balance_views": self.balance_views,
                 "networks": {kind: {"synthetic_share": self.synthetic_share_of(kind),
                                     "lr_scale": self.learning_rate_scale(kind)} for kind in self.networks}}
 
@@ -151,7 +157,11 @@ def training_data(kind: str, config: CampaignConfig, hand_heads: bool = False) -
     network's heads train too, on hand-free photos among the rest). The synthetic share
     (CampaignConfig.synthetic_share_of) is taken first; specs of weight 0 are left out."""
     train = config.distilled / "train"
-    real = f"labels:{train}" if config.source_power is None else f"labels-by-source:{train}:{config.source_power:g}"
+    if config.source_power is None and not config.balance_views:
+        real = f"labels:{train}"
+    else:
+        power = 1.0 if config.source_power is None else config.source_power
+        real = f"labels-by-source:{train}:{power:g}" + (":views" if config.balance_views else "")
     synthetic = config.synthetic_share_of(kind)
     if kind == "landmarks":
         backgrounds = HEADS_BACKGROUND_SHARE if hand_heads else 0.0

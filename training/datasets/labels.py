@@ -12,6 +12,7 @@ from collections import defaultdict
 import numpy as np
 
 from training.datasets.base import HandDataset
+from training.hand_view import BACK, image_view
 from training.labels_json import iter_records
 from training.sample import Sample
 
@@ -45,24 +46,31 @@ class SourceBalancedLabels(LabelsDataset):
     """A labels.json whose whole sources are drawn with probability proportional to
     (number of images) ** power, not to their size: power 1 is LabelsDataset's uniform
     draw, 0 gives every source the same share, 0.5 draws a source four times larger
-    twice as often. Same length as the plain dataset; index i maps to a fixed record
-    (a small source's records repeat, a large source's are thinned), so a MixedDataset's
-    uniform draw of an index gives these shares."""
+    twice as often. balance_views: within each source, images showing the back of a hand
+    and the others (training/hand_view.py image_view) take equal halves of its share, where
+    the source has both. Same length as the plain dataset; index i maps to a fixed record
+    (a small group's records repeat, a large group's are thinned), so a MixedDataset's
+    uniform draw of an index gives these shares. shares: source -> its share; back_share: the
+    share of the back-of-hand group (0 unless balance_views)."""
 
-    def __init__(self, folder_or_file, power: float = 0.5) -> None:
+    def __init__(self, folder_or_file, power: float = 0.5, balance_views: bool = False) -> None:
         super().__init__(folder_or_file)
         if not 0.0 <= power <= 1.0:
             raise ValueError(f"the source-balancing power must be in [0, 1], got {power}")
-        by_origin: dict[str, list[int]] = defaultdict(list)
+        by_origin: dict[str, dict[bool, list[int]]] = defaultdict(lambda: defaultdict(list))
         for index, record in enumerate(self.records):
-            by_origin[source_origin(record.source)].append(index)
-        sizes = np.array([len(indices) for indices in by_origin.values()], dtype=np.float64)
+            back = balance_views and image_view(record.hands) == BACK
+            by_origin[source_origin(record.source)][back].append(index)
+        sizes = np.array([sum(map(len, views.values())) for views in by_origin.values()], dtype=np.float64)
         shares = sizes ** power / (sizes ** power).sum()
-        slots = np.maximum(1, np.round(shares * len(self.records)).astype(int))
+        groups = [(back, indices, share / len(views)) for views, share in zip(by_origin.values(), shares)
+                  for back, indices in views.items()]
+        slots = [max(1, round(share * len(self.records))) for _, _, share in groups]
         self.order = np.concatenate([np.resize(np.array(indices), count)
-                                     for indices, count in zip(by_origin.values(), slots)])
+                                     for (_, indices, _), count in zip(groups, slots)])
         self.shares = {origin: float(share) for origin, share in zip(by_origin, shares)}
-        self.name = f"labels-by-source:{folder_or_file}:{power:g}"
+        self.back_share = float(sum(share for back, _, share in groups if back))
+        self.name = f"labels-by-source:{folder_or_file}:{power:g}" + (":views" if balance_views else "")
 
     def __len__(self) -> int:
         return len(self.order)

@@ -7,9 +7,12 @@ Kinds:
 
     labels:PATH                          a labels.json file or the folder holding one
                                          (data-engine output folders, ../shared/data/real_val)
-    labels-by-source:PATH[:POWER]        the same, each whole source (teacher source folder)
+    labels-by-source:PATH[:POWER[:views]]
+                                         the same, each whole source (teacher source folder)
                                          drawn in proportion to its size ** POWER (default
-                                         0.5), so one large source does not dominate a mix
+                                         0.5), so one large source does not dominate a mix;
+                                         ``views``: within a source, images with the back
+                                         of a hand in view and the others drawn equally
     synth-crops:N[:SEED[:BG_DIR]]        N 256x256 landmark crops rendered on the fly by the
                                          data engine (training/synth/; seed 0 by default)
     synth-frames:N[:SEED[:BG_DIR]]       N 640x480 frames with 0-3 hands, likewise; with
@@ -47,14 +50,16 @@ def _labels(path: str) -> HandDataset:
     return LabelsDataset(path)
 
 
-def _labels_by_source(path: str, power: str = "0.5") -> HandDataset:
+def _labels_by_source(path: str, power: str = "0.5", views: str = "") -> HandDataset:
     from training.datasets.labels import SourceBalancedLabels
 
     try:
         value = float(power)
     except ValueError:
         raise ValueError(f"POWER must be a number in [0, 1], got {power!r}") from None
-    return SourceBalancedLabels(path, value)
+    if views not in ("", "views"):
+        raise ValueError(f"the last field of labels-by-source must be 'views' (or nothing), got {views!r}")
+    return SourceBalancedLabels(path, value, balance_views=views == "views")
 
 
 def _synth(kind: str) -> Callable[..., HandDataset]:
@@ -117,7 +122,7 @@ def _paste(labels: str, background_dir: str, count: str = "100000", seed: str = 
 
 KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "labels": (_labels, "labels:PATH"),
-    "labels-by-source": (_labels_by_source, "labels-by-source:PATH[:POWER]"),
+    "labels-by-source": (_labels_by_source, "labels-by-source:PATH[:POWER[:views]]"),
     "synth-crops": (_synth("crops"), "synth-crops:N[:SEED[:BG_DIR]]"),
     "synth-frames": (_synth("frames"), "synth-frames:N[:SEED[:BG_DIR]]"),
     "backgrounds": (_backgrounds, "backgrounds:DIR[:train|val|test|all]"),

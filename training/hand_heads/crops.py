@@ -25,6 +25,7 @@ import numpy as np
 
 from models.conventions import CROP_SCALE, INPUT_SIZE
 from runtime.landmarks import crop_hand
+from training.hand_view import palm_facing_side
 from training.negative_crops import background_window, slid_off
 from training.sample import Sample
 
@@ -44,18 +45,6 @@ class CropLabel:
     presence: int
     right: int
     palm_rule: int = UNKNOWN
-
-
-def palm_facing_side(keypoints: np.ndarray, mirror: bool = False) -> int:
-    """1 (right) or 0 (left): the hand whose palm faces the camera with these 2D landmarks
-    ((21, 2+) pixels, y down; mirror: of the mirrored crop). A right palm seen from the front
-    has its index MCP on the thumb's side, to the right of its pinky MCP seen from the wrist:
-    the cross product (index MCP - wrist) x (pinky MCP - wrist) is negative. The back of a
-    left hand gives the same 2D picture, so this rule is handedness only for palms."""
-    points = np.asarray(keypoints, dtype=np.float64)[:, :2]
-    index, pinky = points[5] - points[0], points[17] - points[0]
-    right = index[0] * pinky[1] - index[1] * pinky[0] < 0
-    return int(right != mirror)
 
 
 def right_label(handedness: str, mirror: bool) -> int:

@@ -23,7 +23,7 @@ from training.loops.tasks import hand_heads_loss, to_input
 @dataclass
 class CodedCrops:
     """Encoded crops: codes (N, C, 8, 8) float16, presence (N,) int64, right (N,) int64 (-1
-    unknown), palm_rule (N,) int64 (crops.palm_facing_side of the crop's hand, -1 without one)."""
+    unknown), palm_rule (N,) int64 (training.hand_view.palm_facing_side of the crop's hand, -1 without one)."""
 
     codes: torch.Tensor
     presence: torch.Tensor
