@@ -110,6 +110,7 @@ def test_balanced_views_give_backs_of_hands_half_of_each_source(tmp_path):
     drawn = balanced.order.tolist()
     assert balanced.back_share == pytest.approx(10 / 14 / 2)
     assert sum(drawn.count(i) for i in (3, 7)) == 5 and sum(drawn.count(i) for i in range(10, 14)) == 4
+    assert drawn != sorted(drawn) and drawn == open_dataset(f"labels-by-source:{tmp_path}:1:views").order.tolist()
     assert open_dataset(f"labels-by-source:{tmp_path}:1").back_share == 0.0
     with pytest.raises(ValueError, match="'views'"):
         open_dataset(f"labels-by-source:{tmp_path}:1:backs")

@@ -1,6 +1,7 @@
 """Presence and handedness heads: the network, the ONNX contract, the runtime, the training stage."""
 
 import json
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -181,4 +182,6 @@ def test_the_campaign_retrains_heads_only_for_weights_that_have_them(tmp_path):
     pairs = {command[i]: command[i + 1] for i in range(3, len(command) - 1, 2)}
     assert command[2] == "training.hand_heads" and pairs["--weights"] == str(with_heads)
     assert f"labels:{tmp_path / 'd' / 'val'}" in command and f"backgrounds:{tmp_path / 'bg'}:test" in command
-    assert pairs["--seed"] == "7"
+    assert pairs["--seed"] == "7" and f"labels:{tmp_path / 'd' / 'train'}" in command
+    balanced = hand_heads_command(replace(config, balance_views=True), with_heads, tmp_path / "out.pt")
+    assert f"labels-by-source:{tmp_path / 'd' / 'train'}:1:views" in balanced

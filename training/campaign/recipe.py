@@ -243,8 +243,10 @@ def hand_heads_command(config: CampaignConfig, weights: Path, out: Path) -> list
     presence and handedness heads again after their trunk changed: trained on the training
     hands and backgrounds, chosen on the selection set's, measured on the test set's."""
     backgrounds = f"backgrounds:{config.backgrounds}"
+    train = config.distilled / "train"
+    hands = f"labels-by-source:{train}:1:views" if config.balance_views else f"labels:{train}"
     return [config.python, "-m", "training.hand_heads", "--weights", str(weights), "--out", str(out),
-            "--data", f"labels:{config.distilled / 'train'}", "--data", f"{backgrounds}:train",
+            "--data", hands, "--data", f"{backgrounds}:train",
             "--val-data", f"labels:{config.distilled / 'val'}", "--val-data", f"{backgrounds}:val",
             "--report-data", f"labels:{config.distilled / 'test'}", "--report-data", f"{backgrounds}:test",
             "--limit", str(HEADS_TRAINING_LIMIT), "--per-background", "1", "--seed", str(config.seed),

@@ -49,8 +49,9 @@ class SourceBalancedLabels(LabelsDataset):
     twice as often. balance_views: within each source, images showing the back of a hand
     and the others (training/hand_view.py image_view) take equal halves of its share, where
     the source has both. Same length as the plain dataset; index i maps to a fixed record
-    (a small group's records repeat, a large group's are thinned), so a MixedDataset's
-    uniform draw of an index gives these shares. shares: source -> its share; back_share: the
+    (a small group's records repeat, a large group's are thinned) in a fixed shuffled order,
+    so a MixedDataset's uniform draw of an index, and any first N indices (the --limit of
+    evaluation and hand_heads), give these shares. shares: source -> its share; back_share: the
     share of the back-of-hand group (0 unless balance_views)."""
 
     def __init__(self, folder_or_file, power: float = 0.5, balance_views: bool = False) -> None:
@@ -66,8 +67,8 @@ class SourceBalancedLabels(LabelsDataset):
         groups = [(back, indices, share / len(views)) for views, share in zip(by_origin.values(), shares)
                   for back, indices in views.items()]
         slots = [max(1, round(share * len(self.records))) for _, _, share in groups]
-        self.order = np.concatenate([np.resize(np.array(indices), count)
-                                     for (_, indices, _), count in zip(groups, slots)])
+        grouped = np.concatenate([np.resize(np.array(indices), count) for (_, indices, _), count in zip(groups, slots)])
+        self.order = grouped[np.random.default_rng(0).permutation(len(grouped))]
         self.shares = {origin: float(share) for origin, share in zip(by_origin, shares)}
         self.back_share = float(sum(share for back, _, share in groups if back))
         self.name = f"labels-by-source:{folder_or_file}:{power:g}" + (":views" if balance_views else "")
