@@ -12,7 +12,7 @@ from runtime.results import FrameResult, Hand
 from training.evaluation.data import open_data, read_samples
 from runtime.errors import InputError
 from training.evaluation.full_pipeline import MISSED, found_score, record_found, record_process, record_still
-from training.evaluation.landmarks import KeypointRecords, scored_hands
+from training.evaluation.landmarks import KeypointRecords, pck_by_view, scored_hands
 from training.evaluation.model_files import ModelFiles, ModelNames, resolve_models
 from training.evaluation.report import json_safe, write_json
 from training.evaluation.run import EvalConfig, evaluate
@@ -53,6 +53,20 @@ def test_nothing_found_scores_zero_and_far_boxes_do_not_match():
     assert report["epe_px_found_hands"] is None
     assert found_score(KeypointRecords())["recall"] is None
     assert report["frames"] == 2 and report["frames_with_false_hand"] == 0.5 and report["false_hands_per_frame"] == 0.5
+
+
+def test_pck_is_also_given_per_view_of_the_hand():
+    """A right palm found exactly, the back of a left hand missed, a hand without handedness found."""
+    palm, back, unknown = labelled_hand(), labelled_hand(200.0), labelled_hand(100.0)
+    palm.keypoints[[0, 5, 17]] = (100, 200), (130, 120), (70, 125)  # index MCP right of the pinky's
+    back.keypoints[[0, 5, 17]] = (300, 400), (330, 320), (270, 325)
+    palm.handedness, back.handedness = "right", "left"
+    records = KeypointRecords()
+    record_found(records, [palm, back, unknown], [found_hand(h.keypoints, h.box) for h in (palm, unknown)],
+                 (400, 400), 0.3)
+    assert pck_by_view(records, 0.2) == {"palm": {"hands": 1, "pck@0.2_box": 1.0},
+                                         "back": {"hands": 1, "pck@0.2_box": 0.0},
+                                         "unknown": {"hands": 1, "pck@0.2_box": 1.0}}
 
 
 def test_hands_found_on_hand_free_frames_are_false_hands():

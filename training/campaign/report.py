@@ -85,6 +85,7 @@ def measure(config: CampaignConfig, score_threshold: float, out: Path, log: Path
         if "landmarks" in report:
             entry["landmark_pck@0.2_box"] = report["landmarks"]["pck@0.2_box"]
             entry["landmark_epe_px"] = report["landmarks"]["epe_px"]
+            entry["landmark_by_view"] = report["landmarks"]["by_view"]
         if "detector" in report:
             det = report["detector"]
             entry["detector_ap@0.5"] = det["ap@0.5"]

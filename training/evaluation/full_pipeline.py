@@ -17,7 +17,7 @@ from runtime.errors import FastHandError, InputError
 from runtime.pipeline import HandPipeline
 from runtime.results import Hand
 from training import metrics
-from training.evaluation.landmarks import KeypointRecords
+from training.evaluation.landmarks import KeypointRecords, pck_by_view
 from training.evaluation.model_files import ModelFiles
 from training.sample import HandAnnotation
 
@@ -100,6 +100,8 @@ def open_hand_pipeline(files: ModelFiles, provider: str, max_hands: int = MAX_HA
 
 def pipeline_section(records: KeypointRecords, pipeline: HandPipeline, min_iou: float,
                      threshold: float = metrics.PAPER_SIGMA) -> dict:
-    """found_score of the records, with the operating point the pipeline ran at and the match IoU."""
-    return {**found_score(records, threshold), "detection_threshold": pipeline.detection_threshold,
+    """found_score of the records and their PCK per view (misses count as wrong), with the
+    operating point the pipeline ran at and the match IoU."""
+    by_view = pck_by_view(records, threshold) if records.pred else {}
+    return {**found_score(records, threshold), "by_view": by_view, "detection_threshold": pipeline.detection_threshold,
             "tracking_confidence": pipeline.tracking_confidence, "match_iou": min_iou}

@@ -8,6 +8,7 @@ import numpy as np
 
 from runtime.keypoints import KEYPOINT_NAMES
 from training import metrics
+from training.hand_view import BACK, PALM, UNKNOWN_VIEW, hand_view
 from training.sample import HandAnnotation, Sample
 
 
@@ -22,14 +23,16 @@ def scored_hands(sample: Sample) -> list[HandAnnotation]:
 
 @dataclass
 class KeypointRecords:
-    """Per-hand arrays gathered over a dataset: pred/gt (H, 21, 2), visible (H, 21), boxes (H, 4), sizes (H, 2);
-    for a full pipeline also false_hands, per frame the hands it reported that match no labelled hand."""
+    """Per-hand arrays gathered over a dataset: pred/gt (H, 21, 2), visible (H, 21), boxes (H, 4), sizes (H, 2),
+    views (H,) the side of each hand in view (training/hand_view.py); for a full pipeline also
+    false_hands, per frame the hands it reported that match no labelled hand."""
 
     pred: list = field(default_factory=list)
     gt: list = field(default_factory=list)
     visible: list = field(default_factory=list)
     boxes: list = field(default_factory=list)
     sizes: list = field(default_factory=list)
+    views: list = field(default_factory=list)
     non_finite: int = 0
     false_hands: list = field(default_factory=list)
 
@@ -46,6 +49,7 @@ class KeypointRecords:
         self.visible.append(hand.visible)
         self.boxes.append(hand.box)
         self.sizes.append(image_size)
+        self.views.append(hand_view(hand))
 
     def arrays(self) -> tuple[np.ndarray, ...]:
         """(pred, gt, visible, boxes, sizes) as arrays (float64; visible bool)."""
@@ -53,9 +57,24 @@ class KeypointRecords:
                      for name in ("pred", "gt", "visible", "boxes", "sizes"))
 
 
+def pck_by_view(records: KeypointRecords, threshold: float) -> dict:
+    """{view: {"hands": n, "pck@T_box": PCK of the box}} for each view (palm, back of the hand,
+    unknown without handedness) the recorded hands show; misses recorded as such count as wrong."""
+    pred, gt, visible, boxes, _ = records.arrays()
+    views = np.asarray(records.views)
+    figures = {}
+    for view in (PALM, BACK, UNKNOWN_VIEW):
+        chosen = views == view
+        if chosen.any():
+            figures[view] = {"hands": int(chosen.sum()), f"pck@{threshold:g}_box": metrics.box_pck(
+                pred[chosen], gt[chosen], visible[chosen], boxes[chosen], threshold)}
+    return figures
+
+
 def landmark_report(records: KeypointRecords, threshold: float) -> dict:
     """Keypoint metrics of the gathered hands: counts, the paper's SSE / EPE / PCK, PCK of the
-    box at ``threshold``, AUC, EPE in pixels, per-keypoint PCK and the PCK curve over pixels."""
+    box at ``threshold`` (also per view: pck_by_view), AUC, EPE in pixels, per-keypoint PCK
+    and the PCK curve over pixels."""
     pred, gt, visible, boxes, sizes = records.arrays()
     thresholds = metrics.auc_thresholds()
     per_keypoint = metrics.per_keypoint_pck(pred, gt, visible, threshold, metrics.box_scale(boxes))
@@ -70,6 +89,7 @@ def landmark_report(records: KeypointRecords, threshold: float) -> dict:
             "normalised_by": "max(image width, image height)",
         },
         f"pck@{threshold:g}_box": metrics.box_pck(pred, gt, visible, boxes, threshold),
+        "by_view": pck_by_view(records, threshold),
         f"auc_pck_0_{metrics.AUC_MAX_PX:g}px": metrics.pck_auc(pred, gt, visible),
         "epe_px": metrics.epe_px(pred, gt, visible),
         f"per_keypoint_pck@{threshold:g}_box": dict(zip(KEYPOINT_NAMES, per_keypoint.tolist())),
