@@ -102,6 +102,6 @@ def pipeline_section(records: KeypointRecords, pipeline: HandPipeline, min_iou: 
                      threshold: float = metrics.PAPER_SIGMA) -> dict:
     """found_score of the records and their PCK per view (misses count as wrong), with the
     operating point the pipeline ran at and the match IoU."""
-    by_view = pck_by_view(records, threshold) if records.pred else {}
-    return {**found_score(records, threshold), "by_view": by_view, "detection_threshold": pipeline.detection_threshold,
+    return {**found_score(records, threshold), "by_view": pck_by_view(records, threshold),
+            "detection_threshold": pipeline.detection_threshold,
             "tracking_confidence": pipeline.tracking_confidence, "match_iou": min_iou}
