@@ -182,11 +182,17 @@ def test_detector_runs_only_until_the_hand_is_followed(exported_models, demo_fra
 @pytest.mark.parametrize("interval, calls", [(1, 6), (3, 2)])
 def test_room_for_a_second_hand_is_looked_at_every_interval_th_frame(exported_models, demo_frames, interval, calls):
     """max_hands 2 and one hand on the demo clip: the detector runs on frames 0 and 3 of 6 at
-    interval 3, on every frame at interval 1."""
+    interval 3, on every frame at interval 1. After the first frame the random-weights
+    detector reports nothing (threshold above every score), as when the one hand in view is
+    followed and no second appears; otherwise its boxes of random quality could start a
+    second track and fill max_hands."""
     pipeline = HandPipeline(exported_models, detection_threshold=0.0, max_hands=2, tracking_confidence=0.0,
                             detection_interval=interval)
+    pipeline.detector.max_detections = 1
     spy = InferSpy(pipeline.detector)
-    results = [pipeline.process(sample.image) for sample in demo_frames]
+    results = [pipeline.process(demo_frames[0].image)]
+    pipeline.detector.score_threshold = 1.1
+    results += [pipeline.process(sample.image) for sample in demo_frames[1:]]
     assert spy.calls == calls and all(r.hands for r in results)
     assert [r.time_ms["detector_model"] > 0 for r in results][:4] == [True, interval == 1, interval == 1, True]
 
