@@ -61,7 +61,7 @@ with interruptible_imports(__name__):
     from training import metrics
     from training.evaluation.data import EvalData, open_data, read_samples
     from training.evaluation.full_pipeline import MATCH_IOU, found_score, record_process, record_still
-    from training.evaluation.landmarks import KeypointRecords, pck_by_view, scored_hands
+    from training.evaluation.landmarks import KeypointRecords, scored_hands
     from training.evaluation.report import json_safe, write_json
 
 PEER_PASSES = ("palm_region", "tracked_region")
@@ -124,7 +124,7 @@ RUNNERS = {"fasthand": run_fasthand, **{name: run_peer for name in PEER_NAMES}}
 
 
 def evaluate_labelled(pipelines: dict, datasets: list[EvalData], min_iou: float) -> dict:
-    """{spec: {"samples", model: {"headline", pass: found_score and its "by_view" PCK}}} over the datasets."""
+    """{spec: {"samples", model: {"headline", pass: found_score}}} over the datasets."""
     report = {}
     with tqdm(total=sum(d.count for d in datasets), desc="labelled", unit="image") as bar:
         for data in datasets:
@@ -135,8 +135,7 @@ def evaluate_labelled(pipelines: dict, datasets: list[EvalData], min_iou: float)
                     RUNNERS[name](pipeline, sample.image, hands, records[name], min_iou)
                 bar.update()
             report[data.spec] = {"samples": data.count, **{
-                m: {"headline": HEADLINE[m], **{p: {**found_score(r), "by_view": pck_by_view(r, metrics.PAPER_SIGMA)}
-                                                 for p, r in records[m].items()}}
+                m: {"headline": HEADLINE[m], **{p: found_score(r) for p, r in records[m].items()}}
                 for m in pipelines}}
     return report
 

@@ -65,7 +65,8 @@ def record_still(pipeline, image: np.ndarray, hands: list[HandAnnotation], recor
 def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA) -> dict:
     """Headline metrics of the recorded hands: hands, hands found, recall, PCK of the labelled
     box and the paper's PCK of the image at ``threshold``, AUC over 0..30 px (misses count as
-    wrong in these three) and EPE in pixels over the found hands; None where there is no hand.
+    wrong in these three) and EPE in pixels over the found hands; None where there is no hand;
+    by_view: PCK of the box per view of the hand (pck_by_view, misses wrong; {} without hands).
     With false-hand counts (a pipeline's frames) also frames, frames_with_false_hand (share of
     frames with a reported hand that matches no labelled one) and false_hands_per_frame."""
     pck = f"pck@{threshold:g}"
@@ -75,7 +76,7 @@ def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA
               "false_hands_per_frame": float(false.mean()) if false.size else None}
     if not records.pred:
         return {"hands": 0, "hands_found": 0, "recall": None, f"{pck}_box": None, f"paper_{pck}": None,
-                auc: None, "epe_px_found_hands": None, **frames}
+                auc: None, "epe_px_found_hands": None, "by_view": {}, **frames}
     pred, gt, visible, boxes, sizes = records.arrays()
     found = np.all(pred < MISSED, axis=(1, 2))
     return {**frames,
@@ -86,6 +87,7 @@ def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA
         f"paper_{pck}": metrics.paper_pck(pred, gt, visible, sizes, threshold),
         auc: metrics.pck_auc(pred, gt, visible),
         "epe_px_found_hands": metrics.epe_px(pred[found], gt[found], visible[found]) if found.any() else None,
+        "by_view": pck_by_view(records, threshold),
     }
 
 
@@ -100,8 +102,6 @@ def open_hand_pipeline(files: ModelFiles, provider: str, max_hands: int = MAX_HA
 
 def pipeline_section(records: KeypointRecords, pipeline: HandPipeline, min_iou: float,
                      threshold: float = metrics.PAPER_SIGMA) -> dict:
-    """found_score of the records and their PCK per view (misses count as wrong), with the
-    operating point the pipeline ran at and the match IoU."""
-    return {**found_score(records, threshold), "by_view": pck_by_view(records, threshold),
-            "detection_threshold": pipeline.detection_threshold,
+    """found_score of the records, with the operating point the pipeline ran at and the match IoU."""
+    return {**found_score(records, threshold), "detection_threshold": pipeline.detection_threshold,
             "tracking_confidence": pipeline.tracking_confidence, "match_iou": min_iou}
