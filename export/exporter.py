@@ -29,7 +29,7 @@ from runtime.model_info import FILE_NAMES
 def exported_module(kind: str, model: nn.Module) -> tuple[nn.Module, tuple[str, ...]]:
     """The module an ONNX file of ``kind`` is traced from, and its output names: the detector
     itself; the landmark network wrapped in models.landmark_net.LandmarkOutputs (heatmaps,
-    plus presence and handedness when it has hand heads)."""
+    plus presence and its side output when it has hand heads)."""
     if kind == "landmarks":
         wrapped = LandmarkOutputs(model)
         return wrapped, wrapped.output_names
@@ -112,7 +112,7 @@ def export_one(kind: str, picked: tuple[nn.Module, Path | None, dict | None],
     model, output_names = exported_module(kind, network)
     proto = to_onnx_proto(model, output_names, settings.opset)
     if kind == "landmarks":
-        props = landmark_metadata(checkpoint, meta, hand_outputs=len(output_names) > 1)
+        props = landmark_metadata(checkpoint, meta, side_output=output_names[2] if len(output_names) > 1 else None)
     else:
         props = detector_metadata(int(network.anchors.shape[0]), checkpoint, meta)
     set_metadata(proto, props)

@@ -80,21 +80,30 @@ def operating_point(meta: dict | None, key: str, default: float | None) -> float
     return default
 
 
-def landmark_metadata(checkpoint: Path | None, meta: dict | None, hand_outputs: bool = False) -> dict[str, str]:
+SIDE_OUTPUT_LAYOUTS = {
+    "back": ("1x1 float32: probability that the camera sees the back of the hand, not its palm "
+             "(sigmoid applied in-graph); with the landmarks' layout it gives the hand: a right hand "
+             "when the palm-facing side of the landmarks is right and the palm is seen, or it is left and "
+             "the back is seen (runtime/hand_side.py)"),
+    "handedness": ("1x1 float32: probability that it is a right hand, the person's own hand in an "
+                   "image that is not mirrored (sigmoid applied in-graph)"),
+}
+"""output_layout text of each side output (models/conventions.py SIDE_OUTPUTS)."""
+
+
+def landmark_metadata(checkpoint: Path | None, meta: dict | None, side_output: str | None = None) -> dict[str, str]:
     """metadata_props of fasthand_landmarks.onnx; checkpoint None means random weights;
-    hand_outputs: the file also has the presence and handedness outputs."""
+    side_output: the file also has the presence output and this side output (hand heads)."""
     size = conventions.HEATMAP_SIZE
     layout = {conventions.LANDMARK_OUTPUT: (
         f"1x{conventions.NUM_KEYPOINTS}x{size}x{size} float32: one heatmap per keypoint in "
         f"keypoint_names order; the peak is the landmark; heatmap pixel h maps to crop "
         f"coordinate h * {conventions.INPUT_SIZE // size} + {(conventions.INPUT_SIZE // size - 1) / 2} "
         f"(runtime/crop_framing.py heatmap_to_crop)")}
-    if hand_outputs:
-        presence, handedness = conventions.HAND_OUTPUTS
+    if side_output is not None:
         agreement = (((meta or {}).get("hand_heads") or {}).get("val") or {}).get("handedness_agreement")
-        layout[presence] = "1x1 float32: probability that a hand is in the crop (sigmoid applied in-graph)"
-        layout[handedness] = ("1x1 float32: probability that it is a right hand, the person's own hand in an "
-                              "image that is not mirrored (sigmoid applied in-graph)")
+        layout[conventions.PRESENCE_OUTPUT] = "1x1 float32: probability that a hand is in the crop (sigmoid applied in-graph)"
+        layout[side_output] = SIDE_OUTPUT_LAYOUTS[side_output]
     props = _common("landmarks", layout, checkpoint, meta)
     props.update({
         "keypoint_names": json.dumps(list(conventions.KEYPOINT_NAMES)),
@@ -104,7 +113,7 @@ def landmark_metadata(checkpoint: Path | None, meta: dict | None, hand_outputs: 
         "heatmap_sigma": str(training_heatmap_sigma(meta)),
         "tracking_confidence": str(operating_point(meta, "tracking_confidence", TRACKING_CONFIDENCE)),
     })
-    if hand_outputs and isinstance(agreement, (int, float)) and 0.0 <= agreement <= 1.0:
+    if side_output is not None and isinstance(agreement, (int, float)) and 0.0 <= agreement <= 1.0:
         props["handedness_agreement"] = str(agreement)
     follow = operating_point(meta, "follow_confidence", None)
     if follow is not None:

@@ -38,9 +38,13 @@ BOX_VARIANCES = (0.1, 0.1, 0.2, 0.2)
 
 INPUT_NAME = "image"
 LANDMARK_OUTPUT = "heatmaps"
-HAND_OUTPUTS = ("presence", "handedness")
-"""Optional outputs of a landmarks file whose network has hand heads: 1x1 P(a hand is in the
-crop) and 1x1 P(it is a right hand) (docs/onnx_contract.md)."""
+PRESENCE_OUTPUT = "presence"
+SIDE_OUTPUTS = ("back", "handedness")
+"""The second output of a landmarks file whose network has hand heads, after the 1x1
+PRESENCE_OUTPUT P(a hand is in the crop): 1x1 P(the camera sees the back of the hand, not
+its palm), from which the runtime derives handedness with the landmarks
+(runtime/hand_side.py); or, in files whose heads learnt it directly (before 2026-12-24),
+1x1 P(it is a right hand) (docs/onnx_contract.md)."""
 DETECTOR_OUTPUTS = ("boxes", "scores")
 
 __all__ = [
@@ -49,7 +53,8 @@ __all__ = [
     "COLOR_ORDER",
     "CROP_SCALE",
     "DETECTOR_OUTPUTS",
-    "HAND_OUTPUTS",
+    "PRESENCE_OUTPUT",
+    "SIDE_OUTPUTS",
     "HEATMAP_SIGMA",
     "HEATMAP_SIZE",
     "INPUT_NAME",

@@ -11,9 +11,11 @@ Architecture (paper, Sec. "Landmark Localization"; the encoder follows MediaPipe
     decoder    3 x (ConvTranspose 4x4 stride 2 + BN + ReLU)  8 -> 16 -> 32 -> 64
     head       1x1 conv to 21 heatmaps                       64x64
     hand heads (optional, hand_heads=True) on the 8x8 encoder output: 1x1 conv to 32
-               channels + BN + ReLU, flattened (keeping where things are: handedness
-               depends on which side the thumb is), a 64-unit hidden layer, two logits:
-               presence (a hand is in the crop) and handedness (it is a right hand)
+               channels + BN + ReLU, flattened (keeping where things are), a 64-unit
+               hidden layer, two logits: presence (a hand is in the crop) and the side
+               output: back (the camera sees the back of the hand; with the landmarks'
+               layout it gives handedness) or, in networks trained before 2026-12-24,
+               handedness (it is a right hand)
 
 Every block is built from depthwise separable convolutions, 1x1 convolutions and skip
 connections (models/blocks.py). Downsampling happens early (stem + entry) so the heavy
@@ -30,7 +32,7 @@ import torch
 from torch import nn
 
 from models.blocks import ConvBNReLU, DownsampleBlock, DownStage, ResidualBlock, UpStage
-from models.conventions import HAND_OUTPUTS, LANDMARK_OUTPUT, NUM_KEYPOINTS
+from models.conventions import LANDMARK_OUTPUT, NUM_KEYPOINTS, PRESENCE_OUTPUT, SIDE_OUTPUTS
 
 
 class DeconvBNReLU(nn.Sequential):
@@ -45,9 +47,10 @@ class DeconvBNReLU(nn.Sequential):
 
 
 class HandHeads(nn.Module):
-    """Presence and handedness logits from the 8x8 encoder output.
+    """Presence and side logits from the 8x8 encoder output.
 
-    forward(encoded): (B, C, 8, 8) -> (B, 2) float32 logits [presence, right hand].
+    forward(encoded): (B, C, 8, 8) -> (B, 2) float32 logits [presence, side] (the side
+    output LandmarkNet.side_output names: back of the hand, or right hand).
     """
 
     def __init__(self, in_channels: int, reduced: int = 32, hidden: int = 64, grid: int = 8) -> None:
@@ -74,8 +77,11 @@ class LandmarkNet(nn.Module):
         up_repeats: residual blocks in each upsampling module.
         kernel: depthwise kernel size.
         num_keypoints: heatmaps produced (21).
-        hand_heads: add HandHeads (presence and handedness); ``arch`` names it only when True,
-            so the arch of a network without them is what it always was.
+        hand_heads: add HandHeads (presence and a side output); ``arch`` names it only when
+            True, so the arch of a network without them is what it always was.
+        side_output: what the heads' second logit predicts, one of models/conventions.py
+            SIDE_OUTPUTS: "back" (the camera sees the back of the hand), or "handedness"
+            (a right hand: heads trained before 2026-12-24, whose arch lacks the key).
 
     Attribute ``arch``: the constructor arguments as a JSON-serialisable dict.
 
@@ -89,14 +95,18 @@ class LandmarkNet(nn.Module):
                  high_channels: tuple[int, int] | list[int] = (224, 448),
                  decoder_channels: tuple[int, int, int] | list[int] = (128, 64, 32),
                  repeats: int = 4, up_repeats: int = 1, kernel: int = 3,
-                 num_keypoints: int = NUM_KEYPOINTS, hand_heads: bool = False) -> None:
+                 num_keypoints: int = NUM_KEYPOINTS, hand_heads: bool = False,
+                 side_output: str = "handedness") -> None:
         super().__init__()
         self.arch = {"stem_channels": stem_channels, "low_channels": low_channels,
                      "middle_channels": list(middle_channels), "high_channels": list(high_channels),
                      "decoder_channels": list(decoder_channels), "repeats": repeats,
                      "up_repeats": up_repeats, "kernel": kernel, "num_keypoints": num_keypoints}
+        if side_output not in SIDE_OUTPUTS:
+            raise ValueError(f"side_output must be one of {SIDE_OUTPUTS}, got {side_output!r}")
+        self.side_output = side_output
         if hand_heads:
-            self.arch["hand_heads"] = True
+            self.arch.update(hand_heads=True, side_output=side_output)
         m32, m16, m8 = middle_channels
         h16, h8 = high_channels
         d16, d32, d64 = decoder_channels
@@ -114,6 +124,13 @@ class LandmarkNet(nn.Module):
                                      DeconvBNReLU(d32, d64))
         self.head = nn.Conv2d(d64, num_keypoints, 1)
         self.hand_heads = HandHeads(h8) if hand_heads else None
+
+    def learn_back(self) -> None:
+        """From now on the heads' side logit means "back of the hand" (side_output "back"):
+        for training heads whose earlier weights learnt handedness."""
+        self.side_output = "back"
+        if self.hand_heads is not None:
+            self.arch["side_output"] = "back"
 
     def encode(self, x: torch.Tensor) -> torch.Tensor:
         """x (B, 3, 256, 256) -> the encoder output (B, h8, 8, 8)."""
@@ -136,13 +153,14 @@ class LandmarkNet(nn.Module):
 
 class LandmarkOutputs(nn.Module):
     """What a landmarks ONNX file computes: forward(x) -> heatmaps, plus, for a network with
-    hand heads, presence (B, 1) and handedness (B, 1) probabilities (sigmoid applied), in
-    the order of models/conventions.py LANDMARK_OUTPUT and HAND_OUTPUTS."""
+    hand heads, presence (B, 1) and its side output (B, 1) probabilities (sigmoid applied),
+    named LANDMARK_OUTPUT, PRESENCE_OUTPUT and network.side_output (models/conventions.py)."""
 
     def __init__(self, network: LandmarkNet) -> None:
         super().__init__()
         self.network = network
-        self.output_names = (LANDMARK_OUTPUT,) + (HAND_OUTPUTS if network.hand_heads is not None else ())
+        self.output_names = (LANDMARK_OUTPUT,) + ((PRESENCE_OUTPUT, network.side_output)
+                                                  if network.hand_heads is not None else ())
 
     def forward(self, x: torch.Tensor):
         if self.network.hand_heads is None:

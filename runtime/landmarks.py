@@ -2,7 +2,8 @@
 
 Tensors (docs/onnx_contract.md): input ``image`` 1x3xSxS float32 (the crop, colour order
 and normalisation from the metadata); output ``heatmaps`` 1x21xHxH float32, and in files
-whose network has hand heads ``presence`` and ``handedness`` 1x1 float32. The crop is
+whose network has hand heads ``presence`` and a side output, ``back`` (or ``handedness`` in
+older files), 1x1 float32. The crop is
 the square of runtime/crop_framing.py ``region_from_box`` with the metadata's crop_scale,
 warped to SxS with cv2.warpAffine; peaks are mapped heatmap -> crop -> frame with the
 inverse of the same affine matrix.
@@ -17,6 +18,7 @@ import numpy as np
 
 from runtime.crop_framing import apply_affine, frame_to_crop_matrix, heatmap_to_crop, invert_affine, region_from_box
 from runtime.frame_format import as_bgr_frame
+from runtime.hand_side import right_from_back
 from runtime.heatmaps import decode_heatmaps
 from runtime.session import ModelSession
 from runtime.tensors import TensorMaker
@@ -40,12 +42,21 @@ def crop_hand(frame: np.ndarray, box, crop_size: int, crop_scale: float, angle_d
 @dataclass(frozen=True)
 class LandmarkOutputs:
     """The landmark network's outputs for one crop: heatmaps (21, H, H) float32; presence,
-    P(a hand is in the crop), and right, P(it is a right hand): floats, or None for files
-    without hand heads."""
+    P(a hand is in the crop), float or None for files without hand heads; and the side
+    output of a file with them: back, P(the camera sees the back of the hand), or right,
+    P(it is a right hand) (older files), the other None."""
 
     heatmaps: np.ndarray
     presence: float | None = None
     right: float | None = None
+    back: float | None = None
+
+    def right_probability(self, points: np.ndarray) -> float | None:
+        """P(a right hand) given the hand's landmarks decoded from these heatmaps ((21, 2+)
+        pixels), None when the file gives no side."""
+        if self.back is not None:
+            return right_from_back(points, self.back)
+        return self.right
 
 
 def region_confidence(outputs: LandmarkOutputs, points: np.ndarray) -> float:
@@ -89,10 +100,14 @@ class LandmarkEstimator:
     def infer(self, tensor: np.ndarray) -> LandmarkOutputs:
         """Input tensor -> the network's LandmarkOutputs."""
         outputs = self.session.run(tensor)
-        if not self.session.info.hand_outputs:
+        side = self.session.info.side_output
+        if side is None:
             return LandmarkOutputs(outputs["heatmaps"][0])
-        return LandmarkOutputs(outputs["heatmaps"][0], float(outputs["presence"].reshape(-1)[0]),
-                               float(outputs["handedness"].reshape(-1)[0]))
+        value = float(outputs[side].reshape(-1)[0])
+        presence = float(outputs["presence"].reshape(-1)[0])
+        if side == "back":
+            return LandmarkOutputs(outputs["heatmaps"][0], presence, back=value)
+        return LandmarkOutputs(outputs["heatmaps"][0], presence, right=value)
 
     def postprocess(self, outputs: LandmarkOutputs, matrix: np.ndarray) -> np.ndarray:
         """LandmarkOutputs and frame -> crop matrix -> (21, 3) float32 [x, y, confidence] in frame pixels."""

@@ -35,8 +35,12 @@ def int8_file_names(provider: str) -> dict[str, str]:
 COLOR_ORDERS = ("RGB", "BGR")
 LETTERBOX_ALIGNS = ("centre",)
 OUTPUT_NAMES = {"detector": ("boxes", "scores"), "landmarks": ("heatmaps",)}
-HAND_OUTPUTS = ("presence", "handedness")
-"""Optional landmarks outputs (files whose network has hand heads): 1x1 probabilities."""
+PRESENCE_OUTPUT = "presence"
+SIDE_OUTPUTS = ("back", "handedness")
+"""Optional landmarks outputs (files whose network has hand heads), 1x1 probabilities:
+PRESENCE_OUTPUT and one of SIDE_OUTPUTS, "back" (the camera sees the back of the hand;
+handedness follows with the landmarks: runtime/hand_side.py) or "handedness" (P(a right
+hand), files before 2026-12-24)."""
 HANDEDNESS_MIN_AGREEMENT = 0.9
 """Least held-out agreement with the teacher (the file's handedness_agreement) for which
 FastHand reports its handedness output; below it a left/right label would mislead."""
@@ -68,12 +72,13 @@ class ModelInfo:
     operating points in [0, 1], None when the file has none (older exports). box_margin
     (landmarks): the growth of a hand's keypoint box on each side in training, which
     tracking uses for the next frame's box (LEGACY_BOX_MARGIN for files without it).
-    hand_outputs (landmarks): the file has the HAND_OUTPUTS (presence, handedness); its
+    side_output (landmarks): the SIDE_OUTPUTS name of a file with hand heads (None without
+    them); hand_outputs: it has them (PRESENCE_OUTPUT and side_output), and its
     tracking_confidence is then a presence threshold. follow_confidence (landmarks): the
     calibrated least confidence that keeps a followed hand (a hysteresis below
     tracking_confidence, chosen on video); None: tracking_confidence. handedness_agreement (landmarks): the
-    share of held-out hands on which the handedness output agreed with the teacher (None
-    when the file does not say).
+    share of held-out hands on which the handedness the file gives agreed with the teacher
+    (None when the file does not say).
     """
 
     path: str
@@ -98,12 +103,22 @@ class ModelInfo:
     tracking_confidence: float | None = None
     follow_confidence: float | None = None
     box_margin: float | None = None
-    hand_outputs: bool = False
+    side_output: str | None = None
     handedness_agreement: float | None = None
 
     @property
+    def hand_outputs(self) -> bool:
+        """True when the file has hand heads' outputs (presence and a side output)."""
+        return self.side_output is not None
+
+    @property
+    def hand_output_names(self) -> tuple[str, ...]:
+        """(PRESENCE_OUTPUT, side_output) for a file with hand heads, else ()."""
+        return (PRESENCE_OUTPUT, self.side_output) if self.side_output is not None else ()
+
+    @property
     def reports_handedness(self) -> bool:
-        """True when the handedness output is there and agreed with the teacher on at least
+        """True when the file gives handedness and it agreed with the teacher on at least
         HANDEDNESS_MIN_AGREEMENT of held-out hands."""
         return (self.hand_outputs and self.handedness_agreement is not None
                 and self.handedness_agreement >= HANDEDNESS_MIN_AGREEMENT)
@@ -240,9 +255,17 @@ def _landmark_fields(path: str, metadata: dict[str, str], input_size: tuple[int,
         tracking_confidence=_optional_unit_float(path, metadata, "tracking_confidence"),
         follow_confidence=_optional_unit_float(path, metadata, "follow_confidence"),
         box_margin=_first_given(_optional_unit_float(path, metadata, "box_margin"), LEGACY_BOX_MARGIN),
-        hand_outputs=all(name in _json_object(path, metadata, "output_layout") for name in HAND_OUTPUTS),
+        side_output=_side_output(_json_object(path, metadata, "output_layout")),
         handedness_agreement=_optional_unit_float(path, metadata, "handedness_agreement"),
     )
+
+
+def _side_output(output_layout: dict) -> str | None:
+    """The SIDE_OUTPUTS name a landmarks file's output_layout has beside PRESENCE_OUTPUT, or
+    None for a file without hand heads."""
+    if PRESENCE_OUTPUT not in output_layout:
+        return None
+    return next((name for name in SIDE_OUTPUTS if name in output_layout), None)
 
 
 def _letterbox_fields(path: str, metadata: dict[str, str]) -> dict:
@@ -267,7 +290,7 @@ def check_tensors(info: ModelInfo, inputs: list[tuple[str, list]], outputs: list
     if list(inputs[0][1]) != [1, 3, height, width]:
         raise _fail(info.path, f"input shape {inputs[0][1]} is not [1, 3, {height}, {width}] as input_size says")
     names = [n for n, _ in outputs]
-    for expected in OUTPUT_NAMES[info.kind] + (HAND_OUTPUTS if info.hand_outputs else ()):
+    for expected in OUTPUT_NAMES[info.kind] + info.hand_output_names:
         if expected not in names:
             raise _fail(info.path, f"the graph has no output {expected!r} (outputs: {names})")
     if info.kind == "landmarks":
@@ -275,7 +298,7 @@ def check_tensors(info: ModelInfo, inputs: list[tuple[str, list]], outputs: list
         hw, hh = info.heatmap_size
         if list(shape) != [1, len(KEYPOINT_NAMES), hh, hw]:
             raise _fail(info.path, f"heatmaps shape {shape} is not [1, 21, {hh}, {hw}] as heatmap_size says")
-        for name in HAND_OUTPUTS if info.hand_outputs else ():
+        for name in info.hand_output_names:
             if list(dict(outputs)[name]) != [1, 1]:
                 raise _fail(info.path, f"{name} shape {dict(outputs)[name]} is not [1, 1]")
 

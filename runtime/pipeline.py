@@ -224,8 +224,8 @@ class HandPipeline(TwoStagePipeline):
 
     def decode(self, outputs: LandmarkOutputs, matrix: np.ndarray) -> RegionLandmarks:
         points = self.estimator.postprocess(outputs, matrix)
-        reported = outputs.right is not None and self.landmark_session.info.reports_handedness
-        handedness = Handedness.of_right_probability(outputs.right) if reported else None
+        right = outputs.right_probability(points) if self.landmark_session.info.reports_handedness else None
+        handedness = Handedness.of_right_probability(right) if right is not None else None
         return RegionLandmarks(points, region_confidence(outputs, points), handedness, outputs.presence)
 
     def hand(self, track: Track, found: RegionLandmarks, frame_size: tuple[int, int]) -> Hand:

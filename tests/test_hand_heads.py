@@ -1,4 +1,5 @@
-"""Presence and handedness heads: the network, the ONNX contract, the runtime, the training stage."""
+"""Presence and back-of-the-hand heads (handedness heads in older files): the network, the
+ONNX contract, the runtime, the training stage."""
 
 import json
 from dataclasses import replace
@@ -30,6 +31,10 @@ def test_heads_give_two_logits_and_leave_the_heatmaps_alone():
     assert network.arch["hand_heads"] is True and "hand_heads" not in LandmarkNet(**TINY).arch
     outputs = LandmarkOutputs(network)(x)
     assert LandmarkOutputs(network).output_names == ("heatmaps", "presence", "handedness")
+    back = LandmarkNet(**TINY, hand_heads=True, side_output="back")
+    assert LandmarkOutputs(back).output_names == ("heatmaps", "presence", "back") and back.arch["side_output"] == "back"
+    with pytest.raises(ValueError, match="side_output"):
+        LandmarkNet(**TINY, hand_heads=True, side_output="left")
     assert torch.allclose(outputs[1][:, 0], torch.sigmoid(logits[:, 0]))
     with pytest.raises(ValueError, match="no hand heads"):
         LandmarkNet(**TINY).forward_all(x)
@@ -37,12 +42,12 @@ def test_heads_give_two_logits_and_leave_the_heatmaps_alone():
 
 @pytest.fixture(scope="module")
 def heads_export(tmp_path_factory, exported_models):
-    """A folder with the session's random detector and a landmarks file with hand heads."""
+    """A folder with the session's random detector and a landmarks file with back-of-the-hand heads."""
     from export.__main__ import main
 
     folder = tmp_path_factory.mktemp("heads")
     torch.manual_seed(1)
-    weights = save_weights(folder / "landmarks.pt", LandmarkNet(hand_heads=True), "landmarks",
+    weights = save_weights(folder / "landmarks.pt", LandmarkNet(hand_heads=True, side_output="back"), "landmarks",
                            {"steps": 1, "hand_heads": {"val": {"handedness_agreement": 0.95}}})
     assert main(["--out", str(folder), "--only", "landmarks", "--landmarks-weights", str(weights),
                  "--parity-count", "1"]) == 0
@@ -51,12 +56,14 @@ def heads_export(tmp_path_factory, exported_models):
 
 
 def test_the_file_has_the_two_outputs_described_and_the_runtime_reads_them(heads_export):
+    from runtime.hand_side import right_from_back
     from runtime.pipeline import HandPipeline
+    from runtime.results import Handedness
 
     proto = onnx.load(str(heads_export / "fasthand_landmarks.onnx"))
-    assert [o.name for o in proto.graph.output] == ["heatmaps", "presence", "handedness"]
+    assert [o.name for o in proto.graph.output] == ["heatmaps", "presence", "back"]
     layout = json.loads({p.key: p.value for p in proto.metadata_props}["output_layout"])
-    assert {"heatmaps", "presence", "handedness"} <= set(layout)
+    assert {"heatmaps", "presence", "back"} <= set(layout) and "back of the hand" in layout["back"]
     pipeline = HandPipeline(heads_export, detection_threshold=0.0, tracking_confidence=0.0, max_hands=1)
     assert pipeline.landmark_session.info.hand_outputs
     frame = np.random.default_rng(0).integers(0, 255, (240, 320, 3), dtype=np.uint8)
@@ -67,8 +74,27 @@ def test_the_file_has_the_two_outputs_described_and_the_runtime_reads_them(heads
     record = hand.to_json()
     assert record["presence"] == round(hand.presence, 4) and record["handedness"]["label"] == hand.handedness.label
     tensor, matrix = pipeline.estimator.preprocess(frame, hand.box)
-    found = pipeline.decode(pipeline.estimator.infer(tensor), matrix)
+    outputs = pipeline.estimator.infer(tensor)
+    found = pipeline.decode(outputs, matrix)
     assert found.confidence == found.presence  # tracking follows presence, not the heatmap peaks
+    assert outputs.right is None and 0.0 <= outputs.back <= 1.0
+    assert found.handedness == Handedness.of_right_probability(right_from_back(found.landmarks, outputs.back))
+
+
+def test_older_files_whose_heads_give_handedness_are_read_as_before(heads_export):
+    from runtime.landmarks import LandmarkOutputs as Outputs
+    from runtime.model_info import parse_model_info
+
+    proto = onnx.load(str(heads_export / "fasthand_landmarks.onnx"), load_external_data=False)
+    metadata = {p.key: p.value for p in proto.metadata_props}
+    layout = json.loads(metadata["output_layout"])
+    layout["handedness"] = layout.pop("back")
+    older = parse_model_info(dict(metadata, output_layout=json.dumps(layout)), "x.onnx")
+    assert older.side_output == "handedness" and older.hand_output_names == ("presence", "handedness")
+    assert parse_model_info(metadata, "x.onnx").side_output == "back"
+    points = np.zeros((21, 2))
+    assert Outputs(np.zeros((21, 64, 64)), 0.9, right=0.7).right_probability(points) == 0.7
+    assert Outputs(np.zeros((21, 64, 64)), 0.9).right_probability(points) is None
 
 
 def test_handedness_is_reported_only_from_a_file_that_agreed_with_the_teacher(heads_export):
@@ -139,13 +165,14 @@ def test_the_stage_writes_weights_with_heads_and_the_same_trunk(tmp_path):
                  "--val-data", f"backgrounds:{photos}:all", "--epochs", "2", "--limit", "6"]) == 0
     written, meta = load_weights(out, expected_kind="landmarks")
     original, _ = load_weights(source)
-    assert written.arch["hand_heads"] is True
+    assert written.arch["hand_heads"] is True and written.arch["side_output"] == "back"
     for key, value in original.state_dict().items():
         assert torch.equal(written.state_dict()[key], value), key
     assert meta["stages"][0] == "earlier" and "hand_heads" in meta["stages"][1]
     assert meta["operating_point"]["tracking_confidence"] == meta["hand_heads"]["presence_threshold"]["threshold"]
     assert (tmp_path / "heads" / "lm-heads-heads.png").is_file()
     assert 0.0 <= meta["hand_heads"]["val"]["labels_palm_rule"] <= 1.0
+    assert 0.0 <= meta["hand_heads"]["val"]["back_accuracy"] <= 1.0
 
 
 def test_the_stage_refuses_to_overwrite_its_input(tmp_path, capsys):
@@ -185,3 +212,26 @@ def test_the_campaign_retrains_heads_only_for_weights_that_have_them(tmp_path):
     assert pairs["--seed"] == "7" and f"labels:{tmp_path / 'd' / 'train'}" in command
     balanced = hand_heads_command(replace(config, balance_views=True), with_heads, tmp_path / "out.pt")
     assert f"labels-by-source:{tmp_path / 'd' / 'train'}:1:views" in balanced
+
+
+def test_handedness_is_measured_from_the_back_output_and_the_networks_own_landmarks():
+    from training.hand_heads.fit import CodedCrops, figures
+
+    class Said(torch.nn.Module):
+        """Heads that give fixed logits, one row per crop."""
+
+        def __init__(self, logits):
+            super().__init__()
+            self.logits = torch.tensor(logits)
+
+        def forward(self, codes):
+            return self.logits[:len(codes)]
+
+    right, palm_rule = torch.tensor([1, 0, 1, UNKNOWN]), torch.tensor([1, 1, 0, UNKNOWN])
+    crops = CodedCrops(torch.zeros(4, 1, 8, 8), torch.tensor([1, 1, 1, 0]), right, palm_rule, palm_rule.clone())
+    assert crops.back.tolist() == [0, 1, 1, UNKNOWN]
+    exact = figures(Said([[5.0, -5.0], [5.0, 5.0], [5.0, 5.0], [-5.0, 0.0]]), crops)
+    assert exact["handedness_agreement"] == 1.0 and exact["back_accuracy"] == 1.0 and exact["presence_auc"] == 1.0
+    wrong_landmarks = CodedCrops(crops.codes, crops.presence, right, palm_rule, torch.tensor([0, 0, 1, UNKNOWN]))
+    misled = figures(Said([[5.0, -5.0], [5.0, 5.0], [5.0, 5.0], [-5.0, 0.0]]), wrong_landmarks)
+    assert misled["back_accuracy"] == 1.0 and misled["handedness_agreement"] == 0.0

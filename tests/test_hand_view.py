@@ -1,8 +1,10 @@
 """Which side of a labelled hand the camera sees (training/hand_view.py)."""
 
 import numpy as np
+import pytest
 
-from training.hand_view import BACK, PALM, UNKNOWN_VIEW, hand_view, image_view, palm_facing_side
+from runtime.hand_side import palm_facing_side, right_from_back
+from training.hand_view import BACK, PALM, UNKNOWN_VIEW, hand_view, image_view
 from training.sample import HandAnnotation
 
 
@@ -35,3 +37,10 @@ def test_an_image_counts_as_back_of_hand_when_any_hand_shows_its_back():
     palm, back = hand(right_palm_points(), "right"), hand(right_palm_points(), "left")
     assert image_view([palm, back]) == BACK and image_view([palm]) == PALM
     assert image_view([]) == UNKNOWN_VIEW and image_view([hand(right_palm_points(), "unknown")]) == UNKNOWN_VIEW
+
+
+def test_the_back_output_turns_the_palm_rule_around():
+    points = right_palm_points()
+    assert right_from_back(points, 0.1) == pytest.approx(0.9) and right_from_back(points, 0.8) == pytest.approx(0.2)
+    mirrored = points * [-1, 1]
+    assert right_from_back(mirrored, 0.1) == 0.1 and right_from_back(mirrored, 0.8) == 0.8

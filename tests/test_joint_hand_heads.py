@@ -60,6 +60,25 @@ def test_flip_swaps_the_right_label():
     assert int(examples[0]["right"]) == 1
 
 
+def palm_of_right_hand(handedness: str) -> Sample:
+    """hand_sample with the index MCP to the right of the pinky MCP seen from the wrist (the
+    layout of a right palm facing the camera, or of the back of a left hand)."""
+    sample = hand_sample(handedness)
+    keypoints = sample.hands[0].keypoints
+    keypoints[0], keypoints[5], keypoints[17] = (80, 115), (100, 60), (60, 60)
+    return sample
+
+
+def test_the_back_label_follows_the_layout_and_the_hand_through_flips():
+    for flip in (0.0, 1.0):
+        augment = CropAugment(flip=flip)
+        right_palm = LandmarkExamples([palm_of_right_hand("right")], seed=4, augment=augment)[0]
+        left_back = LandmarkExamples([palm_of_right_hand("left")], seed=4, augment=augment)[0]
+        assert int(right_palm["back"]) == 0 and int(left_back["back"]) == 1
+    unknown = LandmarkExamples([palm_of_right_hand("unknown")], seed=4, augment=None)[0]
+    assert int(unknown["back"]) == -1
+
+
 def test_without_augmentation_there_are_no_negatives():
     examples = LandmarkExamples([hand_sample()], seed=5, augment=None, negative_share=0.9)
     assert all(float(examples[d]["presence"]) == 1 for d in range(10))
@@ -89,6 +108,13 @@ def test_joint_loss_trains_trunk_and_heads():
     assert torch.isfinite(loss)
     assert task.model.hand_heads.classify[-1].weight.grad.abs().sum() > 0
     assert task.model.stem[0].weight.grad.abs().sum() > 0
+
+
+def test_heads_that_train_learn_the_back_of_the_hand():
+    legacy = small_task(hand_heads_weight=0.0)
+    assert legacy.model.side_output == "handedness" and legacy.model.arch["side_output"] == "handedness"
+    task = small_task()
+    assert task.model.side_output == "back" and task.model.arch["side_output"] == "back"
 
 
 def test_validation_reports_handedness_agreement():

@@ -7,23 +7,10 @@ hand); with the hand's handedness the side follows. Used to balance training dra
 
 from __future__ import annotations
 
-import numpy as np
-
+from runtime.hand_side import palm_facing_side
 from training.sample import HandAnnotation
 
 PALM, BACK, UNKNOWN_VIEW = "palm", "back", "unknown"
-
-
-def palm_facing_side(keypoints: np.ndarray, mirror: bool = False) -> int:
-    """1 (right) or 0 (left): the hand whose palm faces the camera with these 2D landmarks
-    ((21, 2+) pixels, y down; mirror: of the mirrored crop). A right palm seen from the front
-    has its index MCP on the thumb's side, to the right of its pinky MCP seen from the wrist:
-    the cross product (index MCP - wrist) x (pinky MCP - wrist) is negative. The back of a
-    left hand gives the same 2D picture, so this rule is handedness only for palms."""
-    points = np.asarray(keypoints, dtype=np.float64)[:, :2]
-    index, pinky = points[5] - points[0], points[17] - points[0]
-    right = index[0] * pinky[1] - index[1] * pinky[0] < 0
-    return int(right != mirror)
 
 
 def hand_view(hand: HandAnnotation) -> str:

@@ -1,5 +1,5 @@
-"""``python -m training.hand_heads``: train the presence and handedness heads of a landmark
-network on its frozen trunk, and write a landmarks weights file that has them.
+"""``python -m training.hand_heads``: train the presence and back-of-the-hand heads of a
+landmark network on its frozen trunk, and write a landmarks weights file that has them.
 
     python -m training.hand_heads --weights models/weights/landmarks-X.pt --out runs/heads/landmarks.pt \\
         --data labels:data/distilled/train --data backgrounds:../shared/data/backgrounds:train \\
@@ -65,8 +65,8 @@ def with_hand_heads(weights: Path) -> tuple[LandmarkNet, dict]:
         trained, meta = load_weights(weights, expected_kind="landmarks")
     except CheckpointError as err:
         raise InputError(f"--weights: {err}") from None
-    arch = {key: value for key, value in trained.arch.items() if key != "hand_heads"}
-    network = LandmarkNet(**arch, hand_heads=True)
+    arch = {key: value for key, value in trained.arch.items() if key not in ("hand_heads", "side_output")}
+    network = LandmarkNet(**arch, hand_heads=True, side_output="back")
     trunk = {key: value for key, value in trained.state_dict().items() if not key.startswith("hand_heads.")}
     missing, unexpected = network.load_state_dict(trunk, strict=False)
     if unexpected or any(not key.startswith("hand_heads.") for key in missing):

@@ -25,7 +25,7 @@ import numpy as np
 
 from models.conventions import CROP_SCALE, INPUT_SIZE
 from runtime.landmarks import crop_hand
-from training.hand_view import palm_facing_side
+from runtime.hand_side import palm_facing_side
 from training.negative_crops import background_window, slid_off
 from training.sample import Sample
 

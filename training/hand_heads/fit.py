@@ -2,7 +2,10 @@
 
 The trunk (LandmarkNet.encode) is not trained, so each crop is encoded once and the heads
 train on the cached 8x8 codes for many epochs in seconds. Losses: binary cross-entropy of
-presence on every crop, and of handedness on the crops that show a hand of known side.
+presence on every crop, and of the back of the hand (the camera sees the back, not the
+palm) on the crops that show a hand of known side. Handedness is measured as the runtime
+derives it: from the back output and the layout of the network's own landmarks
+(runtime/hand_side.py).
 """
 
 from __future__ import annotations
@@ -17,18 +20,30 @@ from models.landmark_net import HandHeads, LandmarkNet
 from training.augment import camera_effects
 from training.evaluation.data import EvalData, read_samples
 from training.hand_heads.crops import UNKNOWN, CropLabel, background_crops, crop_pixels, hand_crops
+from runtime.hand_side import palm_facing_side
+from runtime.heatmaps import decode_heatmaps
 from training.loops.tasks import hand_heads_loss, to_input
 
 
 @dataclass
 class CodedCrops:
     """Encoded crops: codes (N, C, 8, 8) float16, presence (N,) int64, right (N,) int64 (-1
-    unknown), palm_rule (N,) int64 (training.hand_view.palm_facing_side of the crop's hand, -1 without one)."""
+    unknown), palm_rule (N,) int64 (runtime/hand_side.py palm_facing_side of the crop's
+    labelled hand, -1 without one), landmark_rule (N,) int64 (the same of the network's own
+    landmarks in the crop, -1 without a labelled hand)."""
 
     codes: torch.Tensor
     presence: torch.Tensor
     right: torch.Tensor
     palm_rule: torch.Tensor
+    landmark_rule: torch.Tensor
+
+    @property
+    def back(self) -> torch.Tensor:
+        """(N,) int64 labels of the back output: 1 the crop shows the back of its hand, 0 its
+        palm, -1 where the side is unknown or there is no hand."""
+        known = self.right != UNKNOWN
+        return torch.where(known, (self.right != self.palm_rule).long(), torch.full_like(self.right, UNKNOWN))
 
     def counts(self) -> dict:
         """{"crops", "hands", "no_hand", "right", "left"} of the set."""
@@ -38,11 +53,15 @@ class CodedCrops:
 
 
 @torch.no_grad()
-def encode(network: LandmarkNet, crops: list[np.ndarray]) -> torch.Tensor:
-    """(N) crops (3, 256, 256) uint8 RGB -> (N, C, 8, 8) float16 codes of the trunk."""
+def encode(network: LandmarkNet, crops: list[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
+    """(N) crops (3, 256, 256) uint8 RGB -> ((N, C, 8, 8) float16 codes of the trunk, (N,)
+    int64 palm_facing_side of the landmarks the network finds in each crop)."""
     network.eval()
     batch = torch.from_numpy(np.stack(crops))
-    return network.encode(to_input(batch, torch.device("cpu"), channels_last=False)).half()
+    codes = network.encode(to_input(batch, torch.device("cpu"), channels_last=False))
+    heatmaps = network.head(network.decoder(codes)).numpy()
+    sides = [palm_facing_side(decode_heatmaps(maps)[:, :2]) for maps in heatmaps]
+    return codes.half(), torch.tensor(sides, dtype=torch.int64)
 
 
 def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per_background: int,
@@ -52,11 +71,13 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
     crops alike, given training/augment.py's camera effects (motion blur, defocus, low
     light, noise, JPEG), so that presence learns blurred hands without blur meaning "hand"."""
     rng = np.random.default_rng(seed)
-    codes, presence, right, palm_rule, pending = [], [], [], [], []
+    codes, sides, presence, right, palm_rule, pending = [], [], [], [], [], []
 
     def flush():
         if pending:
-            codes.append(encode(network, pending))
+            batch_codes, batch_sides = encode(network, pending)
+            codes.append(batch_codes)
+            sides.append(batch_sides)
             pending.clear()
 
     with tqdm(total=sum(d.count for d in datasets), desc=desc, unit="image") as bar:
@@ -75,7 +96,9 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
     flush()
     if not presence:
         raise ValueError("the data gave no crops: it has no labelled hands and no hand-free photos")
-    return CodedCrops(torch.cat(codes), torch.tensor(presence), torch.tensor(right), torch.tensor(palm_rule))
+    palm_rule = torch.tensor(palm_rule)
+    landmark_rule = torch.where(palm_rule != UNKNOWN, torch.cat(sides), torch.full_like(palm_rule, UNKNOWN))
+    return CodedCrops(torch.cat(codes), torch.tensor(presence), torch.tensor(right), palm_rule, landmark_rule)
 
 
 def degraded(crop: np.ndarray, rng: np.random.Generator, camera: float) -> np.ndarray:
@@ -87,13 +110,13 @@ def degraded(crop: np.ndarray, rng: np.random.Generator, camera: float) -> np.nd
 
 
 def losses(heads: HandHeads, crops: CodedCrops, index: torch.Tensor) -> torch.Tensor:
-    """Presence BCE on the indexed crops plus handedness BCE on those with a known side."""
-    return hand_heads_loss(heads(crops.codes[index].float()), crops.presence[index].float(), crops.right[index])
+    """Presence BCE on the indexed crops plus back-of-the-hand BCE on those with a known side."""
+    return hand_heads_loss(heads(crops.codes[index].float()), crops.presence[index].float(), crops.back[index])
 
 
 @torch.no_grad()
 def probabilities(heads: HandHeads, crops: CodedCrops, batch: int = 512) -> tuple[np.ndarray, np.ndarray]:
-    """(presence (N,), right (N,)) float64 probabilities of the heads on the crops."""
+    """(presence (N,), back (N,)) float64 probabilities of the heads on the crops."""
     heads.eval()
     out = torch.cat([torch.sigmoid(heads(crops.codes[i:i + batch].float())) for i in range(0, len(crops.presence), batch)])
     heads.train()
@@ -112,20 +135,24 @@ def auc(positives: np.ndarray, negatives: np.ndarray) -> float:
 
 
 def figures(heads: HandHeads, crops: CodedCrops) -> dict:
-    """{"presence_auc", "handedness_agreement" (share of known-side hands whose side the heads
-    give), "heads_palm_rule" and "labels_palm_rule" (share of them where the heads' side,
-    and the label, is the side the palm-facing rule gives: heads near 1 on a set whose
-    labels are not learnt the 2D shortcut, not the hand), counts} of the heads on the crops."""
-    presence, right = probabilities(heads, crops)
+    """{"presence_auc", "handedness_agreement" (share of known-side hands whose side the heads'
+    back output and the network's landmarks give, as the runtime derives it), "back_accuracy"
+    (share of them whose seen side, back or palm, the heads give), "heads_palm_rule" and
+    "labels_palm_rule" (share of them where the heads' side, and the label, is the side the
+    palm-facing rule gives: heads near 1 on a set whose labels are not learnt the 2D
+    shortcut, not the hand), counts} of the heads on the crops."""
+    presence, back = probabilities(heads, crops)
     hand = crops.presence.numpy() == 1
     known = crops.right.numpy() != UNKNOWN
-    said, labels, rule = right[known] >= 0.5, crops.right.numpy()[known] == 1, crops.palm_rule.numpy()[known] == 1
+    seen_back = back[known] >= 0.5
+    said = np.where(seen_back, 1 - crops.landmark_rule.numpy()[known], crops.landmark_rule.numpy()[known]) == 1
+    labels, rule = crops.right.numpy()[known] == 1, crops.palm_rule.numpy()[known] == 1
 
     def share(values: np.ndarray) -> float:
         return float(values.mean()) if values.size else float("nan")
 
     return {"presence_auc": auc(presence[hand], presence[~hand]), "handedness_agreement": share(said == labels),
-            "heads_palm_rule": share(said == rule), "labels_palm_rule": share(labels == rule), **crops.counts()}
+            "back_accuracy": share(seen_back == (crops.back.numpy()[known] == 1)), "heads_palm_rule": share(said == rule), "labels_palm_rule": share(labels == rule), **crops.counts()}
 
 
 def train_heads(heads: HandHeads, train: CodedCrops, val: CodedCrops, epochs: int, lr: float,

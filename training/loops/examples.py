@@ -15,6 +15,7 @@ from torch.utils.data import Dataset
 from models.conventions import HEATMAP_SIZE
 from runtime.errors import InputError
 from runtime.crop_framing import crop_to_heatmap, invert_affine
+from runtime.hand_side import palm_facing_side
 from training.augment import CROP_SIZE, detector_example, handless_example, landmark_example, mosaic_example
 from training.negative_crops import background_window, slid_off
 from training.train_config import CropAugment, FrameAugment
@@ -118,11 +119,19 @@ class LandmarkExamples(_Examples):
             "box": torch.from_numpy(hand.box.copy()),
             "presence": torch.tensor(1.0),
             "right": torch.tensor(RIGHT_LABELS[example.handedness]),
+            "back": torch.tensor(back_label(example.keypoints, example.handedness)),
         }
 
 
 RIGHT_LABELS = {"right": 1, "left": 0, "unknown": -1}
 """A crop's handedness -> its ``right`` label."""
+
+
+def back_label(keypoints: np.ndarray, handedness: str) -> int:
+    """The ``back`` label of a crop's hand: 1 when the camera sees its back, 0 its palm (from
+    its (21, 2) landmarks' layout and its handedness), -1 when its side is unknown."""
+    right = RIGHT_LABELS[handedness]
+    return -1 if right < 0 else int(palm_facing_side(keypoints) != right)
 
 
 def handless_item(image: np.ndarray, box: np.ndarray, rng: np.random.Generator, augment: CropAugment) -> dict:
@@ -133,7 +142,7 @@ def handless_item(image: np.ndarray, box: np.ndarray, rng: np.random.Generator, 
             "visible": torch.from_numpy(example.visible),
             "crop_to_frame": torch.from_numpy(invert_affine(example.matrix)),
             "frame_keypoints": zeros.clone(), "box": torch.from_numpy(box.copy()),
-            "presence": torch.tensor(0.0), "right": torch.tensor(-1)}
+            "presence": torch.tensor(0.0), "right": torch.tensor(-1), "back": torch.tensor(-1)}
 
 
 class DetectorExamples(_Examples):

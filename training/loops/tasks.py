@@ -26,6 +26,7 @@ from models.detector import decode_boxes, encode_boxes
 from models.registry import build_model
 from runtime.detector import decode_detections
 from runtime.crop_framing import apply_affine, heatmap_to_crop
+from runtime.hand_side import right_from_back
 from runtime.heatmaps import decode_heatmaps
 from runtime.letterbox import fit_letterbox
 from training import metrics
@@ -123,7 +124,8 @@ class LandmarkTask:
 
     A network with hand heads (and hand_heads_weight > 0) trains them with the trunk: binary
     cross-entropy of presence on every crop (negative_share of them show no hand, and train
-    no heatmap) and of handedness on the crops of a hand whose side is known."""
+    no heatmap) and of the back of the hand (side_output "back", which these heads learn
+    from now on: LandmarkNet.learn_back) on the crops of a hand whose side is known."""
 
     name = "landmarks"
     metric_name = "PCK@0.2"
@@ -137,6 +139,8 @@ class LandmarkTask:
             raise ConfigError("--negative-share needs hand heads that train: a network with "
                               "--arch '{\"hand_heads\": true}' (or --init-weights that have them) "
                               "and --hand-heads-weight > 0")
+        if self.train_heads:
+            self.model.learn_back()
         self.train_module = AllLandmarkOutputs(self.model) if self.train_heads else self.model
         self.collate = None
 
@@ -164,8 +168,8 @@ class LandmarkTask:
         weights = keypoint_weights(batch["visible"].to(self.device), self.config.invisible_weight) * presence[:, None]
         loss = heatmap_mse(pred, target, weights, self.config.heatmap_foreground_weight)
         if logits is not None:
-            right = batch["right"].to(self.device)
-            loss = loss + self.config.hand_heads_weight * hand_heads_loss(logits, presence, right)
+            back = batch["back"].to(self.device)
+            loss = loss + self.config.hand_heads_weight * hand_heads_loss(logits, presence, back)
         return pred, logits, loss
 
     def loss(self, batch: dict) -> torch.Tensor:
@@ -175,8 +179,9 @@ class LandmarkTask:
     @torch.no_grad()
     def validate(self, loader) -> dict:
         """{"val_loss", "val_metric", "epe_px", "auc"} over the validation loader (eval mode),
-        and "handedness_agreement" (share of hands of known side whose side the heads give)
-        when the hand heads train."""
+        and "handedness_agreement" (share of hands of known side whose side the heads' back
+        output and the predicted landmarks give, as the runtime derives it) when the hand
+        heads train."""
         self.model.eval()
         losses, preds, gts, visible, boxes, sides, known_right = [], [], [], [], [], [], []
         for batch in progress(loader, self.config):
@@ -187,13 +192,13 @@ class LandmarkTask:
                 peaks = decode_heatmaps(heatmaps[i])[:, :2]
                 crop_points = heatmap_to_crop(peaks, INPUT_SIZE, HEATMAP_SIZE)
                 preds.append(apply_affine(batch["crop_to_frame"][i].numpy(), crop_points))
+                if logits is not None and batch["right"][i] >= 0:
+                    back = float(torch.sigmoid(logits[i, 1]))
+                    sides.append(right_from_back(crop_points, back) >= 0.5)
+                    known_right.append(bool(batch["right"][i] == 1))
             gts.append(batch["frame_keypoints"].numpy())
             visible.append(batch["visible"].numpy())
             boxes.append(batch["box"].numpy())
-            if logits is not None:
-                known = batch["right"].numpy() >= 0
-                sides.append(logits[:, 1].cpu().numpy()[known] >= 0)
-                known_right.append(batch["right"].numpy()[known] == 1)
         self.model.train()
         pred_xy, gt_xy = np.stack(preds), np.concatenate(gts)
         vis, box = np.concatenate(visible), np.concatenate(boxes)
@@ -201,19 +206,20 @@ class LandmarkTask:
                    "val_metric": metrics.box_pck(pred_xy, gt_xy, vis, box, self.config.pck_threshold),
                    "epe_px": metrics.epe_px(pred_xy, gt_xy, vis),
                    "auc": metrics.pck_auc(pred_xy, gt_xy, vis)}
-        if sides and len(np.concatenate(sides)):
-            figures["handedness_agreement"] = float((np.concatenate(sides) == np.concatenate(known_right)).mean())
+        if sides:
+            figures["handedness_agreement"] = float((np.array(sides) == np.array(known_right)).mean())
         return figures
 
 
-def hand_heads_loss(logits: torch.Tensor, presence: torch.Tensor, right: torch.Tensor) -> torch.Tensor:
-    """Presence binary cross-entropy on every crop plus handedness binary cross-entropy on
-    the crops of a hand of known side. logits (B, 2) float [presence, right hand]; presence
-    (B,) float 0 / 1; right (B,) int64 1 right, 0 left, -1 unknown or no hand. Returns a scalar."""
+def hand_heads_loss(logits: torch.Tensor, presence: torch.Tensor, side: torch.Tensor) -> torch.Tensor:
+    """Presence binary cross-entropy on every crop plus side binary cross-entropy on the
+    crops of a hand of known side. logits (B, 2) float [presence, side]; presence (B,) float
+    0 / 1; side (B,) int64 labels of the side output (back: 1 back, 0 palm), -1 unknown or no
+    hand. Returns a scalar."""
     loss = nn.functional.binary_cross_entropy_with_logits(logits[:, 0], presence)
-    known = right >= 0
+    known = side >= 0
     if known.any():
-        loss = loss + nn.functional.binary_cross_entropy_with_logits(logits[known, 1], right[known].float())
+        loss = loss + nn.functional.binary_cross_entropy_with_logits(logits[known, 1], side[known].float())
     return loss
 
 
