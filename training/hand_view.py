@@ -2,7 +2,8 @@
 
 The 2D landmarks alone give a mirror pair (a right palm looks like a left back of the
 hand); with the hand's handedness the side follows. Used to balance training draws
-(training/datasets/labels.py) and by the hand heads' shortcut check (training/hand_heads).
+(training/datasets/labels.py) and to report PCK per view (training/evaluation/landmarks.py);
+the palm rule itself is runtime/hand_side.py's.
 """
 
 from __future__ import annotations

@@ -53,15 +53,19 @@ class CodedCrops:
 
 
 @torch.no_grad()
-def encode(network: LandmarkNet, crops: list[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
-    """(N) crops (3, 256, 256) uint8 RGB -> ((N, C, 8, 8) float16 codes of the trunk, (N,)
-    int64 palm_facing_side of the landmarks the network finds in each crop)."""
+def encode(network: LandmarkNet, crops: list[np.ndarray], hands: list[bool]) -> tuple[torch.Tensor, torch.Tensor]:
+    """(N) crops (3, 256, 256) uint8 RGB, and whether each shows a labelled hand -> ((N, C, 8,
+    8) float16 codes of the trunk, (N,) int64 palm_facing_side of the landmarks the network
+    finds in each crop with a hand, UNKNOWN in the others, which are not decoded)."""
     network.eval()
     batch = torch.from_numpy(np.stack(crops))
     codes = network.encode(to_input(batch, torch.device("cpu"), channels_last=False))
-    heatmaps = network.head(network.decoder(codes)).numpy()
-    sides = [palm_facing_side(decode_heatmaps(maps)[:, :2]) for maps in heatmaps]
-    return codes.half(), torch.tensor(sides, dtype=torch.int64)
+    sides = torch.full((len(crops),), UNKNOWN, dtype=torch.int64)
+    with_hand = torch.tensor(hands, dtype=torch.bool)
+    if with_hand.any():
+        heatmaps = network.head(network.decoder(codes[with_hand])).numpy()
+        sides[with_hand] = torch.tensor([palm_facing_side(decode_heatmaps(maps)[:, :2]) for maps in heatmaps])
+    return codes.half(), sides
 
 
 def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per_background: int,
@@ -71,14 +75,15 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
     crops alike, given training/augment.py's camera effects (motion blur, defocus, low
     light, noise, JPEG), so that presence learns blurred hands without blur meaning "hand"."""
     rng = np.random.default_rng(seed)
-    codes, sides, presence, right, palm_rule, pending = [], [], [], [], [], []
+    codes, sides, presence, right, palm_rule, pending, pending_hands = [], [], [], [], [], [], []
 
     def flush():
         if pending:
-            batch_codes, batch_sides = encode(network, pending)
+            batch_codes, batch_sides = encode(network, pending, pending_hands)
             codes.append(batch_codes)
             sides.append(batch_sides)
             pending.clear()
+            pending_hands.clear()
 
     with tqdm(total=sum(d.count for d in datasets), desc=desc, unit="image") as bar:
         for data in datasets:
@@ -87,6 +92,7 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
                                            else background_crops(sample, rng, per_background))
                 for label in labels:
                     pending.append(degraded(crop_pixels(sample.image, label), rng, camera))
+                    pending_hands.append(label.palm_rule != UNKNOWN)
                     presence.append(label.presence)
                     right.append(label.right)
                     palm_rule.append(label.palm_rule)
@@ -96,9 +102,8 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
     flush()
     if not presence:
         raise ValueError("the data gave no crops: it has no labelled hands and no hand-free photos")
-    palm_rule = torch.tensor(palm_rule)
-    landmark_rule = torch.where(palm_rule != UNKNOWN, torch.cat(sides), torch.full_like(palm_rule, UNKNOWN))
-    return CodedCrops(torch.cat(codes), torch.tensor(presence), torch.tensor(right), palm_rule, landmark_rule)
+    return CodedCrops(torch.cat(codes), torch.tensor(presence), torch.tensor(right), torch.tensor(palm_rule),
+                      torch.cat(sides))
 
 
 def degraded(crop: np.ndarray, rng: np.random.Generator, camera: float) -> np.ndarray:
