@@ -7,8 +7,8 @@ import pytest
 from runtime.landmarks import crop_hand
 from runtime.letterbox import Letterboxer, normalized_boxes_to_frame
 from training.augment import (DetectorExample, camera_effects, color_jitter, detector_example,
-                              landmark_example, mosaic_example, split_boxes, transform_boxes,
-                              warp_antialiased)
+                              landmark_example, mosaic_example, quarter_turn_matrix, split_boxes,
+                              transform_boxes, warp_antialiased)
 from training.train_config import CropAugment, FrameAugment
 from training.synth.degrade import low_light
 from training.sample import HandAnnotation, Sample
@@ -71,14 +71,15 @@ def test_unaugmented_crop_is_the_runtimes_crop_in_rgb():
     np.testing.assert_allclose(example.matrix, matrix)
 
 
+@pytest.mark.parametrize("quarter_turn", [0.0, 1.0])
 @pytest.mark.parametrize("seed", range(6))
-def test_detector_box_stays_on_the_hand_it_labels(seed):
+def test_detector_box_stays_on_the_hand_it_labels(seed, quarter_turn):
     image = np.zeros((300, 480, 3), np.uint8)
     box = np.array([200.0, 110.0, 259.0, 189.0])  # pixel centres of the filled rectangle's corners
     image[110:190, 200:260] = 255
     hand = HandAnnotation(np.tile(box[:2], (21, 1)), np.ones(21, bool), box)
     aug = FrameAugment(crop_min=0.4, crop_max=1.3, plain_prob=0.2, min_visible=0.99, flip=0.5,
-                       color=0.0, blur=0.0)
+                       color=0.0, blur=0.0, quarter_turn=quarter_turn)
     example = detector_example(Sample(image, [hand]), np.random.default_rng(seed), aug)
     assert example.image.shape == (256, 256, 3)
     bright = np.argwhere(example.image[..., 0] > 127)
@@ -89,6 +90,33 @@ def test_detector_box_stays_on_the_hand_it_labels(seed):
     # centres, so each side is within about half a scaled pixel + interpolation.
     assert abs(bright[:, 1].min() - x1) < 1.5 and abs(bright[:, 1].max() + 1 - x2) < 1.5
     assert abs(bright[:, 0].min() - y1) < 1.5 and abs(bright[:, 0].max() + 1 - y2) < 1.5
+
+
+@pytest.mark.parametrize("turns", [1, 2, 3, 4])
+def test_quarter_turn_matrix_moves_points_as_rot90_moves_pixels(turns):
+    image = np.zeros((8, 8), np.uint8)
+    image[1, 6] = 255  # x 6, y 1
+    turned = np.rot90(image, turns)
+    y, x = np.argwhere(turned == 255)[0]
+    np.testing.assert_allclose(quarter_turn_matrix(8, turns) @ [6.0, 1.0, 1.0], [x, y])
+
+
+def test_turned_inputs_are_drawn_only_when_asked_and_every_turn_occurs():
+    image = np.zeros((256, 256, 3), np.uint8)
+    image[20:60, 150:230] = 255  # a wide bright bar in the top right
+    hand = HandAnnotation(np.tile([150.0, 20.0], (21, 1)), np.ones(21, bool), np.array([150.0, 20.0, 229.0, 59.0]))
+    plain = FrameAugment(plain_prob=1.0, flip=0.0, color=0.0, blur=0.0)
+    kept = detector_example(Sample(image, [hand]), np.random.default_rng(0), plain)
+    np.testing.assert_array_equal(kept.image[..., 0], image[..., 0])
+    turning = FrameAugment(plain_prob=1.0, flip=0.0, color=0.0, blur=0.0, quarter_turn=1.0)
+    seen = set()
+    for seed in range(12):
+        example = detector_example(Sample(image, [hand]), np.random.default_rng(seed), turning)
+        turns = next(k for k in (1, 2, 3) if np.array_equal(example.image[..., 0], np.rot90(image[..., 0], k)))
+        seen.add(turns)
+        (x1, y1, x2, y2), = example.boxes
+        assert (x2 - x1 > y2 - y1) == (turns == 2)  # a quarter turn stands the wide bar up
+    assert seen == {1, 2, 3}
 
 
 def test_unaugmented_detector_input_is_the_runtimes_letterbox():

@@ -52,6 +52,11 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     assert f"--data synth-crops:10000000:6:{tmp_path / 'bg'}@0.475" in balanced
     views = " ".join(train_command("detector", replace(config, balance_views=True), tmp_path / "detector-x.pt"))
     assert f"--data labels-by-source:{tmp_path / 'd' / 'train'}:1:views@" in views
+    assert "--det-quarter-turn" not in text
+    turned = " ".join(train_command("detector", replace(config, rotations=0.3), tmp_path / "detector-x.pt"))
+    assert f"--data paste:{tmp_path / 'd' / 'train'}:{tmp_path / 'bg'}:10000000:6:0.3@0.2857" in turned
+    assert "--det-quarter-turn 0.3" in turned
+    assert "--det-quarter-turn" not in " ".join(train_command("landmarks", replace(config, rotations=0.3), tmp_path / "lm.pt"))
 
 
 def test_the_synthetic_share_sets_each_mix_and_the_rest_keeps_its_proportions(tmp_path):
@@ -144,6 +149,8 @@ def test_card_rows_name_the_recipe_settings_of_the_networks_trained(tmp_path):
     assert "(recipe: detector synthetic share 0, lr x0.1; sources by size)" in card.read_text()
     append_row(card, {**described, "recipe": replace(config, source_power=0.5, balance_views=True).recipe()})
     assert "sources by size ** 0.5, backs of hands as often as palms)" in card.read_text()
+    append_row(card, {**described, "recipe": replace(config, rotations=0.25).recipe()})
+    assert "sources by size, detector inputs and pasted hands turned with probability 0.25)" in card.read_text()
 
 
 def test_missing_data_is_reported_before_anything_runs(tmp_path, capsys):
@@ -152,6 +159,8 @@ def test_missing_data_is_reported_before_anything_runs(tmp_path, capsys):
     assert main(["--minutes", "0"]) == 2
     assert main(["--distilled", str(tmp_path / "nothing"), "--source-power", "2"]) == 2
     assert "--source-power must be in [0, 1]" in capsys.readouterr().err
+    assert main(["--distilled", str(tmp_path / "nothing"), "--rotations", "1.5"]) == 2
+    assert "--rotations must be a probability" in capsys.readouterr().err
     assert main(["--distilled", str(tmp_path / "nothing"), "--synthetic-share", "0.95"]) == 2
     assert "--synthetic-share must be in [0, 0.95)" in capsys.readouterr().err
 

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from training.datasets import open_dataset
+from training.datasets.base import keypoint_box
 from training.datasets.paste import hand_mask, paste_hand
 from training.labels_json import write_labels
 from training.sample import HandAnnotation, Sample
@@ -36,6 +37,21 @@ def test_pasted_keypoints_land_on_the_pasted_pixels(flip):
     bright = np.argwhere(canvas[..., 0] > 128)
     np.testing.assert_allclose(bright.mean(axis=0)[::-1], pasted.keypoints[3], atol=1.0)
     np.testing.assert_allclose(pasted.box, [110.0, 65.0, 230.0, 185.0])
+
+
+@pytest.mark.parametrize("angle, flip", [(90.0, False), (-37.0, True), (180.0, False)])
+def test_turned_hands_keep_their_keypoints_on_their_pixels_and_a_keypoint_box(angle, flip):
+    image = np.zeros((120, 160, 3), np.uint8)
+    hand = square_hand(50, 30, 60)
+    for k in (0, 20):
+        cv2.circle(image, tuple(np.round(hand.keypoints[k]).astype(int)), 2, (255, 255, 255) if k else (0, 0, 255), -1)
+    canvas = np.zeros((300, 400, 3), np.uint8)
+    pasted = paste_hand(canvas, image, hand, 1.5, (60.0, 40.0), flip, angle)
+    for k, channel in ((0, 2), (20, 0)):
+        blob = np.argwhere(canvas[..., channel] > 128) if k else np.argwhere((canvas[..., 2] > 128) & (canvas[..., 0] < 64))
+        np.testing.assert_allclose(blob.mean(axis=0)[::-1], pasted.keypoints[k], atol=1.0)
+    np.testing.assert_allclose(pasted.box, keypoint_box(pasted.keypoints, pasted.visible), atol=1e-3)
+    assert pasted.handedness == ("right" if flip else "left")
 
 
 @pytest.mark.parametrize("scale, offset, flip", [(0.4, (200.0, 30.0), False), (1.7, (-60.0, 10.0), True),
@@ -73,6 +89,12 @@ def test_paste_spec_makes_deterministic_frames_of_real_hands(tmp_path):
     np.testing.assert_array_equal(first.image, again.image)
     for hand in first.hands:
         assert 0 <= hand.box[0] < hand.box[2] <= 640 and 0 <= hand.box[1] < hand.box[3] <= 480
+    turned = open_dataset(f"paste:{labels}:{backgrounds}:5:3:1")
+    np.testing.assert_array_equal(turned[2].image, open_dataset(f"paste:{labels}:{backgrounds}:5:3:1")[2].image)
+    assert not np.array_equal(turned[2].image, first.image)
+    for bad in ("2", "often"):
+        with pytest.raises(ValueError, match="ROTATE must be a probability"):
+            open_dataset(f"paste:{labels}:{backgrounds}:5:3:{bad}")
     with pytest.raises(ValueError, match="no labelled hand"):
         empty = tmp_path / "empty"
         empty.mkdir()

@@ -8,7 +8,9 @@ colour-jittered and blurred.
 Detector: the frame is letterboxed to 256x256 as the runtime does it (aspect kept,
 centred, padded with 0; runtime/letterbox.py) or, for augmentation, a random square
 window of the frame is mapped onto the input instead (zoom in / out), or a window sized
-so that one hand fills 60-100% of it (close-ups), optionally flipped, colour-jittered and
+so that one hand fills 60-100% of it (close-ups), optionally flipped, turned by a
+quarter, half or three-quarter turn (hands pointing down or sideways, cameras held
+upside down), colour-jittered and
 put through camera effects (training/synth/degrade.py: exposure and colour casts, low
 light, motion blur, noise, JPEG). Four such inputs tiled 2x2 make a mosaic (small hands,
 mixed backgrounds; mosaic_example). Hands cut by the window below ``min_visible`` of
@@ -88,6 +90,16 @@ def compose_affine(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
 def horizontal_flip_matrix(size: int) -> np.ndarray:
     """2x3 matrix mirroring a size x size image left-right (pixel-centre convention)."""
     return np.array([[-1.0, 0.0, size - 1.0], [0.0, 1.0, 0.0]])
+
+
+def quarter_turn_matrix(size: int, turns: int) -> np.ndarray:
+    """2x3 matrix of ``np.rot90(image, turns)`` on a size x size image (pixel-centre
+    convention): each turn is a quarter turn counter-clockwise, (x, y) -> (y, size - 1 - x)."""
+    turn = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, size - 1.0]])
+    matrix = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    for _ in range(turns % 4):
+        matrix = compose_affine(turn, matrix)
+    return matrix
 
 
 def warp_antialiased(image: np.ndarray, matrix: np.ndarray, size: int) -> np.ndarray:
@@ -274,7 +286,8 @@ def split_boxes(boxes: np.ndarray, matrix: np.ndarray, size: int,
     """Boxes (K, 4) frame pixels -> (kept (M, 4), cut (C, 4)) normalised boxes of the
     size x size input, clipped to it.
 
-    matrix: axis-aligned 2x3 frame -> input matrix (scale may be negative for a flip).
+    matrix: 2x3 frame -> input matrix that keeps boxes axis-aligned: scales, shifts, flips
+    and quarter turns (the image of one corner pair is again a corner pair).
     Kept boxes keep at least ``min_visible`` of their area; cut boxes keep less but are
     still at least one input pixel wide and high (they become ignore regions); the rest
     lie outside the input. Both float32.
@@ -310,7 +323,8 @@ def detector_example(sample: Sample, rng: np.random.Generator | None,
     With rng None (and with probability aug.plain_prob when augmenting) the frame is
     letterboxed exactly as the runtime does it (runtime.letterbox.Letterboxer);
     otherwise, with probability aug.zoom_prob when it has hands, a close-up window of one
-    hand (zoom_window), else a random window (random_window).
+    hand (zoom_window), else a random window (random_window); then maybe flipped, and
+    with probability aug.quarter_turn turned by 1-3 quarter turns (equally likely).
     """
     height, width = sample.image.shape[:2]
     if rng is None or rng.random() < aug.plain_prob:
@@ -326,6 +340,10 @@ def detector_example(sample: Sample, rng: np.random.Generator | None,
     if rng is not None and rng.random() < aug.flip:
         image = image[:, ::-1]
         matrix = compose_affine(horizontal_flip_matrix(DETECTOR_SIZE), matrix)
+    if rng is not None and aug.quarter_turn > 0 and rng.random() < aug.quarter_turn:
+        turns = int(rng.integers(1, 4))
+        image = np.rot90(image, turns)
+        matrix = compose_affine(quarter_turn_matrix(DETECTOR_SIZE, turns), matrix)
     if rng is not None:
         image = random_blur(color_jitter(image, rng, aug.color), rng, aug.blur)
         image = camera_effects(np.ascontiguousarray(image), rng, aug.camera)

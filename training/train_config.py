@@ -81,6 +81,9 @@ class FrameAugment(SharedAugment):
     zoom_fill_max: float = setting(1.0, "close-up windows: largest share (above 1 cuts the hand)")
     mosaic_prob: float = setting(0.0, "probability of a 2x2 mosaic of four augmented frames "
                                       "(small hands, mixed backgrounds)")
+    quarter_turn: float = setting(0.0, "probability that a detector input is turned by one, "
+                                       "two or three quarter turns (hands pointing down or "
+                                       "sideways, cameras held upside down)")
 
 
 AUGMENT_PREFIXES = {"crop_augment": "aug_", "frame_augment": "det_"}

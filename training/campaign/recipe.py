@@ -68,6 +68,10 @@ class CampaignConfig:
     view and the others are drawn equally often (``labels-by-source:...:views``): 30% of the
     draws showed a back of the hand at source power 0.5 (21% of the training hands), 48% of
     the selection set's hands do.
+    rotations: the detector's turned inputs: probability of a quarter, half or three-quarter
+    turn of each input (--det-quarter-turn) and of a pasted hand turned by up to +-180
+    degrees (``paste:...:ROTATE``); 0 (the shipped runs so far): hands only as the sources
+    hold them, which left hands pointing down and cameras held upside down missed.
     seed: seed of the synthetic data, shuffling and augmentation; campaign_config draws a new
     one per campaign (recorded in campaign.json) so that campaigns resuming from the same
     weights do not replay the same sample stream.
@@ -85,6 +89,7 @@ class CampaignConfig:
     fold_bn: bool = True
     source_power: float | None = None
     balance_views: bool = False
+    rotations: float = 0.0
     threads: int = 1
     workers: int = 1
     seed: int = 6
@@ -110,9 +115,9 @@ class CampaignConfig:
 
     def recipe(self) -> dict:
         """The mix settings in effect, for the campaign's summary: {"source_power": p or None,
-        "balance_views": bool, "networks": {network: {"synthetic_share", "lr_scale"}} of the
-        networks trained}."""
-        return {"source_power": self.source_power, "balance_views": self.balance_views,
+        "balance_views": bool, "rotations": float, "networks": {network: {"synthetic_share",
+        "lr_scale"}} of the networks trained}."""
+        return {"source_power": self.source_power, "balance_views": self.balance_views, "rotations": self.rotations,
                 "networks": {kind: {"synthetic_share": self.synthetic_share_of(kind),
                                     "lr_scale": self.learning_rate_scale(kind)} for kind in self.networks}}
 
@@ -168,7 +173,8 @@ def training_data(kind: str, config: CampaignConfig, hand_heads: bool = False) -
         weighted = [(f"synth-crops:10000000:{config.seed}:{config.backgrounds}", synthetic),
                     (real, 1.0 - backgrounds - synthetic), (f"backgrounds:{config.backgrounds}", backgrounds)]
     else:
-        specs = {"real": real, "paste": f"paste:{train}:{config.backgrounds}:10000000:{config.seed}",
+        paste = f"paste:{train}:{config.backgrounds}:10000000:{config.seed}" + (f":{config.rotations:g}" if config.rotations else "")
+        specs = {"real": real, "paste": paste,
                  "backgrounds": f"backgrounds:{config.backgrounds}"}
         weighted = [(f"synth-frames:10000000:{config.seed}:{config.backgrounds}", synthetic)]
         weighted += [(specs[name], weight * (1.0 - synthetic)) for name, weight in DETECTOR_REAL_MIX]
@@ -197,6 +203,8 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_he
                                     config.learning_rate_scale(kind))
     if kind == "landmarks" and hand_heads:
         command += JOINT_HEADS_OPTIONS
+    if kind == "detector" and config.rotations:
+        command += ["--det-quarter-turn", f"{config.rotations:g}"]
     if config.fold_bn:
         command.append("--fold-bn")
     command += ["--seed", str(config.seed), "--threads", str(config.threads), "--workers", str(config.workers), "--no-progress"]
@@ -263,6 +271,8 @@ def missing_inputs(config: CampaignConfig) -> list[str]:
         problems.append(f"background photos {config.backgrounds} not found: pass --backgrounds DIR")
     if config.source_power is not None and not 0.0 <= config.source_power <= 1.0:
         problems.append(f"--source-power must be in [0, 1], got {config.source_power}")
+    if not 0.0 <= config.rotations <= 1.0:
+        problems.append(f"--rotations must be a probability in [0, 1], got {config.rotations}")
     most = 1.0 - HEADS_BACKGROUND_SHARE
     if config.synthetic_share is not None and not 0.0 <= config.synthetic_share < most:
         problems.append(f"--synthetic-share must be in [0, {most:g}) (real samples must stay in the mix), "

@@ -1,11 +1,12 @@
 """Copy-paste: real, teacher-labelled hands cut out and pasted onto real backgrounds.
 
-``paste:LABELS_DIR:BG_DIR[:N[:SEED]]`` yields N frames (640x480) of the ``train`` split of
+``paste:LABELS_DIR:BG_DIR[:N[:SEED[:ROTATE]]]`` yields N frames (640x480) of the ``train`` split of
 BG_DIR's photos (training/datasets/backgrounds.py) with 1-3 hands taken from LABELS_DIR
 (labels.json, e.g. ``data/distilled/train``). Each hand is cut along the convex hull of
 its 21 keypoints, dilated by HULL_MARGIN of the hand's size and feathered, then scaled so
 that its box's longer side is log-uniform between MIN_HAND_PX and MAX_HAND_FRACTION of
-the frame's shorter side, maybe mirrored, and put at a random place (hands do not
+the frame's shorter side, maybe turned (with probability ROTATE, default 0, by an angle
+uniform in +-180 degrees: hands pointing down and sideways), maybe mirrored, and put at a random place (hands do not
 overlap). Real hands at every scale on real rooms, fabrics and faces: what the detector
 needs and neither the synthetic engine nor the labelled photos give. Sample i is made
 with a generator seeded by (SEED, i).
@@ -19,7 +20,8 @@ import numpy as np
 from runtime.boxes import box_iou
 from runtime.crop_framing import apply_affine
 from training.datasets.backgrounds import background_files
-from training.datasets.base import HandDataset, read_image
+from training.augment import compose_affine
+from training.datasets.base import HandDataset, keypoint_box, read_image
 from training.datasets.labels import LabelsDataset
 from training.sample import HandAnnotation, Sample
 from training.synth.backgrounds import image_crop
@@ -63,24 +65,43 @@ def source_window(box: np.ndarray, shape: tuple[int, int]) -> tuple[int, int, in
     return x0, y0, x1, y1
 
 
+def rotation_about(centre: np.ndarray, angle_deg: float) -> np.ndarray:
+    """2x3 matrix turning points by angle_deg (counter-clockwise on screen) about centre (2,)."""
+    return cv2.getRotationMatrix2D((float(centre[0]), float(centre[1])), float(angle_deg), 1.0)
+
+
+def turned_box(hand: HandAnnotation, angle_deg: float) -> np.ndarray:
+    """The hand's box after turning it by angle_deg about its box centre: the box itself when
+    the angle is 0, else the labels' box convention (datasets/base.py keypoint_box) around the
+    turned keypoints. Returns (4,) float64 x1, y1, x2, y2 in the hand's image pixels."""
+    box = np.asarray(hand.box, np.float64)
+    if angle_deg == 0.0:
+        return box
+    turned = apply_affine(rotation_about((box[:2] + box[2:]) / 2.0, angle_deg), hand.keypoints)
+    return keypoint_box(turned, hand.visible).astype(np.float64)
+
+
 def paste_hand(canvas: np.ndarray, image: np.ndarray, hand: HandAnnotation, scale: float,
-               offset: tuple[float, float], flip: bool) -> HandAnnotation:
+               offset: tuple[float, float], flip: bool, angle_deg: float = 0.0) -> HandAnnotation:
     """Paste one hand of ``image`` (H, W, 3 uint8 BGR) into ``canvas`` (h, w, 3 uint8 BGR,
-    changed in place), mapping image pixel p to scale * p + offset (mirrored about the
-    hand's box centre first when ``flip``). Returns the hand's annotation in canvas pixels
-    (keypoints, visibility, box, handedness swapped when mirrored). Only the hand's window
-    of the image (source_window) is masked, warped and blended."""
-    sign = -1.0 if flip else 1.0
-    centre = (hand.box[0] + hand.box[2]) / 2.0
-    # pixel-centre convention: mirror x -> 2c - x, then x' = scale * x + offset.
-    matrix = np.array([[sign * scale, 0.0, (2.0 * centre * scale if flip else 0.0) + offset[0]],
-                       [0.0, scale, offset[1]]])
+    changed in place): turned by angle_deg about its box centre, mirrored about the turned
+    box's centre when ``flip``, then image pixel p goes to scale * p + offset. Returns the
+    hand's annotation in canvas pixels (keypoints, visibility, box: scale * turned_box +
+    offset, handedness swapped when mirrored). Only the hand's window of the image
+    (source_window) is masked, warped and blended."""
+    box = np.asarray(hand.box, np.float64)
+    turned = turned_box(hand, angle_deg)
+    mirror_x = (turned[0] + turned[2]) / 2.0
+    # pixel-centre convention: turn, mirror x -> 2m - x, then x' = scale * x + offset.
+    mirror = np.array([[-1.0, 0.0, 2.0 * mirror_x], [0.0, 1.0, 0.0]]) if flip else np.eye(2, 3)
+    placed = np.array([[scale, 0.0, offset[0]], [0.0, scale, offset[1]]])
+    matrix = compose_affine(placed, compose_affine(mirror, rotation_about((box[:2] + box[2:]) / 2.0, angle_deg)))
     keypoints = apply_affine(matrix, hand.keypoints)
-    corners = apply_affine(matrix, [[hand.box[0], hand.box[1]], [hand.box[2], hand.box[3]]])
-    box = np.array([corners[:, 0].min(), corners[:, 1].min(), corners[:, 0].max(), corners[:, 1].max()])
-    annotation = HandAnnotation(keypoints, hand.visible, box, SWAPPED[hand.handedness] if flip else hand.handedness)
+    annotation = HandAnnotation(keypoints, hand.visible, turned * scale + np.tile(offset, 2),
+                                SWAPPED[hand.handedness] if flip else hand.handedness)
     sx0, sy0, sx1, sy1 = source_window(hand.box, image.shape[:2])
-    window = apply_affine(matrix, [[sx0 - 0.5, sy0 - 0.5], [sx1 - 0.5, sy1 - 0.5]])
+    window = apply_affine(matrix, [[sx0 - 0.5, sy0 - 0.5], [sx1 - 0.5, sy0 - 0.5],
+                                   [sx0 - 0.5, sy1 - 0.5], [sx1 - 0.5, sy1 - 0.5]])
     h, w = canvas.shape[:2]
     dx0, dy0 = max(int(np.floor(window[:, 0].min())), 0), max(int(np.floor(window[:, 1].min())), 0)
     dx1, dy1 = min(int(np.ceil(window[:, 0].max())) + 1, w), min(int(np.ceil(window[:, 1].max())) + 1, h)
@@ -101,16 +122,19 @@ def paste_hand(canvas: np.ndarray, image: np.ndarray, hand: HandAnnotation, scal
 
 
 class PasteDataset(HandDataset):
-    """``count`` frames of real hands from ``labels`` pasted onto photos of ``backgrounds``."""
+    """``count`` frames of real hands from ``labels`` pasted onto photos of ``backgrounds``;
+    each hand is turned by an angle uniform in +-180 degrees with probability ``rotate``."""
 
-    def __init__(self, labels, backgrounds, count: int, seed: int = 0) -> None:
+    def __init__(self, labels, backgrounds, count: int, seed: int = 0, rotate: float = 0.0) -> None:
+        if not 0.0 <= rotate <= 1.0:
+            raise ValueError(f"ROTATE must be a probability in [0, 1], got {rotate}")
         self.hands = LabelsDataset(labels)
         self.pairs = [(i, k) for i, record in enumerate(self.hands.records) for k in range(len(record.hands))]
         if not self.pairs:
             raise ValueError(f"{labels} holds no labelled hand to paste")
         self.background_files = background_files(backgrounds, "train")
-        self.count, self.seed = int(count), int(seed)
-        self.name = f"paste:{labels}:{backgrounds}:{count}:{seed}"
+        self.count, self.seed, self.rotate = int(count), int(seed), float(rotate)
+        self.name = f"paste:{labels}:{backgrounds}:{count}:{seed}" + (f":{rotate:g}" if rotate else "")
 
     def __len__(self) -> int:
         return self.count
@@ -127,12 +151,14 @@ class PasteDataset(HandDataset):
             size = float(max(hand.box[2] - hand.box[0], hand.box[3] - hand.box[1], 2.0))
             target = float(np.exp(rng.uniform(np.log(MIN_HAND_PX), np.log(MAX_HAND_FRACTION * min(width, height)))))
             scale = target / size
-            w, h = (hand.box[2:] - hand.box[:2]) * scale
+            angle = float(rng.uniform(-180.0, 180.0)) if self.rotate and rng.random() < self.rotate else 0.0
+            turned = turned_box(hand, angle)
+            w, h = (turned[2:] - turned[:2]) * scale
             x, y = rng.uniform(0, max(width - w, 1.0)), rng.uniform(0, max(height - h, 1.0))
-            offset = (x - hand.box[0] * scale, y - hand.box[1] * scale)
+            offset = (x - turned[0] * scale, y - turned[1] * scale)
             planned = np.array([x, y, x + w, y + h])
             if pasted and box_iou(planned, np.stack([other.box for other in pasted])).max() > MAX_OVERLAP:
                 continue
             pasted.append(paste_hand(canvas, read_image(source.image_path), hand, scale, offset,
-                                     bool(rng.random() < 0.5)))
+                                     bool(rng.random() < 0.5), angle))
         return Sample(canvas, pasted, f"{self.name}/{index}")

@@ -21,8 +21,11 @@ Kinds:
     backgrounds:DIR[:train|val|test|all] real photos without hands (detector negatives;
                                          default train; one in twenty each held out as val
                                          and as test)
-    paste:LABELS:BG_DIR[:N[:SEED]]       N frames (default 100000) of real labelled hands
-                                         cut out and pasted onto BG_DIR photos at every scale
+    paste:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]
+                                         N frames (default 100000) of real labelled hands
+                                         cut out and pasted onto BG_DIR photos at every scale;
+                                         each turned by up to +-180 degrees with probability
+                                         ROTATE (default 0)
     rhd:ROOT[:training|evaluation]       RHD (default training)
     stb:ROOT[:train|test|all|SEQ,SEQ]    STB SK colour images (default all; test = B1)
     freihand:ROOT[:training|evaluation]  FreiHAND (default training)
@@ -114,10 +117,14 @@ def _coco(annotations: str, image_root: str) -> HandDataset:
     return CocoHandDataset(annotations, image_root)
 
 
-def _paste(labels: str, background_dir: str, count: str = "100000", seed: str = "0") -> HandDataset:
+def _paste(labels: str, background_dir: str, count: str = "100000", seed: str = "0", rotate: str = "0") -> HandDataset:
     from training.datasets.paste import PasteDataset
 
-    return PasteDataset(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"))
+    try:
+        probability = float(rotate)
+    except ValueError:
+        raise ValueError(f"ROTATE must be a probability in [0, 1], got {rotate!r}") from None
+    return PasteDataset(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"), probability)
 
 
 KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
@@ -126,7 +133,7 @@ KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "synth-crops": (_synth("crops"), "synth-crops:N[:SEED[:BG_DIR]]"),
     "synth-frames": (_synth("frames"), "synth-frames:N[:SEED[:BG_DIR]]"),
     "backgrounds": (_backgrounds, "backgrounds:DIR[:train|val|test|all]"),
-    "paste": (_paste, "paste:LABELS:BG_DIR[:N[:SEED]]"),
+    "paste": (_paste, "paste:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]"),
     "rhd": (_rhd, "rhd:ROOT[:training|evaluation]"),
     "stb": (_stb, "stb:ROOT[:train|test|all|SEQ,SEQ...]"),
     "freihand": (_freihand, "freihand:ROOT[:training|evaluation]"),
