@@ -49,6 +49,22 @@ def test_landmark_crop_moves_the_dot_with_its_keypoint(seed):
     np.testing.assert_allclose(found, example.keypoints[0], atol=1.0)
 
 
+def test_quarter_turned_crops_keep_the_dot_on_its_keypoint_and_turn_by_every_quarter():
+    hand = hand_around((150.0, 110.0))
+    image = dot_image(320, 240, hand.keypoints[5])
+    plain = landmark_example(image, hand, None)
+    turning = CropAugment(scale=0.0, rotation=0.0, shift=0.0, flip=0.0, color=0.0, blur=0.0, quarter_turn=1.0)
+    turns = set()
+    for seed in range(12):
+        example = landmark_example(image, hand, np.random.default_rng(seed), turning)
+        np.testing.assert_allclose(centroid(example.image[..., 0].astype(np.float64)), example.keypoints[5], atol=1.0)
+        before, after = plain.keypoints[5] - 127.5, example.keypoints[5] - 127.5
+        turn = np.degrees(np.arctan2(after[1], after[0]) - np.arctan2(before[1], before[0])) % 360.0
+        assert min(abs(turn - q) for q in (90.0, 180.0, 270.0)) < 1.0
+        turns.add(int(round(turn / 90.0)))
+    assert turns == {1, 2, 3}
+
+
 def test_flip_swaps_handedness_and_mirrors_keypoints():
     point = (120.0, 100.0)
     image = dot_image(240, 200, point)

@@ -56,7 +56,8 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     turned = " ".join(train_command("detector", replace(config, rotations=0.3), tmp_path / "detector-x.pt"))
     assert f"--data paste:{tmp_path / 'd' / 'train'}:{tmp_path / 'bg'}:10000000:6:0.3@0.2857" in turned
     assert "--det-quarter-turn 0.3" in turned
-    assert "--det-quarter-turn" not in " ".join(train_command("landmarks", replace(config, rotations=0.3), tmp_path / "lm.pt"))
+    turned_crops = " ".join(train_command("landmarks", replace(config, rotations=0.3), tmp_path / "lm.pt"))
+    assert "--aug-quarter-turn 0.3" in turned_crops and "--det-quarter-turn" not in turned_crops
 
 
 def test_the_synthetic_share_sets_each_mix_and_the_rest_keeps_its_proportions(tmp_path):
@@ -150,7 +151,7 @@ def test_card_rows_name_the_recipe_settings_of_the_networks_trained(tmp_path):
     append_row(card, {**described, "recipe": replace(config, source_power=0.5, balance_views=True).recipe()})
     assert "sources by size ** 0.5, backs of hands as often as palms)" in card.read_text()
     append_row(card, {**described, "recipe": replace(config, rotations=0.25).recipe()})
-    assert "sources by size, detector inputs and pasted hands turned with probability 0.25)" in card.read_text()
+    assert "sources by size, inputs and pasted hands turned with probability 0.25)" in card.read_text()
 
 
 def test_missing_data_is_reported_before_anything_runs(tmp_path, capsys):

@@ -1,7 +1,7 @@
 """Building network inputs from Samples, with random augmentation.
 
 Landmark network: each hand box is framed with runtime.crop_framing.region_from_box(box,
-CROP_SCALE), jittered (scale, rotation, shift), warped to a 256x256 crop with the same
+CROP_SCALE), jittered (scale, rotation, shift, maybe quarter turns), warped to a 256x256 crop with the same
 2x3 matrix that moves the keypoints, optionally flipped (handedness swapped), then
 colour-jittered and blurred.
 
@@ -171,13 +171,16 @@ def camera_effects(image: np.ndarray, rng: np.random.Generator, prob: float) -> 
 def jittered_region(box: np.ndarray, rng: np.random.Generator | None,
                     aug: CropAugment, angle_deg: float = 0.0) -> CropRegion:
     """The crop region of a hand box (region_from_box with CROP_SCALE, turned by angle_deg),
-    randomly jittered."""
+    randomly jittered: scale, shift, an angle within +-aug.rotation, and with probability
+    aug.quarter_turn one to three quarter turns more."""
     region = region_from_box(box, CROP_SCALE, angle_deg)
     if rng is None:
         return region
     side = region.side * float(np.exp(rng.uniform(-np.log1p(aug.scale), np.log1p(aug.scale))))
     dx, dy = rng.uniform(-aug.shift, aug.shift, size=2) * region.side
     angle = region.angle_deg + float(rng.uniform(-aug.rotation, aug.rotation))
+    if aug.quarter_turn > 0 and rng.random() < aug.quarter_turn:
+        angle += 90.0 * int(rng.integers(1, 4))
     return CropRegion(region.cx + float(dx), region.cy + float(dy), side, angle)
 
 

@@ -54,6 +54,8 @@ class CropAugment(SharedAugment):
     scale: float = setting(0.25, "crop side multiplied by a factor in [1/(1+s), 1+s] "
                                  "(log-uniform)")
     rotation: float = setting(30.0, "crop rotated by an angle uniform in +-this, degrees")
+    quarter_turn: float = setting(0.0, "probability that a crop is turned by one, two or three "
+                                       "quarter turns more (sideways and downward hands)")
     shift: float = setting(0.1, "crop centre moved by up to this fraction of its side")
     upright: float = setting(0.0, "probability that a crop is first turned so that the hand's "
                                   "wrist -> middle-finger axis points up, as the runtime's "

@@ -28,7 +28,7 @@ def recipe_text(recipe: dict) -> str:
     power = recipe["source_power"]
     sources = "sources by size" if power is None else f"sources by size ** {power:g}"
     views = ", backs of hands as often as palms" if recipe.get("balance_views") else ""
-    turns = f", detector inputs and pasted hands turned with probability {recipe['rotations']:g}" if recipe.get("rotations") else ""
+    turns = f", inputs and pasted hands turned with probability {recipe['rotations']:g}" if recipe.get("rotations") else ""
     return "recipe: " + ", ".join(parts) + f"; {sources}{views}{turns}"
 
 

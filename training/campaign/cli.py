@@ -223,8 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="within each teacher-labelled source, draw images with the back of a hand in view "
                              "as often as the others")
     parser.add_argument("--rotations", type=float, default=defaults.rotations, metavar="P",
-                        help="detector: probability of a quarter, half or three-quarter turn of each input, "
-                             "and of a pasted hand turned by up to +-180 degrees")
+                        help="probability of a quarter, half or three-quarter turn of each detector input and "
+                             "landmark crop, and of a pasted hand turned by up to +-180 degrees")
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of the data stream and augmentation (default: a new one per campaign, "
                              "from the clock; campaign.json records it)")

@@ -68,10 +68,11 @@ class CampaignConfig:
     view and the others are drawn equally often (``labels-by-source:...:views``): 30% of the
     draws showed a back of the hand at source power 0.5 (21% of the training hands), 48% of
     the selection set's hands do.
-    rotations: the detector's turned inputs: probability of a quarter, half or three-quarter
-    turn of each input (--det-quarter-turn) and of a pasted hand turned by up to +-180
-    degrees (``paste:...:ROTATE``); 0 (the shipped runs so far): hands only as the sources
-    hold them, which left hands pointing down and cameras held upside down missed.
+    rotations: turned inputs: probability of a quarter, half or three-quarter turn of each
+    detector input (--det-quarter-turn) and landmark crop (--aug-quarter-turn, besides its
+    +-30 degrees), and of a pasted hand turned by up to +-180 degrees (``paste:...:ROTATE``);
+    0 (the shipped runs so far): hands about as the sources hold them, which left hands
+    pointing down or sideways missed more often and their landmarks worse.
     seed: seed of the synthetic data, shuffling and augmentation; campaign_config draws a new
     one per campaign (recorded in campaign.json) so that campaigns resuming from the same
     weights do not replay the same sample stream.
@@ -203,8 +204,8 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_he
                                     config.learning_rate_scale(kind))
     if kind == "landmarks" and hand_heads:
         command += JOINT_HEADS_OPTIONS
-    if kind == "detector" and config.rotations:
-        command += ["--det-quarter-turn", f"{config.rotations:g}"]
+    if config.rotations:
+        command += ["--det-quarter-turn" if kind == "detector" else "--aug-quarter-turn", f"{config.rotations:g}"]
     if config.fold_bn:
         command.append("--fold-bn")
     command += ["--seed", str(config.seed), "--threads", str(config.threads), "--workers", str(config.workers), "--no-progress"]
