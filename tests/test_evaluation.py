@@ -12,7 +12,7 @@ from runtime.results import FrameResult, Hand
 from training.evaluation.data import open_data, read_samples
 from runtime.errors import InputError
 from training.evaluation.full_pipeline import MISSED, found_score, record_found, record_process, record_still
-from training.evaluation.landmarks import KeypointRecords, pck_by_view, scored_hands
+from training.evaluation.landmarks import KeypointRecords, pck_by_group, scored_hands
 from training.evaluation.model_files import ModelFiles, ModelNames, resolve_models
 from training.evaluation.report import json_safe, write_json
 from training.evaluation.run import EvalConfig, evaluate
@@ -64,9 +64,22 @@ def test_pck_is_also_given_per_view_of_the_hand():
     records = KeypointRecords()
     record_found(records, [palm, back, unknown], [found_hand(h.keypoints, h.box) for h in (palm, unknown)],
                  (400, 400), 0.3)
-    assert pck_by_view(records, 0.2) == {"palm": {"hands": 1, "pck@0.2_box": 1.0},
-                                         "back": {"hands": 1, "pck@0.2_box": 0.0},
-                                         "unknown": {"hands": 1, "pck@0.2_box": 1.0}}
+    assert found_score(records)["by_view"] == {"palm": {"hands": 1, "pck@0.2_box": 1.0},
+                                               "back": {"hands": 1, "pck@0.2_box": 0.0},
+                                               "unknown": {"hands": 1, "pck@0.2_box": 1.0}}
+
+
+def test_pck_is_also_given_per_direction_the_hand_points():
+    """An upright hand found exactly, a hand pointing down missed."""
+    up, down = labelled_hand(), labelled_hand(200.0)
+    up.keypoints[[0, 9]] = (100, 200), (100, 120)
+    down.keypoints[[0, 9]] = (300, 220), (305, 300)
+    records = KeypointRecords()
+    record_found(records, [up, down], [found_hand(up.keypoints, up.box)], (400, 400), 0.3)
+    assert records.directions == ["up", "down"]
+    assert found_score(records)["by_direction"] == {"up": {"hands": 1, "pck@0.2_box": 1.0},
+                                                    "down": {"hands": 1, "pck@0.2_box": 0.0}}
+    assert pck_by_group(records, records.directions, ("sideways",), 0.2) == {}
 
 
 def test_hands_found_on_hand_free_frames_are_false_hands():

@@ -45,7 +45,7 @@ def summary(report: dict) -> dict:
     lines = {"samples": report["samples"]}
     if "landmarks" in report:
         lines["landmarks"] = {k: v for k, v in report["landmarks"].items()
-                              if k == "paper" or not isinstance(v, (dict, list))}
+                              if k in ("paper", "by_view", "by_direction") or not isinstance(v, (dict, list))}
     for section in ("detector", "pipeline"):
         if section in report:
             lines[section] = report[section]

@@ -137,32 +137,40 @@ def box_iou(box, boxes) -> np.ndarray:
     return pairwise_iou(box, boxes)[0]
 
 
+def match_image(detections, truths, iou_threshold: float = 0.5) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Greedy VOC matching in one image: each detection, highest score first, takes the
+    unmatched ground-truth box of highest IoU if that IoU >= iou_threshold.
+
+    detections: (D, 5) x1, y1, x2, y2, score; truths: (G, 4) boxes. Returns (scores (D,) in
+    that order, is_true_positive (D,) bool, found (G,) bool: each box taken by a detection).
+    """
+    dets = np.asarray(detections, dtype=np.float64).reshape(-1, 5)
+    gts = np.asarray(truths, dtype=np.float64).reshape(-1, 4)
+    dets = dets[np.argsort(-dets[:, 4], kind="stable")]
+    taken = np.zeros(len(gts), dtype=bool)
+    hits = np.zeros(len(dets), dtype=bool)
+    if len(gts):
+        for k, det in enumerate(dets):
+            ious = np.where(taken, -1.0, box_iou(det[:4], gts))
+            best = int(np.argmax(ious))
+            if ious[best] >= iou_threshold:
+                taken[best] = hits[k] = True
+    return dets[:, 4], hits, taken
+
+
 def match_detections(detections, ground_truth, iou_threshold: float = 0.5):
-    """Greedy VOC matching over images.
+    """Greedy VOC matching over images (match_image in each).
 
     detections: per image a (D, 5) array of x1, y1, x2, y2, score; ground_truth: per image
-    a (G, 4) array of boxes. Each detection, highest score first within its image, takes
-    the unmatched ground-truth box of highest IoU if that IoU >= iou_threshold.
+    a (G, 4) array of boxes.
     Returns (scores (D_total,), is_true_positive (D_total,) bool, number of ground-truth boxes).
     """
     if len(detections) != len(ground_truth):
         raise ValueError(f"{len(detections)} images of detections but {len(ground_truth)} of ground truth")
-    scores, hits, total = [], [], 0
-    for dets, gts in zip(detections, ground_truth):
-        dets = np.asarray(dets, dtype=np.float64).reshape(-1, 5)
-        gts = np.asarray(gts, dtype=np.float64).reshape(-1, 4)
-        total += len(gts)
-        taken = np.zeros(len(gts), dtype=bool)
-        for det in dets[np.argsort(-dets[:, 4], kind="stable")]:
-            hit = False
-            if len(gts):
-                ious = np.where(taken, -1.0, box_iou(det[:4], gts))
-                best = int(np.argmax(ious))
-                if ious[best] >= iou_threshold:
-                    taken[best] = hit = True
-            scores.append(det[4])
-            hits.append(hit)
-    return np.array(scores, dtype=np.float64), np.array(hits, dtype=bool), total
+    matched = [match_image(dets, gts, iou_threshold) for dets, gts in zip(detections, ground_truth)]
+    scores = np.concatenate([m[0] for m in matched]) if matched else np.zeros(0)
+    hits = np.concatenate([m[1] for m in matched]) if matched else np.zeros(0, dtype=bool)
+    return scores.astype(np.float64), hits.astype(bool), int(sum(len(m[2]) for m in matched))
 
 
 def average_precision(detections, ground_truth, iou_threshold: float = 0.5) -> float:
@@ -185,12 +193,23 @@ def average_precision(detections, ground_truth, iou_threshold: float = 0.5) -> f
     return float(np.sum((mrec[steps + 1] - mrec[steps]) * mpre[steps + 1]))
 
 
+def found_truths(detections, ground_truth, score_threshold: float, iou_threshold: float = 0.5) -> list[np.ndarray]:
+    """Per image, (G,) bool: which ground-truth boxes a detection scoring >= score_threshold
+    matches (match_image among those detections)."""
+    if len(detections) != len(ground_truth):
+        raise ValueError(f"{len(detections)} images of detections but {len(ground_truth)} of ground truth")
+    found = []
+    for dets, gts in zip(detections, ground_truth):
+        dets = np.asarray(dets, dtype=np.float64).reshape(-1, 5)
+        found.append(match_image(dets[dets[:, 4] >= score_threshold], gts, iou_threshold)[2])
+    return found
+
+
 def recall_at(detections, ground_truth, score_threshold: float, iou_threshold: float = 0.5) -> float:
     """Fraction of ground-truth boxes matched by a detection scoring >= score_threshold (NaN if none)."""
-    kept = [np.asarray(d, dtype=np.float64).reshape(-1, 5) for d in detections]
-    kept = [d[d[:, 4] >= score_threshold] for d in kept]
-    _, hits, total = match_detections(kept, ground_truth, iou_threshold)
-    return float(hits.sum() / total) if total else float("nan")
+    found = found_truths(detections, ground_truth, score_threshold, iou_threshold)
+    flat = np.concatenate(found) if found else np.zeros(0, dtype=bool)
+    return float(flat.mean()) if len(flat) else float("nan")
 
 
 def greedy_match(gt_boxes, boxes, iou_threshold: float = 0.5) -> list:

@@ -17,7 +17,9 @@ from runtime.errors import FastHandError, InputError
 from runtime.pipeline import HandPipeline
 from runtime.results import Hand
 from training import metrics
-from training.evaluation.landmarks import KeypointRecords, pck_by_view
+from training.evaluation.landmarks import KeypointRecords, pck_by_group
+from training.hand_direction import DIRECTIONS
+from training.hand_view import BACK, PALM, UNKNOWN_VIEW
 from training.evaluation.model_files import ModelFiles
 from training.sample import HandAnnotation
 
@@ -66,7 +68,8 @@ def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA
     """Headline metrics of the recorded hands: hands, hands found, recall, PCK of the labelled
     box and the paper's PCK of the image at ``threshold``, AUC over 0..30 px (misses count as
     wrong in these three) and EPE in pixels over the found hands; None where there is no hand;
-    by_view: PCK of the box per view of the hand (pck_by_view, misses wrong; {} without hands).
+    by_view / by_direction: PCK of the box per view of the hand and per direction it points
+    (pck_by_group, misses wrong; {} without hands).
     With false-hand counts (a pipeline's frames) also frames, frames_with_false_hand (share of
     frames with a reported hand that matches no labelled one) and false_hands_per_frame."""
     pck = f"pck@{threshold:g}"
@@ -76,7 +79,7 @@ def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA
               "false_hands_per_frame": float(false.mean()) if false.size else None}
     if not records.pred:
         return {"hands": 0, "hands_found": 0, "recall": None, f"{pck}_box": None, f"paper_{pck}": None,
-                auc: None, "epe_px_found_hands": None, "by_view": {}, **frames}
+                auc: None, "epe_px_found_hands": None, "by_view": {}, "by_direction": {}, **frames}
     pred, gt, visible, boxes, sizes = records.arrays()
     found = np.all(pred < MISSED, axis=(1, 2))
     return {**frames,
@@ -87,7 +90,8 @@ def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA
         f"paper_{pck}": metrics.paper_pck(pred, gt, visible, sizes, threshold),
         auc: metrics.pck_auc(pred, gt, visible),
         "epe_px_found_hands": metrics.epe_px(pred[found], gt[found], visible[found]) if found.any() else None,
-        "by_view": pck_by_view(records, threshold),
+        "by_view": pck_by_group(records, records.views, (PALM, BACK, UNKNOWN_VIEW), threshold),
+        "by_direction": pck_by_group(records, records.directions, DIRECTIONS, threshold),
     }
 
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from runtime.keypoints import KEYPOINT_NAMES
 from training import metrics
+from training.hand_direction import DIRECTIONS, hand_direction
 from training.hand_view import BACK, PALM, UNKNOWN_VIEW, hand_view
 from training.sample import HandAnnotation, Sample
 
@@ -24,7 +25,8 @@ def scored_hands(sample: Sample) -> list[HandAnnotation]:
 @dataclass
 class KeypointRecords:
     """Per-hand arrays gathered over a dataset: pred/gt (H, 21, 2), visible (H, 21), boxes (H, 4), sizes (H, 2),
-    views (H,) the side of each hand in view (training/hand_view.py); for a full pipeline also
+    views (H,) the side of each hand in view (training/hand_view.py), directions (H,) the way
+    each hand points (training/hand_direction.py); for a full pipeline also
     false_hands, per frame the hands it reported that match no labelled hand."""
 
     pred: list = field(default_factory=list)
@@ -33,6 +35,7 @@ class KeypointRecords:
     boxes: list = field(default_factory=list)
     sizes: list = field(default_factory=list)
     views: list = field(default_factory=list)
+    directions: list = field(default_factory=list)
     non_finite: int = 0
     false_hands: list = field(default_factory=list)
 
@@ -50,6 +53,7 @@ class KeypointRecords:
         self.boxes.append(hand.box)
         self.sizes.append(image_size)
         self.views.append(hand_view(hand))
+        self.directions.append(hand_direction(hand))
 
     def arrays(self) -> tuple[np.ndarray, ...]:
         """(pred, gt, visible, boxes, sizes) as arrays (float64; visible bool)."""
@@ -57,23 +61,25 @@ class KeypointRecords:
                      for name in ("pred", "gt", "visible", "boxes", "sizes"))
 
 
-def pck_by_view(records: KeypointRecords, threshold: float) -> dict:
-    """{view: {"hands": n, "pck@T_box": PCK of the box}} for each view (palm, back of the hand,
-    unknown without handedness) the recorded hands show; misses recorded as such count as wrong."""
+def pck_by_group(records: KeypointRecords, groups: list, names: tuple[str, ...], threshold: float) -> dict:
+    """{name: {"hands": n, "pck@T_box": PCK of the box}} for each of ``names`` that some
+    recorded hands have as their entry of ``groups`` (one per hand); misses recorded as such
+    count as wrong."""
     pred, gt, visible, boxes, _ = records.arrays()
-    views = np.asarray(records.views)
+    labels = np.asarray(groups)
     figures = {}
-    for view in (PALM, BACK, UNKNOWN_VIEW):
-        chosen = views == view
+    for name in names:
+        chosen = labels == name
         if chosen.any():
-            figures[view] = {"hands": int(chosen.sum()), f"pck@{threshold:g}_box": metrics.box_pck(
+            figures[name] = {"hands": int(chosen.sum()), f"pck@{threshold:g}_box": metrics.box_pck(
                 pred[chosen], gt[chosen], visible[chosen], boxes[chosen], threshold)}
     return figures
 
 
 def landmark_report(records: KeypointRecords, threshold: float) -> dict:
     """Keypoint metrics of the gathered hands: counts, the paper's SSE / EPE / PCK, PCK of the
-    box at ``threshold`` (also per view: pck_by_view), AUC, EPE in pixels, per-keypoint PCK
+    box at ``threshold`` (also per view, palm or back, and per direction the hand points:
+    pck_by_group), AUC, EPE in pixels, per-keypoint PCK
     and the PCK curve over pixels."""
     pred, gt, visible, boxes, sizes = records.arrays()
     thresholds = metrics.auc_thresholds()
@@ -89,7 +95,8 @@ def landmark_report(records: KeypointRecords, threshold: float) -> dict:
             "normalised_by": "max(image width, image height)",
         },
         f"pck@{threshold:g}_box": metrics.box_pck(pred, gt, visible, boxes, threshold),
-        "by_view": pck_by_view(records, threshold),
+        "by_view": pck_by_group(records, records.views, (PALM, BACK, UNKNOWN_VIEW), threshold),
+        "by_direction": pck_by_group(records, records.directions, DIRECTIONS, threshold),
         f"auc_pck_0_{metrics.AUC_MAX_PX:g}px": metrics.pck_auc(pred, gt, visible),
         "epe_px": metrics.epe_px(pred, gt, visible),
         f"per_keypoint_pck@{threshold:g}_box": dict(zip(KEYPOINT_NAMES, per_keypoint.tolist())),
