@@ -48,7 +48,8 @@ def test_turned_hands_keep_their_keypoints_on_their_pixels_and_a_keypoint_box(an
     canvas = np.zeros((300, 400, 3), np.uint8)
     pasted = paste_hand(canvas, image, hand, 1.5, (60.0, 40.0), flip, angle)
     for k, channel in ((0, 2), (20, 0)):
-        blob = np.argwhere(canvas[..., channel] > 128) if k else np.argwhere((canvas[..., 2] > 128) & (canvas[..., 0] < 64))
+        lit = canvas[..., channel] > 128 if k else (canvas[..., 2] > 128) & (canvas[..., 0] < 64)
+        blob = np.argwhere(lit)
         np.testing.assert_allclose(blob.mean(axis=0)[::-1], pasted.keypoints[k], atol=1.0)
     np.testing.assert_allclose(pasted.box, keypoint_box(pasted.keypoints, pasted.visible), atol=1e-3)
     assert pasted.handedness == ("right" if flip else "left")

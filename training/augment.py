@@ -1,17 +1,16 @@
 """Building network inputs from Samples, with random augmentation.
 
 Landmark network: each hand box is framed with runtime.crop_framing.region_from_box(box,
-CROP_SCALE), jittered (scale, rotation, shift, maybe quarter turns), warped to a 256x256 crop with the same
-2x3 matrix that moves the keypoints, optionally flipped (handedness swapped), then
-colour-jittered and blurred.
+CROP_SCALE), jittered (scale, rotation, shift, maybe quarter turns), warped to a 256x256
+crop with the same 2x3 matrix that moves the keypoints, optionally flipped (handedness
+swapped), then colour-jittered and blurred.
 
 Detector: the frame is letterboxed to 256x256 as the runtime does it (aspect kept,
 centred, padded with 0; runtime/letterbox.py) or, for augmentation, a random square
 window of the frame is mapped onto the input instead (zoom in / out), or a window sized
 so that one hand fills 60-100% of it (close-ups), optionally flipped, turned by a
 quarter, half or three-quarter turn (hands pointing down or sideways, cameras held
-upside down), colour-jittered and
-put through camera effects (training/synth/degrade.py: exposure and colour casts, low
+upside down), colour-jittered and put through camera effects (training/synth/degrade.py: exposure and colour casts, low
 light, motion blur, noise, JPEG). Four such inputs tiled 2x2 make a mosaic (small hands,
 mixed backgrounds; mosaic_example). Hands cut by the window below ``min_visible`` of
 their area are not background: they come out as ignore regions, whose anchors are

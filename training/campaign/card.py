@@ -28,7 +28,8 @@ def recipe_text(recipe: dict) -> str:
     power = recipe["source_power"]
     sources = "sources by size" if power is None else f"sources by size ** {power:g}"
     views = ", backs of hands as often as palms" if recipe.get("balance_views") else ""
-    turns = f", inputs and pasted hands turned with probability {recipe['rotations']:g}" if recipe.get("rotations") else ""
+    turned = recipe.get("rotations")
+    turns = f", inputs and pasted hands turned with probability {turned:g}" if turned else ""
     return "recipe: " + ", ".join(parts) + f"; {sources}{views}{turns}"
 
 

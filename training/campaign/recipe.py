@@ -174,7 +174,8 @@ def training_data(kind: str, config: CampaignConfig, hand_heads: bool = False) -
         weighted = [(f"synth-crops:10000000:{config.seed}:{config.backgrounds}", synthetic),
                     (real, 1.0 - backgrounds - synthetic), (f"backgrounds:{config.backgrounds}", backgrounds)]
     else:
-        paste = f"paste:{train}:{config.backgrounds}:10000000:{config.seed}" + (f":{config.rotations:g}" if config.rotations else "")
+        paste = f"paste:{train}:{config.backgrounds}:10000000:{config.seed}"
+        paste += f":{config.rotations:g}" if config.rotations else ""
         specs = {"real": real, "paste": paste,
                  "backgrounds": f"backgrounds:{config.backgrounds}"}
         weighted = [(f"synth-frames:10000000:{config.seed}:{config.backgrounds}", synthetic)]

@@ -6,8 +6,8 @@ BG_DIR's photos (training/datasets/backgrounds.py) with 1-3 hands taken from LAB
 its 21 keypoints, dilated by HULL_MARGIN of the hand's size and feathered, then scaled so
 that its box's longer side is log-uniform between MIN_HAND_PX and MAX_HAND_FRACTION of
 the frame's shorter side, maybe turned (with probability ROTATE, default 0, by an angle
-uniform in +-180 degrees: hands pointing down and sideways), maybe mirrored, and put at a random place (hands do not
-overlap). Real hands at every scale on real rooms, fabrics and faces: what the detector
+uniform in +-180 degrees: hands pointing down and sideways), maybe mirrored, and put at a
+random place (hands do not overlap). Real hands at every scale on real rooms, fabrics and faces: what the detector
 needs and neither the synthetic engine nor the labelled photos give. Sample i is made
 with a generator seeded by (SEED, i).
 """
