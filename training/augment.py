@@ -10,9 +10,9 @@ centred, padded with 0; runtime/letterbox.py) or, for augmentation, a random squ
 window of the frame is mapped onto the input instead (zoom in / out), or a window sized
 so that one hand fills 60-100% of it (close-ups), optionally flipped, turned by a
 quarter, half or three-quarter turn (hands pointing down or sideways, cameras held
-upside down), colour-jittered and put through camera effects (training/synth/degrade.py: exposure and colour casts, low
-light, motion blur, noise, JPEG). Four such inputs tiled 2x2 make a mosaic (small hands,
-mixed backgrounds; mosaic_example). Hands cut by the window below ``min_visible`` of
+upside down), colour-jittered and put through camera effects (training/synth/degrade.py:
+exposure and colour casts, low light, motion blur, noise, JPEG). Four such inputs tiled
+2x2 make a mosaic (small hands, mixed backgrounds; mosaic_example). Hands cut by the window below ``min_visible`` of
 their area are not background: they come out as ignore regions, whose anchors are
 neither positive nor negative.
 Boxes come out normalised: n = (u + 0.5) / 256 for an input-pixel coordinate u in the
