@@ -25,7 +25,7 @@ from training.labels_json import write_labels
 
 def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tmp_path):
     config = CampaignConfig(run_dir=tmp_path / "run", distilled=tmp_path / "d", backgrounds=tmp_path / "bg",
-                            max_steps=7, resume=True, lr_scale=1.0, fold_bn=False)
+                            max_steps=7, resume=True, lr_scale=1.0, fold_bn=False, rotations=0.0)
     command = train_command("detector", config, tmp_path / "detector-x.pt")
     text = " ".join(command)
     assert command[1:4] == ["-m", "training.train", "detector"]
@@ -61,7 +61,7 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
 
 
 def test_the_synthetic_share_sets_each_mix_and_the_rest_keeps_its_proportions(tmp_path):
-    config = CampaignConfig(distilled=tmp_path / "d", backgrounds=tmp_path / "bg", synthetic_share=0.3)
+    config = CampaignConfig(distilled=tmp_path / "d", backgrounds=tmp_path / "bg", synthetic_share=0.3, rotations=0.0)
     detector = " ".join(train_command("detector", config, tmp_path / "detector-x.pt"))
     assert f"--data synth-frames:10000000:6:{tmp_path / 'bg'}@0.3" in detector
     assert f"--data labels:{tmp_path / 'd' / 'train'}@0.35" in detector
@@ -140,18 +140,18 @@ def test_card_rows_append_under_their_heading(tmp_path):
 
 def test_card_rows_name_the_recipe_settings_of_the_networks_trained(tmp_path):
     card = tmp_path / "README.md"
-    config = CampaignConfig(networks=("landmarks",), lr_scale=0.05, source_power=0.5)
+    config = CampaignConfig(networks=("landmarks",), lr_scale=0.05, source_power=0.5, rotations=0.0)
     append_row(card, {**summary([]), "recipe": config.recipe()})
     assert "(recipe: landmarks synthetic share 0.475, lr x0.05; sources by size ** 0.5)" in card.read_text()
-    config = CampaignConfig(networks=("detector",), synthetic_share=0.0)
+    config = CampaignConfig(networks=("detector",), synthetic_share=0.0, rotations=0.0)
     described = {**summary([]), "recipe": json.loads(json.dumps(config.recipe())),
                  "training": {"detector": {"steps": 10, "minutes": 1.0, "images_per_s": 9.0}}}
     append_row(card, described)
     assert "(recipe: detector synthetic share 0, lr x0.1; sources by size)" in card.read_text()
     append_row(card, {**described, "recipe": replace(config, source_power=0.5, balance_views=True).recipe()})
     assert "sources by size ** 0.5, backs of hands as often as palms)" in card.read_text()
-    append_row(card, {**described, "recipe": replace(config, rotations=0.25).recipe()})
-    assert "sources by size, inputs and pasted hands turned with probability 0.25)" in card.read_text()
+    append_row(card, {**described, "recipe": CampaignConfig(networks=("detector",), synthetic_share=0.0).recipe()})
+    assert "sources by size, inputs and pasted hands turned with probability 0.3)" in card.read_text()
 
 
 def test_missing_data_is_reported_before_anything_runs(tmp_path, capsys):

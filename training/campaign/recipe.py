@@ -40,6 +40,9 @@ steadily where six campaigns with them had gained at most 0.001: on dwivedi1997 
 selection set 0.893 -> 0.903, shipped, with held-out video frames 0.929 -> 0.957
 (models/weights/README.md). The landmark network without synthetic crops fell on the
 selection set (0.880 -> 0.877 in 640 steps), so it keeps them."""
+ROTATIONS = 0.3
+"""Default CampaignConfig.rotations: the share of turned inputs the 2026-12-24 (third
+session) landmarks were trained with."""
 SELECTION_METRIC = {"landmarks": ("landmarks", "pck@0.2_box"), "detector": ("detector", "ap@0.5")}
 """Per network: (section, key) of a training.evaluate report that decides shipping."""
 
@@ -71,8 +74,10 @@ class CampaignConfig:
     rotations: turned inputs: probability of a quarter, half or three-quarter turn of each
     detector input (--det-quarter-turn) and landmark crop (--aug-quarter-turn, besides its
     +-30 degrees), and of a pasted hand turned by up to +-180 degrees (``paste:...:ROTATE``);
-    0 (the shipped runs so far): hands about as the sources hold them, which left hands
-    pointing down or sideways missed more often and their landmarks worse.
+    0: hands about as the sources hold them, as every run before the third 2026-12-24
+    session trained, which left hands pointing sideways or down missed more often and their
+    landmarks worse. At ROTATIONS (0.3) the landmarks rose on the selection set for the
+    first time since 2026-12-21 (0.914 -> 0.921 in 1536 steps, models/weights/README.md).
     seed: seed of the synthetic data, shuffling and augmentation; campaign_config draws a new
     one per campaign (recorded in campaign.json) so that campaigns resuming from the same
     weights do not replay the same sample stream.
@@ -90,7 +95,7 @@ class CampaignConfig:
     fold_bn: bool = True
     source_power: float | None = None
     balance_views: bool = False
-    rotations: float = 0.0
+    rotations: float = ROTATIONS
     threads: int = 1
     workers: int = 1
     seed: int = 6
