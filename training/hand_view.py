@@ -12,6 +12,7 @@ from runtime.hand_side import palm_facing_side
 from training.sample import HandAnnotation
 
 PALM, BACK, UNKNOWN_VIEW = "palm", "back", "unknown"
+VIEWS = (PALM, BACK, UNKNOWN_VIEW)
 
 
 def hand_view(hand: HandAnnotation) -> str:

@@ -18,9 +18,9 @@ from runtime.pipeline import HandPipeline
 from runtime.results import Hand
 from training import metrics
 from training.evaluation.landmarks import KeypointRecords, pck_by_group
-from training.hand_direction import DIRECTIONS
-from training.hand_view import BACK, PALM, UNKNOWN_VIEW
 from training.evaluation.model_files import ModelFiles
+from training.hand_direction import DIRECTIONS
+from training.hand_view import VIEWS
 from training.sample import HandAnnotation
 
 MISSED = 1e6
@@ -90,7 +90,7 @@ def found_score(records: KeypointRecords, threshold: float = metrics.PAPER_SIGMA
         f"paper_{pck}": metrics.paper_pck(pred, gt, visible, sizes, threshold),
         auc: metrics.pck_auc(pred, gt, visible),
         "epe_px_found_hands": metrics.epe_px(pred[found], gt[found], visible[found]) if found.any() else None,
-        "by_view": pck_by_group(records, records.views, (PALM, BACK, UNKNOWN_VIEW), threshold),
+        "by_view": pck_by_group(records, records.views, VIEWS, threshold),
         "by_direction": pck_by_group(records, records.directions, DIRECTIONS, threshold),
     }
 

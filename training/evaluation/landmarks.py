@@ -9,7 +9,7 @@ import numpy as np
 from runtime.keypoints import KEYPOINT_NAMES
 from training import metrics
 from training.hand_direction import DIRECTIONS, hand_direction
-from training.hand_view import BACK, PALM, UNKNOWN_VIEW, hand_view
+from training.hand_view import VIEWS, hand_view
 from training.sample import HandAnnotation, Sample
 
 
@@ -95,7 +95,7 @@ def landmark_report(records: KeypointRecords, threshold: float) -> dict:
             "normalised_by": "max(image width, image height)",
         },
         f"pck@{threshold:g}_box": metrics.box_pck(pred, gt, visible, boxes, threshold),
-        "by_view": pck_by_group(records, records.views, (PALM, BACK, UNKNOWN_VIEW), threshold),
+        "by_view": pck_by_group(records, records.views, VIEWS, threshold),
         "by_direction": pck_by_group(records, records.directions, DIRECTIONS, threshold),
         f"auc_pck_0_{metrics.AUC_MAX_PX:g}px": metrics.pck_auc(pred, gt, visible),
         "epe_px": metrics.epe_px(pred, gt, visible),
