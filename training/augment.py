@@ -101,6 +101,14 @@ def quarter_turn_matrix(size: int, turns: int) -> np.ndarray:
     return matrix
 
 
+def quarter_turns(rng: np.random.Generator, probability: float) -> int:
+    """With ``probability``, 1, 2 or 3 quarter turns (equally likely), else 0; no draw at
+    all when probability is 0, so that random streams without turns stay as they were."""
+    if probability > 0 and rng.random() < probability:
+        return int(rng.integers(1, 4))
+    return 0
+
+
 def warp_antialiased(image: np.ndarray, matrix: np.ndarray, size: int) -> np.ndarray:
     """cv2.warpAffine of ``image`` (H x W x C uint8) to size x size, pad 0, bilinear.
 
@@ -178,8 +186,7 @@ def jittered_region(box: np.ndarray, rng: np.random.Generator | None,
     side = region.side * float(np.exp(rng.uniform(-np.log1p(aug.scale), np.log1p(aug.scale))))
     dx, dy = rng.uniform(-aug.shift, aug.shift, size=2) * region.side
     angle = region.angle_deg + float(rng.uniform(-aug.rotation, aug.rotation))
-    if aug.quarter_turn > 0 and rng.random() < aug.quarter_turn:
-        angle += 90.0 * int(rng.integers(1, 4))
+    angle += 90.0 * quarter_turns(rng, aug.quarter_turn)
     return CropRegion(region.cx + float(dx), region.cy + float(dy), side, angle)
 
 
@@ -342,8 +349,8 @@ def detector_example(sample: Sample, rng: np.random.Generator | None,
     if rng is not None and rng.random() < aug.flip:
         image = image[:, ::-1]
         matrix = compose_affine(horizontal_flip_matrix(DETECTOR_SIZE), matrix)
-    if rng is not None and aug.quarter_turn > 0 and rng.random() < aug.quarter_turn:
-        turns = int(rng.integers(1, 4))
+    turns = quarter_turns(rng, aug.quarter_turn) if rng is not None else 0
+    if turns:
         image = np.rot90(image, turns)
         matrix = compose_affine(quarter_turn_matrix(DETECTOR_SIZE, turns), matrix)
     if rng is not None:

@@ -56,10 +56,7 @@ def _labels(path: str) -> HandDataset:
 def _labels_by_source(path: str, power: str = "0.5", views: str = "") -> HandDataset:
     from training.datasets.labels import SourceBalancedLabels
 
-    try:
-        value = float(power)
-    except ValueError:
-        raise ValueError(f"POWER must be a number in [0, 1], got {power!r}") from None
+    value = _number(power, "POWER", "a number in [0, 1]")
     if views not in ("", "views"):
         raise ValueError(f"the last field of labels-by-source must be 'views' (or nothing), got {views!r}")
     return SourceBalancedLabels(path, value, balance_views=views == "views")
@@ -120,11 +117,8 @@ def _coco(annotations: str, image_root: str) -> HandDataset:
 def _paste(labels: str, background_dir: str, count: str = "100000", seed: str = "0", rotate: str = "0") -> HandDataset:
     from training.datasets.paste import PasteDataset
 
-    try:
-        probability = float(rotate)
-    except ValueError:
-        raise ValueError(f"ROTATE must be a probability in [0, 1], got {rotate!r}") from None
-    return PasteDataset(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"), probability)
+    return PasteDataset(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"),
+                        _number(rotate, "ROTATE", "a probability in [0, 1]"))
 
 
 KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
@@ -141,6 +135,14 @@ KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "youtube3d": (_youtube3d, "youtube3d:ANNOTATIONS.json:IMAGE_ROOT:GROUPS.json[:SEED]"),
     "coco": (_coco, "coco:ANNOTATIONS.json:IMAGE_ROOT"),
 }
+
+
+def _number(text: str, what: str, must_be: str) -> float:
+    """The float a spec field holds; ValueError "WHAT must be MUST_BE, got 'TEXT'" when it holds none."""
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{what} must be {must_be}, got {text!r}") from None
 
 
 def _integer(text: str, what: str) -> int:
