@@ -167,6 +167,12 @@ class DetectorNet(nn.Module):
             nn.init.constant_(head[-1].bias, -math.log((1.0 - prior) / prior))
         self.register_buffer("anchors", make_anchors(levels, input_size), persistent=False)
 
+    def early_layers(self) -> list[nn.Module]:
+        """The high-resolution front that fine-tuning may freeze (training.layer_freezing): the
+        stem and the first two MobileNetV2 stages, every layer that runs at stride 2 or 4
+        (1% of the parameters, about half of a training step's time)."""
+        return [self.backbone.stem, *self.backbone.stages[:2]]
+
     def _levels(self, x: torch.Tensor) -> list[torch.Tensor]:
         """Feature maps of the six levels (strides 8 ... 256) for input x (B, 3, S, S)."""
         f8, f16, f32 = self.backbone(x)

@@ -132,6 +132,12 @@ class LandmarkNet(nn.Module):
         if self.hand_heads is not None:
             self.arch["side_output"] = "back"
 
+    def early_layers(self) -> list[nn.Module]:
+        """The high-resolution front that fine-tuning may freeze (training.layer_freezing): the
+        stem, the entry block and the low stage, every layer that runs at stride 2 or 4 (about 1%
+        of the parameters, about a third of a training step's time)."""
+        return [self.stem, self.entry, self.low]
+
     def encode(self, x: torch.Tensor) -> torch.Tensor:
         """x (B, 3, 256, 256) -> the encoder output (B, h8, 8, 8)."""
         low = self.low(self.entry(self.stem(x)))          # (B, m32, 32, 32)

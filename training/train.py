@@ -39,6 +39,7 @@ with interruptible_imports(__name__):
     from runtime.output_paths import check_outputs
     from runtime.stop_signals import StopSignals
     from training.batchnorm_folding import fold_batchnorm, standard_state_dict
+    from training.layer_freezing import freeze_early_layers
     from training.train_config import ConfigError, TrainConfig, parse_config
     from training.loops.csv_log import CsvLog
     from training.loops.distributed import DistEnv, barrier, cleanup, load_on_rank0, mean_over_processes, setup_distributed
@@ -193,6 +194,8 @@ class Trainer:
         if init_model is not None and checkpoint is None:
             self.task.model.load_state_dict(init_model.state_dict())
         self.folded = fold_batchnorm(self.task.model) if config.fold_bn else []
+        if config.freeze_early:
+            freeze_early_layers(self.task.model)
         self.model = self.task.model.to(env.device)
         if config.channels_last:
             self.model.to(memory_format=torch.channels_last)

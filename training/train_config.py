@@ -206,6 +206,10 @@ class TrainConfig:
                                    "statistics frozen at the initial weights' (training.batchnorm_"
                                    "folding): steps about 1.3x faster on CPU; for fine-tuning "
                                    "(--init-weights or --resume) only; weights files keep the usual layout")
+    freeze_early: bool = setting(False, "freeze the network's high-resolution front (its layers at "
+                                        "strides 2 and 4, about one percent of the parameters; training.layer_"
+                                        "freezing): steps about 1.5x (landmarks) to 1.8x (detector) "
+                                        "faster on CPU; for fine-tuning (--init-weights or --resume) only")
     amp: bool = setting(True, "bfloat16 autocast on CUDA (ignored on CPU)")
     cpu_amp: bool = setting(False, "bfloat16 autocast on CPU too (validation stays float32): "
                                    "1.3x faster for the landmark net on an AMX CPU, slightly "
@@ -248,6 +252,9 @@ class TrainConfig:
         if self.fold_bn and not (self.init_weights or self.resume):
             raise ConfigError("--fold-bn freezes the BatchNorm statistics of the weights it starts from: "
                               "give trained --init-weights (or --resume a --fold-bn run), or leave it off")
+        if self.freeze_early and not (self.init_weights or self.resume):
+            raise ConfigError("--freeze-early keeps the first layers of the weights it starts from: "
+                              "give trained --init-weights (or --resume a --freeze-early run), or leave it off")
         if self.cls_loss not in ("hnm", "focal"):
             raise ConfigError(f"--cls-loss must be 'hnm' or 'focal', got {self.cls_loss!r}")
         if self.device not in ("auto", "cpu", "cuda"):
