@@ -5,10 +5,13 @@
 For each network (default architectures, channels_last, random input of the training
 batch size: 32 crops / 16 frames) and each setting (float32; bfloat16 autocast as
 ``training.train --cpu-amp`` runs it; float32 with BatchNorm folded into the convolutions
-as ``--fold-bn`` trains), times ``--steps`` training steps after one untimed warm-up step
-and prints the median images per second and each setting's ratio to float32.
-The loss is the mean of the outputs: the step's cost does not depend on it. Machines
-here are shared: quote medians, compare the ratio measured in one run.
+as ``--fold-bn`` trains; folded and with the high-resolution front frozen as ``--fold-bn
+--freeze-early`` trains), times ``--steps`` training steps after one untimed warm-up step
+and prints the median images per second and each setting's ratio to float32. The settings
+take their steps in turn (one step of each, then the next round), so that a change in the
+machine's load falls on all of them alike. The loss is the mean of the outputs: the step's
+cost does not depend on it. Machines here are shared: quote medians, compare the ratios
+measured in one run.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ with interruptible_imports(__name__):
     from models.detector import DetectorNet
     from models.landmark_net import LandmarkNet
     from training.batchnorm_folding import fold_batchnorm
+    from training.layer_freezing import freeze_early_layers
     from training.train_config import TrainConfig
     from training.loops.tasks import autocast
 
@@ -52,23 +56,38 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
-def step_seconds(model: torch.nn.Module, batch: torch.Tensor, bf16: bool, steps: int) -> list[float]:
-    """Wall seconds of each of ``steps`` training steps (after one warm-up step)."""
-    optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
-    config, cpu = TrainConfig(cpu_amp=bf16), torch.device("cpu")
-    times = []
-    for i in range(steps + 1):
+SETTINGS = ("fp32", "bf16", "fold_bn", "fold_bn_freeze")
+"""Setting names, as the JSON report keys them; each but fp32 also gets ``NAME_over_fp32``."""
+
+
+class TimedSetting:
+    """One network in one setting, with its own optimiser: step() times a training step."""
+
+    def __init__(self, model: torch.nn.Module, bf16: bool) -> None:
+        self.model, self.config = model, TrainConfig(cpu_amp=bf16)
+        self.optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
+
+    def step(self, batch: torch.Tensor) -> float:
+        """Wall seconds of one forward + backward + Adam step on batch (B, 3, 256, 256)."""
         start = time.perf_counter()
-        with autocast(cpu, config):
-            out = model(batch)
+        with autocast(torch.device("cpu"), self.config):
+            out = self.model(batch)
         outputs = out if isinstance(out, (tuple, list)) else [out]
         loss = sum(o.float().mean() for o in outputs)
-        optimizer.zero_grad(set_to_none=True)
+        self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        optimizer.step()
-        if i:
-            times.append(time.perf_counter() - start)
-    return times
+        self.optimizer.step()
+        return time.perf_counter() - start
+
+
+def settings_of(model: torch.nn.Module) -> dict[str, TimedSetting]:
+    """The SETTINGS of one network (train mode, channels_last), each on its own copy."""
+    folded = copy.deepcopy(model)
+    fold_batchnorm(folded)
+    frozen = copy.deepcopy(folded)
+    freeze_early_layers(frozen)
+    return {"fp32": TimedSetting(model, False), "bf16": TimedSetting(copy.deepcopy(model), True),
+            "fold_bn": TimedSetting(folded, False), "fold_bn_freeze": TimedSetting(frozen, False)}
 
 
 @run_cli
@@ -79,20 +98,21 @@ def main(argv: list[str] | None = None) -> int:
     report = {"threads": args.threads, "steps": args.steps}
     for kind in args.kinds.split(","):
         make, batch_size = NETWORKS[kind]
-        model = make().to(memory_format=torch.channels_last).train()
+        settings = settings_of(make().to(memory_format=torch.channels_last).train())
         batch = torch.rand(batch_size, 3, 256, 256).contiguous(memory_format=torch.channels_last)
-        folded = copy.deepcopy(model)
-        fold_batchnorm(folded)
-        figures = {}
-        for name, network, bf16 in (("fp32", model, False), ("bf16", model, True), ("fold_bn", folded, False)):
-            median = statistics.median(step_seconds(network, batch, bf16, args.steps))
-            figures[f"{name}_images_per_s"] = round(batch_size / median, 2)
-        for name in ("bf16", "fold_bn"):
+        seconds = {name: [] for name in settings}
+        for round_index in range(args.steps + 1):
+            for name, setting in settings.items():
+                elapsed = setting.step(batch)
+                if round_index:
+                    seconds[name].append(elapsed)
+        figures = {f"{name}_images_per_s": round(batch_size / statistics.median(s), 2) for name, s in seconds.items()}
+        for name in SETTINGS[1:]:
             figures[f"{name}_over_fp32"] = round(figures[f"{name}_images_per_s"] / figures["fp32_images_per_s"], 3)
         report[kind] = figures
         print(f"{kind:10s} batch {batch_size}: fp32 {figures['fp32_images_per_s']:.1f} img/s, "
-              f"bf16 {figures['bf16_images_per_s']:.1f} img/s (x{figures['bf16_over_fp32']:.2f}), "
-              f"fold-bn {figures['fold_bn_images_per_s']:.1f} img/s (x{figures['fold_bn_over_fp32']:.2f})", flush=True)
+              + ", ".join(f"{name.replace('_', '-')} {figures[name + '_images_per_s']:.1f} img/s "
+                          f"(x{figures[name + '_over_fp32']:.2f})" for name in SETTINGS[1:]), flush=True)
     if args.json:
         args.json.write_text(json.dumps(report, indent=2) + "\n")
     return 0

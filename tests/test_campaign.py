@@ -44,6 +44,8 @@ def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tm
     gentle = " ".join(train_command("detector", replace(config, lr_scale=0.25), tmp_path / "detector-x.pt"))
     assert "--lr 7.5e-05 " in gentle and "--fold-bn" not in gentle
     assert "--fold-bn" in train_command("landmarks", replace(config, fold_bn=True), tmp_path / "lm.pt")
+    assert "--freeze-early" not in text
+    assert "--freeze-early" in train_command("detector", replace(config, freeze_early=True), tmp_path / "d.pt")
     defaults = replace(config, lr_scale=None)
     assert "--lr 3e-05 " in " ".join(train_command("detector", defaults, tmp_path / "detector-x.pt"))
     assert "--lr 4.95e-05 " in " ".join(train_command("landmarks", defaults, tmp_path / "lm.pt"))

@@ -1,5 +1,5 @@
-"""benchmarks/train_speed.py: training images per second in float32, bfloat16 and with folded
-BatchNorm, bad input."""
+"""benchmarks/train_speed.py: training images per second in float32, bfloat16, with folded
+BatchNorm and folded with the front frozen, bad input."""
 
 import json
 import subprocess
@@ -20,7 +20,8 @@ def test_reports_every_setting_and_its_ratio_to_float32(tmp_path):
     assert result.returncode == 0, result.stderr
     figures = json.loads(out.read_text())["detector"]
     assert figures["fp32_images_per_s"] > 0 and figures["bf16_images_per_s"] > 0
-    assert figures["bf16_over_fp32"] > 0 and figures["fold_bn_images_per_s"] > 0 and figures["fold_bn_over_fp32"] > 0
+    for name in ("bf16", "fold_bn", "fold_bn_freeze"):
+        assert figures[f"{name}_images_per_s"] > 0 and figures[f"{name}_over_fp32"] > 0
     assert "img/s" in result.stdout
 
 

@@ -216,6 +216,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "detector 0, recipe.py SYNTHETIC_SHARES)")
     parser.add_argument("--fold-bn", action=argparse.BooleanOptionalAction, default=defaults.fold_bn,
                         help="fold BatchNorm into the convolutions while training (faster steps, statistics frozen)")
+    parser.add_argument("--freeze-early", action=argparse.BooleanOptionalAction, default=defaults.freeze_early,
+                        help="freeze each network's high-resolution front while training (faster steps, first "
+                             "layers kept)")
     parser.add_argument("--source-power", type=float, default=defaults.source_power, metavar="P",
                         help="draw each whole teacher-labelled source in proportion to its size ** P "
                              "(0: equal shares, 1 or unset: in proportion to its size)")

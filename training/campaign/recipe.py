@@ -63,6 +63,9 @@ class CampaignConfig:
     fold_bn: train with each BatchNorm folded into its convolution (training.batchnorm_folding):
     faster steps, BatchNorm statistics frozen at the shipped weights' (on since 2026-12-21: at
     the same rate and seed the detector gained selection AP with it and lost none without).
+    freeze_early: train with each network's high-resolution front frozen
+    (training.layer_freezing, --freeze-early): faster steps, the first layers kept as the
+    shipped weights have them.
     threads / workers: torch threads and loader processes per network.
     source_power: None: the teacher-labelled training images are drawn uniformly (a source
     holding 44% of them is 44% of the real samples); a power p in [0, 1]: each whole source
@@ -93,6 +96,7 @@ class CampaignConfig:
     lr_scale: float | None = None
     synthetic_share: float | None = None
     fold_bn: bool = True
+    freeze_early: bool = False
     source_power: float | None = None
     balance_views: bool = False
     rotations: float = ROTATIONS
@@ -214,6 +218,8 @@ def train_command(kind: str, config: CampaignConfig, init_weights: Path, hand_he
         command += ["--det-quarter-turn" if kind == "detector" else "--aug-quarter-turn", f"{config.rotations:g}"]
     if config.fold_bn:
         command.append("--fold-bn")
+    if config.freeze_early:
+        command.append("--freeze-early")
     command += ["--seed", str(config.seed), "--threads", str(config.threads), "--workers", str(config.workers), "--no-progress"]
     if config.max_steps:
         command += ["--max-steps", str(config.max_steps)]
