@@ -170,7 +170,7 @@ class DetectorNet(nn.Module):
     def early_layers(self) -> list[nn.Module]:
         """The high-resolution front that fine-tuning may freeze (training.layer_freezing): the
         stem and the first two MobileNetV2 stages, every layer that runs at stride 2 or 4
-        (1% of the parameters, about half of a training step's time)."""
+        (1% of the parameters, a third of a --fold-bn training step's time)."""
         return [self.backbone.stem, *self.backbone.stages[:2]]
 
     def _levels(self, x: torch.Tensor) -> list[torch.Tensor]:

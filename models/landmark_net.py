@@ -135,7 +135,7 @@ class LandmarkNet(nn.Module):
     def early_layers(self) -> list[nn.Module]:
         """The high-resolution front that fine-tuning may freeze (training.layer_freezing): the
         stem, the entry block and the low stage, every layer that runs at stride 2 or 4 (about 1%
-        of the parameters, about a third of a training step's time)."""
+        of the parameters, a fifth of a --fold-bn training step's time)."""
         return [self.stem, self.entry, self.low]
 
     def encode(self, x: torch.Tensor) -> torch.Tensor:

@@ -25,7 +25,8 @@ from training.labels_json import write_labels
 
 def test_train_command_uses_the_mix_the_selection_set_and_the_shipped_weights(tmp_path):
     config = CampaignConfig(run_dir=tmp_path / "run", distilled=tmp_path / "d", backgrounds=tmp_path / "bg",
-                            max_steps=7, resume=True, lr_scale=1.0, fold_bn=False, rotations=0.0)
+                            max_steps=7, resume=True, lr_scale=1.0, fold_bn=False, freeze_early=False,
+                            rotations=0.0)
     command = train_command("detector", config, tmp_path / "detector-x.pt")
     text = " ".join(command)
     assert command[1:4] == ["-m", "training.train", "detector"]

@@ -208,8 +208,9 @@ class TrainConfig:
                                    "(--init-weights or --resume) only; weights files keep the usual layout")
     freeze_early: bool = setting(False, "freeze the network's high-resolution front (its layers at "
                                         "strides 2 and 4, about one percent of the parameters; training.layer_"
-                                        "freezing): steps about 1.5x (landmarks) to 1.8x (detector) "
-                                        "faster on CPU; for fine-tuning (--init-weights or --resume) only")
+                                        "freezing): with --fold-bn, steps about 1.6x (landmarks) to 2x "
+                                        "(detector) faster than float32 on CPU; for fine-tuning "
+                                        "(--init-weights or --resume) only")
     amp: bool = setting(True, "bfloat16 autocast on CUDA (ignored on CPU)")
     cpu_amp: bool = setting(False, "bfloat16 autocast on CPU too (validation stays float32): "
                                    "1.3x faster for the landmark net on an AMX CPU, slightly "

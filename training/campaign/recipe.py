@@ -64,8 +64,10 @@ class CampaignConfig:
     faster steps, BatchNorm statistics frozen at the shipped weights' (on since 2026-12-21: at
     the same rate and seed the detector gained selection AP with it and lost none without).
     freeze_early: train with each network's high-resolution front frozen
-    (training.layer_freezing, --freeze-early): faster steps, the first layers kept as the
-    shipped weights have them.
+    (training.layer_freezing, --freeze-early): steps 1.6x (landmarks) to 2x (detector)
+    faster than float32, the first layers kept as the shipped weights have them (on since
+    the fourth 2026-12-24 session: two landmark runs from the same weights and seed, with and
+    without it, validated alike at steps 128 and 256, docs/speed.md).
     threads / workers: torch threads and loader processes per network.
     source_power: None: the teacher-labelled training images are drawn uniformly (a source
     holding 44% of them is 44% of the real samples); a power p in [0, 1]: each whole source
@@ -96,7 +98,7 @@ class CampaignConfig:
     lr_scale: float | None = None
     synthetic_share: float | None = None
     fold_bn: bool = True
-    freeze_early: bool = False
+    freeze_early: bool = True
     source_power: float | None = None
     balance_views: bool = False
     rotations: float = ROTATIONS
