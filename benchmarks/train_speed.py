@@ -80,6 +80,13 @@ class TimedSetting:
         return time.perf_counter() - start
 
 
+def step_seconds(model: torch.nn.Module, batch: torch.Tensor, bf16: bool, steps: int) -> list[float]:
+    """Wall seconds of each of ``steps`` training steps of one setting, after one warm-up step
+    (benchmarks/detector_capacity.py times its widths so)."""
+    setting = TimedSetting(model, bf16)
+    return [setting.step(batch) for _ in range(steps + 1)][1:]
+
+
 def settings_of(model: torch.nn.Module) -> dict[str, TimedSetting]:
     """The SETTINGS of one network (train mode, channels_last), each on its own copy."""
     folded = copy.deepcopy(model)
