@@ -199,7 +199,7 @@ def test_camera_effects_change_a_share_of_the_crops_and_nothing_else():
 
 def test_the_campaign_retrains_heads_only_for_weights_that_have_them(tmp_path):
     from training.campaign.cli import has_hand_heads
-    from training.campaign.recipe import CampaignConfig, hand_heads_command
+    from training.campaign.recipe import HEADS_BACKGROUND_WINDOWS, CampaignConfig, hand_heads_command
 
     with_heads = save_weights(tmp_path / "a.pt", LandmarkNet(**TINY, hand_heads=True), "landmarks", {})
     without = save_weights(tmp_path / "b.pt", LandmarkNet(**TINY), "landmarks", {})
@@ -210,6 +210,7 @@ def test_the_campaign_retrains_heads_only_for_weights_that_have_them(tmp_path):
     assert command[2] == "training.hand_heads" and pairs["--weights"] == str(with_heads)
     assert f"labels:{tmp_path / 'd' / 'val'}" in command and f"backgrounds:{tmp_path / 'bg'}:test" in command
     assert pairs["--seed"] == "7" and f"labels:{tmp_path / 'd' / 'train'}" in command
+    assert pairs["--per-background"] == str(HEADS_BACKGROUND_WINDOWS)
     balanced = hand_heads_command(replace(config, balance_views=True), with_heads, tmp_path / "out.pt")
     assert f"labels-by-source:{tmp_path / 'd' / 'train'}:1:views" in balanced
 

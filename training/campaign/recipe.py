@@ -259,6 +259,10 @@ def follow_command(config: CampaignConfig, landmarks: Path, clips: list[Path]) -
 
 HEADS_TRAINING_LIMIT = 2000
 """Teacher-labelled images (and as many background photos) whose crops train the hand heads."""
+HEADS_BACKGROUND_WINDOWS = 6
+"""Hand-free windows cut from each background photo for the heads' presence (1 before the fourth
+2026-12-24 session: on its landmark trunk, heads refitted with 6 gave the calibrated pipeline a
+selection F1 of 0.946 against 0.943 with 1, models/weights/README.md)."""
 
 
 def hand_heads_command(config: CampaignConfig, weights: Path, out: Path) -> list[str]:
@@ -272,7 +276,7 @@ def hand_heads_command(config: CampaignConfig, weights: Path, out: Path) -> list
             "--data", hands, "--data", f"{backgrounds}:train",
             "--val-data", f"labels:{config.distilled / 'val'}", "--val-data", f"{backgrounds}:val",
             "--report-data", f"labels:{config.distilled / 'test'}", "--report-data", f"{backgrounds}:test",
-            "--limit", str(HEADS_TRAINING_LIMIT), "--per-background", "1", "--seed", str(config.seed),
+            "--limit", str(HEADS_TRAINING_LIMIT), "--per-background", str(HEADS_BACKGROUND_WINDOWS), "--seed", str(config.seed),
             "--threads", str(config.threads)]
 
 
