@@ -186,7 +186,8 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
     weights.mkdir()
     torch.manual_seed(0)
     points = {"detector": {"score_threshold": 0.3}, "landmarks": {"tracking_confidence": 0.4}}
-    for kind, arch in (("detector", TINY_DETECTOR), ("landmarks", TINY_LANDMARKS)):
+    heads = {"hand_heads": True, "side_output": "back"}
+    for kind, arch in (("detector", TINY_DETECTOR), ("landmarks", {**TINY_LANDMARKS, **heads})):
         save_weights(weights / f"{kind}-old.pt", build_model(kind, **arch), kind,
                      {"data": ["synth"], "steps": 1, "operating_point": points[kind]})
     distilled = tmp_path / "distilled"
@@ -212,8 +213,13 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
         meta = read_checkpoint(shipped, mmap=True)["meta"]
         assert len(meta["stages"]) >= 1
         if not result["calibration"]["calibrated"]:  # an untrained tiny detector finds no hand to calibrate on
-            assert meta["operating_point"] == points[kind]
+            expected = (points[kind] if kind == "detector"  # the refitted heads' threshold for the landmarks
+                        else {"tracking_confidence": meta["hand_heads"]["presence_threshold"]["threshold"]})
+            assert meta["operating_point"] == expected
     assert (config.exports / "fasthand_detector.onnx").is_file()
+    assert (config.run_dir / "hand_heads" / "exports" / "fasthand_landmarks.onnx").is_file()
+    landmark_stages = read_checkpoint(newest_weights("landmarks", weights), mmap=True)["meta"]["stages"]
+    assert "--exports" in landmark_stages[-1] and "heads on a frozen trunk" in landmark_stages[-1]
     assert set(result["report"]) == {"test", "synthetic_crops", "synthetic_frames", "backgrounds_test"}
     assert result["report"]["test"]["pipeline"]["hands"] >= 1
     assert 0.0 <= result["report"]["backgrounds_test"]["pipeline_frames_with_false_hand"] <= 1.0

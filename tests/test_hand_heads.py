@@ -211,6 +211,9 @@ def test_the_campaign_retrains_heads_only_for_weights_that_have_them(tmp_path):
     assert f"labels:{tmp_path / 'd' / 'val'}" in command and f"backgrounds:{tmp_path / 'bg'}:test" in command
     assert pairs["--seed"] == "7" and f"labels:{tmp_path / 'd' / 'train'}" in command
     assert pairs["--per-background"] == str(HEADS_BACKGROUND_WINDOWS)
+    assert "--exports" not in command
+    assert hand_heads_command(config, with_heads, tmp_path / "out.pt", tmp_path / "e")[-2:] == ["--exports",
+                                                                                                str(tmp_path / "e")]
     balanced = hand_heads_command(replace(config, balance_views=True), with_heads, tmp_path / "out.pt")
     assert f"labels-by-source:{tmp_path / 'd' / 'train'}:1:views" in balanced
 
@@ -229,10 +232,86 @@ def test_handedness_is_measured_from_the_back_output_and_the_networks_own_landma
             return self.logits[:len(codes)]
 
     right, palm_rule = torch.tensor([1, 0, 1, UNKNOWN]), torch.tensor([1, 1, 0, UNKNOWN])
-    crops = CodedCrops(torch.zeros(4, 1, 8, 8), torch.tensor([1, 1, 1, 0]), right, palm_rule, palm_rule.clone())
+    crops = CodedCrops(torch.zeros(4, 1, 8, 8), torch.tensor([1, 1, 1, 0]), right, palm_rule, palm_rule.clone(),
+                       torch.zeros(4, dtype=torch.bool))
     assert crops.back.tolist() == [0, 1, 1, UNKNOWN]
     exact = figures(Said([[5.0, -5.0], [5.0, 5.0], [5.0, 5.0], [-5.0, 0.0]]), crops)
     assert exact["handedness_agreement"] == 1.0 and exact["back_accuracy"] == 1.0 and exact["presence_auc"] == 1.0
-    wrong_landmarks = CodedCrops(crops.codes, crops.presence, right, palm_rule, torch.tensor([0, 0, 1, UNKNOWN]))
+    wrong_landmarks = CodedCrops(crops.codes, crops.presence, right, palm_rule, torch.tensor([0, 0, 1, UNKNOWN]),
+                                 crops.from_pipeline)
     misled = figures(Said([[5.0, -5.0], [5.0, 5.0], [5.0, 5.0], [-5.0, 0.0]]), wrong_landmarks)
     assert misled["back_accuracy"] == 1.0 and misled["handedness_agreement"] == 0.0
+
+
+class FixedDetections:
+    """A detector that finds the same boxes in every frame, best first."""
+
+    def __init__(self, boxes):
+        from runtime.detector import Detection
+
+        self.found = [Detection(np.asarray(box, np.float32), 0.9 - 0.1 * i) for i, box in enumerate(boxes)]
+
+    def detect(self, frame):
+        return list(self.found)
+
+
+def test_detections_on_a_hand_are_hands_those_off_every_hand_are_not_and_the_rest_give_nothing(heads_export):
+    from training.hand_heads.pipeline_crops import open_pipeline, pipeline_crops
+
+    pipeline = open_pipeline(heads_export, threads=1)
+    pipeline.refine = False
+    keypoints = np.column_stack([np.linspace(110, 150, 21), np.linspace(60, 100, 21)]).astype(np.float32)
+    hand = HandAnnotation(keypoints, np.ones(21, bool), np.array([100, 50, 160, 110], np.float32), "right")
+    sample = Sample(np.zeros((240, 320, 3), np.uint8), [hand])
+    on_hand, beside, far = [102, 52, 162, 112], [140, 50, 200, 110], [220, 150, 300, 230]
+    pipeline.detector = FixedDetections([on_hand, beside, far])
+    labels = pipeline_crops(pipeline, sample, np.random.default_rng(0), mirror_share=0.0)
+    assert [label.presence for label in labels] == [1, 0]
+    assert labels[0].right == 1 and labels[1].right == UNKNOWN
+    assert np.allclose(labels[0].box, on_hand) and np.allclose(labels[1].box, far)
+    mirrored = pipeline_crops(pipeline, sample, np.random.default_rng(0), mirror_share=1.0)
+    assert mirrored[0].mirror and mirrored[0].right == 0
+    empty = pipeline_crops(pipeline, Sample(sample.image, []), np.random.default_rng(0), mirror_share=0.0)
+    assert [label.presence for label in empty] == [0, 0, 0]
+
+
+def test_a_turned_region_is_cropped_turned():
+    from runtime.tracking import TurnedBox
+    from training.hand_heads.crops import CropLabel, crop_pixels
+    from training.hand_heads.pipeline_crops import region_box
+
+    box, angle = region_box(TurnedBox(np.array([40, 40, 120, 120], np.float32), 90.0))
+    assert angle == 90.0 and box.tolist() == [40, 40, 120, 120]
+    assert region_box(np.array([1, 2, 3, 4]))[1] == 0.0
+    image = np.zeros((160, 160, 3), np.uint8)
+    image[40:80, 40:120] = 255
+    upright = crop_pixels(image, CropLabel(box, False, 0, UNKNOWN))
+    turned = crop_pixels(image, CropLabel(box, False, 0, UNKNOWN, angle_deg=angle))
+
+    def difference(a, b):
+        return np.abs(a.astype(int) - b).mean()
+
+    quarter_turned = min(difference(np.rot90(upright, k, axes=(1, 2)), turned) for k in (1, 3))
+    assert difference(upright, turned) > 20 and quarter_turned < 0.05 * difference(upright, turned)
+
+
+def test_the_stage_adds_the_crops_of_the_exported_detector_and_checks_the_trunk(heads_export, tmp_path, capsys,
+                                                                               monkeypatch):
+    from training.hand_heads import pipeline_crops
+    from training.hand_heads.cli import main
+
+    monkeypatch.setattr(pipeline_crops, "DETECTION_FLOOR", 0.0)
+
+    args = ["--data", "synth-frames:2:0", "--val-data", "synth-frames:2:1", "--epochs", "1", "--limit", "2",
+            "--exports", str(heads_export)]
+    out = tmp_path / "lm.pt"
+    assert main(["--weights", str(heads_export / "landmarks.pt"), "--out", str(out), *args]) == 0
+    report = json.loads((tmp_path / "lm-heads.json").read_text())
+    assert report["train"]["pipeline_hands"] + report["train"]["pipeline_no_hand"] > 0
+    assert "pipeline_presence_auc" in report["val"]
+    torch.manual_seed(9)
+    other = save_weights(tmp_path / "other.pt", LandmarkNet(hand_heads=True, side_output="back"), "landmarks", {})
+    assert main(["--weights", str(other), "--out", str(tmp_path / "o.pt"), *args]) == 2
+    assert "is not the trunk of --weights" in capsys.readouterr().err
+    assert main(["--weights", str(other), "--out", str(tmp_path / "o.pt"), *args[:-1], str(tmp_path)]) == 2
+    assert "not found" in capsys.readouterr().err

@@ -53,6 +53,7 @@ with interruptible_imports(__name__):
     from runtime.model_info import DETECTION_THRESHOLD, DETECTOR_FILE, LANDMARKS_FILE, TRACKING_CONFIDENCE
     from runtime.pipeline import HandPipeline
     from runtime.tracking import Track
+    from runtime.two_stage import RegionLandmarks
     from training import metrics
     from training.evaluation.data import EvalData, data_entries, open_data, read_samples, spec_parser
     from training.evaluation.detections import DETECTION_FLOOR, DetectionRecords, labelled_boxes
@@ -225,13 +226,20 @@ def tracking_signal(models: Models, image: np.ndarray, box) -> float:
     return region_confidence(outputs, estimator.postprocess(outputs, matrix))
 
 
-def detection_signal(pipeline: HandPipeline, image: np.ndarray, box) -> tuple[float, np.ndarray]:
-    """(what the pipeline compares with tracking_confidence, the (4,) box it reports) for a
-    new detection in box (4,): from its landmark pass, or from the second pass where the
+def detection_pass(pipeline: HandPipeline, image: np.ndarray, box) -> tuple[Track, RegionLandmarks]:
+    """(the track whose region the pipeline crops last, what it found there) for a new
+    detection in box (4,) of a BGR image: its landmark pass, or the second pass where the
     pipeline refines new detections (runtime/two_stage.py TwoStagePipeline.refined)."""
     track, found = Track(None, box, 0.0), pipeline.region_landmarks(image, box)
     if pipeline.refine:
         track, found = pipeline.refined(image, track, found)
+    return track, found
+
+
+def detection_signal(pipeline: HandPipeline, image: np.ndarray, box) -> tuple[float, np.ndarray]:
+    """(what the pipeline compares with tracking_confidence, the (4,) box it reports) for a
+    new detection in box (4,) (detection_pass)."""
+    track, found = detection_pass(pipeline, image, box)
     return found.confidence, pipeline.hand(track, found, (image.shape[1], image.shape[0])).box
 
 

@@ -66,17 +66,21 @@ def trains_heads(kind: str, weights: Path) -> bool:
     return kind == "landmarks" and has_hand_heads(weights)
 
 
-def retrain_hand_heads(config: CampaignConfig, weights: Path, log: Path) -> None:
-    """Train the hand heads of newly shipped landmark weights again on their new trunk
-    (training.hand_heads) and put the result in their place; the heads fine-tuning carried
-    along belong to the old trunk."""
-    staged = config.run_dir / "hand_heads" / weights.name
-    run_step("hand heads", hand_heads_command(config, weights, staged), log)
-    staged.replace(weights)
+def retrain_hand_heads(config: CampaignConfig, weights: dict[str, Path], log: Path) -> None:
+    """Train the hand heads of newly shipped landmark weights (weights["landmarks"]) again on
+    their new trunk (training.hand_heads), with the crops of the shipped detector's
+    detections (the pair exported to RUN_DIR/hand_heads/exports first), and put the result in
+    their place; the heads fine-tuning carried along belong to the old trunk."""
+    folder = config.run_dir / "hand_heads"
+    export_pair(config, weights, log, folder / "exports")
+    staged = folder / weights["landmarks"].name
+    run_step("hand heads", hand_heads_command(config, weights["landmarks"], staged, folder / "exports"), log)
+    staged.replace(weights["landmarks"])
 
 
-def export_pair(config: CampaignConfig, weights: dict[str, Path], log: Path) -> None:
-    run_step("export", [config.python, "-m", "export", "--out", str(config.exports),
+def export_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, out: Path | None = None) -> None:
+    """Export the pair of weights to out (default: config.exports)."""
+    run_step("export", [config.python, "-m", "export", "--out", str(out or config.exports),
                         "--landmarks-weights", str(weights["landmarks"]),
                         "--detector-weights", str(weights["detector"])], log)
 
@@ -156,6 +160,7 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
                "recipe": config.recipe(),
                "start_weights": {k: str(v) for k, v in start_weights.items()},
                "training": {}, "selection": {}, "shipped": []}
+    heads_to_refit = False
     for kind in config.networks:
         run = config.run_dir / kind
         candidate = candidate_weights(run, kind)
@@ -175,13 +180,14 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
             run_step(f"ship {kind}", [config.python, "-m", "training.ship", str(candidate), "--out", str(out),
                                       "--trained-on", config.trained_on, "--card", str(config.card)], log)
             carry_operating_point(kind, start_weights[kind], out)
-            if kind == "landmarks" and has_hand_heads(start_weights[kind]):
-                retrain_hand_heads(config, out, log)
+            heads_to_refit |= kind == "landmarks" and has_hand_heads(start_weights[kind])
             start_weights[kind].unlink()
             summary["shipped"].append(str(out))
             say(f"[campaign] {kind}: shipped {out}; removed {start_weights[kind]} (it stays in git history)")
     if summary["shipped"]:
         current = shipped_weights(config)
+        if heads_to_refit:
+            retrain_hand_heads(config, current, log)
         export_pair(config, current, log)
         summary["calibration"] = calibrate_pair(config, current, log, say)
         threshold = summary["calibration"]["score_threshold"]

@@ -265,10 +265,12 @@ HEADS_BACKGROUND_WINDOWS = 6
 selection F1 of 0.946 against 0.943 with 1, models/weights/README.md)."""
 
 
-def hand_heads_command(config: CampaignConfig, weights: Path, out: Path) -> list[str]:
+def hand_heads_command(config: CampaignConfig, weights: Path, out: Path, exports: Path | None = None) -> list[str]:
     """The ``python -m training.hand_heads`` command that gives the landmark weights their
     presence and handedness heads again after their trunk changed: trained on the training
-    hands and backgrounds, chosen on the selection set's, measured on the test set's."""
+    hands and backgrounds, chosen on the selection set's, measured on the test set's; with
+    exports (a folder of the detector and these landmarks), on the crops of that detector's
+    detections too."""
     backgrounds = f"backgrounds:{config.backgrounds}"
     train = config.distilled / "train"
     hands = f"labels-by-source:{train}:1:views" if config.balance_views else f"labels:{train}"
@@ -277,7 +279,7 @@ def hand_heads_command(config: CampaignConfig, weights: Path, out: Path) -> list
             "--val-data", f"labels:{config.distilled / 'val'}", "--val-data", f"{backgrounds}:val",
             "--report-data", f"labels:{config.distilled / 'test'}", "--report-data", f"{backgrounds}:test",
             "--limit", str(HEADS_TRAINING_LIMIT), "--per-background", str(HEADS_BACKGROUND_WINDOWS), "--seed", str(config.seed),
-            "--threads", str(config.threads)]
+            "--threads", str(config.threads), *(["--exports", str(exports)] if exports else [])]
 
 
 def missing_inputs(config: CampaignConfig) -> list[str]:

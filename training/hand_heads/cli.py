@@ -8,7 +8,11 @@ landmark network on its frozen trunk, and write a landmarks weights file that ha
 
 Crops (training/hand_heads/crops.py) of the --data samples train the heads; the epoch and
 the presence threshold are chosen on the --val-data crops; --report-data crops are only
-measured. The trunk and heatmap head are copied unchanged, so the landmarks are exactly
+measured. With --exports DIR (the detector and these landmarks exported: `python -m export
+--out DIR --landmarks-weights WEIGHTS --detector-weights DETECTOR`) every set also gets the
+crops of that detector's detections as the pipeline frames them, labelled by whether the
+pipeline would report a labelled hand (training/hand_heads/pipeline_crops.py), and the epoch
+is chosen by the presence AUC on those. The trunk and heatmap head are copied unchanged, so the landmarks are exactly
 those of --weights. The written file keeps the input's history (meta "stages" gains this
 stage) and its operating point, with tracking_confidence replaced by the presence threshold
 of highest Youden's J on the validation crops (``python -m training.calibrate`` refines it
@@ -35,7 +39,10 @@ with interruptible_imports(__name__):
     from runtime.output_paths import check_outputs, check_writable
     from training.calibrate import youden_threshold
     from training.evaluation.data import open_data
+    from runtime.pipeline import HandPipeline
     from training.hand_heads.fit import code_datasets, figures, probabilities, train_heads
+    from training.hand_heads.pipeline_crops import TRUNK_TOLERANCE, open_pipeline, trunk_difference
+    from training.loops.tasks import to_input
     from training.plots import plot_hand_heads
 
 
@@ -56,6 +63,7 @@ class HeadsConfig:
     seed: int = 0
     threads: int = 1
     camera_effects: float = 0.0
+    exports: Path | None = None
 
 
 def with_hand_heads(weights: Path) -> tuple[LandmarkNet, dict]:
@@ -74,18 +82,38 @@ def with_hand_heads(weights: Path) -> tuple[LandmarkNet, dict]:
     return network.float(), meta
 
 
+def detections_pipeline(exports: Path, network: LandmarkNet, threads: int) -> HandPipeline:
+    """The pipeline of --exports whose detections give crops; InputError when its landmarks
+    file is not network's trunk (the crops would be framed by other landmarks)."""
+    pipeline = open_pipeline(exports, threads)
+
+    @torch.no_grad()
+    def heatmaps_of(crop):
+        network.eval()
+        return network(to_input(torch.from_numpy(crop[None]), torch.device("cpu"), channels_last=False))[0].numpy()
+
+    difference = trunk_difference(pipeline, heatmaps_of)
+    if not difference <= TRUNK_TOLERANCE:
+        raise InputError(f"--exports {exports}: its landmarks file is not the trunk of --weights (heatmaps "
+                         f"differ by {difference:.3g}); export these weights: python -m export --out {exports} "
+                         "--landmarks-weights WEIGHTS --detector-weights DETECTOR")
+    return pipeline
+
+
 def run(config: HeadsConfig, command: str) -> dict:
     """Train, choose, measure and write (module docstring); returns the report."""
     torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     network, meta = with_hand_heads(config.weights)
+    pipeline = detections_pipeline(config.exports, network, config.threads) if config.exports else None
     sets = {"train": config.data, "val": config.val_data, "report": config.report_data}
     coded = {}
     for name, specs in sets.items():
         if specs:
             coded[name] = code_datasets(network, open_data(specs, config.limit), config.seed + len(coded),
                                         config.per_background, mirror_share=0.5 if name == "train" else 0.0,
-                                        desc=f"{name} crops", camera=config.camera_effects if name == "train" else 0.0)
+                                        desc=f"{name} crops", camera=config.camera_effects if name == "train" else 0.0,
+                                        pipeline=pipeline)
     best, history = train_heads(network.hand_heads, coded["train"], coded["val"], config.epochs, config.lr,
                                 config.batch_size, config.seed)
     presence, _ = probabilities(network.hand_heads, coded["val"])
@@ -128,6 +156,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--camera-effects", type=float, default=defaults.camera_effects, metavar="P",
                         help="share of the training crops given camera effects (motion blur, defocus, low "
                              "light, noise, JPEG), hands and no-hand crops alike")
+    parser.add_argument("--exports", type=Path, default=None, metavar="DIR",
+                        help="export folder of a detector and these landmarks: add the crops of its detections, "
+                             "as the pipeline frames them, to every set")
     return parser
 
 

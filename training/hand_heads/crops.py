@@ -38,13 +38,15 @@ UNKNOWN = -1
 class CropLabel:
     """Where to crop and what is there: box (4,) x1, y1, x2, y2 pixels, mirror, presence
     (0 / 1), right (1 right hand, 0 left, UNKNOWN), palm_rule (palm_facing_side of the
-    crop's hand, UNKNOWN without one)."""
+    crop's hand, UNKNOWN without one), angle_deg (the crop turned as crop_hand turns it:
+    a turned region of the pipeline)."""
 
     box: np.ndarray
     mirror: bool
     presence: int
     right: int
     palm_rule: int = UNKNOWN
+    angle_deg: float = 0.0
 
 
 def right_label(handedness: str, mirror: bool) -> int:
@@ -89,7 +91,7 @@ def background_crops(sample: Sample, rng: np.random.Generator, count: int) -> li
 
 def crop_pixels(image: np.ndarray, label: CropLabel) -> np.ndarray:
     """The crop of one label: (3, 256, 256) uint8 RGB (the training networks' input order)."""
-    crop, _ = crop_hand(image, label.box, INPUT_SIZE, CROP_SCALE)
+    crop, _ = crop_hand(image, label.box, INPUT_SIZE, CROP_SCALE, label.angle_deg)
     if label.mirror:
         crop = crop[:, ::-1]
     return np.ascontiguousarray(crop[:, :, ::-1].transpose(2, 0, 1))

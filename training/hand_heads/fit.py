@@ -20,8 +20,10 @@ from models.landmark_net import HandHeads, LandmarkNet
 from training.augment import camera_effects
 from training.evaluation.data import EvalData, read_samples
 from training.hand_heads.crops import UNKNOWN, CropLabel, background_crops, crop_pixels, hand_crops
+from training.hand_heads.pipeline_crops import pipeline_crops
 from runtime.hand_side import palm_facing_side
 from runtime.heatmaps import decode_heatmaps
+from runtime.pipeline import HandPipeline
 from training.loops.tasks import hand_heads_loss, to_input
 
 
@@ -30,13 +32,15 @@ class CodedCrops:
     """Encoded crops: codes (N, C, 8, 8) float16, presence (N,) int64, right (N,) int64 (-1
     unknown), palm_rule (N,) int64 (runtime/hand_side.py palm_facing_side of the crop's
     labelled hand, -1 without one), landmark_rule (N,) int64 (the same of the network's own
-    landmarks in the crop, -1 without a labelled hand)."""
+    landmarks in the crop, -1 without a labelled hand), from_pipeline (N,) bool (the crop of
+    a detection, training/hand_heads/pipeline_crops.py)."""
 
     codes: torch.Tensor
     presence: torch.Tensor
     right: torch.Tensor
     palm_rule: torch.Tensor
     landmark_rule: torch.Tensor
+    from_pipeline: torch.Tensor
 
     @property
     def back(self) -> torch.Tensor:
@@ -46,10 +50,12 @@ class CodedCrops:
         return torch.where(known, (self.right != self.palm_rule).long(), torch.full_like(self.right, UNKNOWN))
 
     def counts(self) -> dict:
-        """{"crops", "hands", "no_hand", "right", "left"} of the set."""
+        """{"crops", "hands", "no_hand", "right", "left", "pipeline_hands", "pipeline_no_hand"} of the set."""
+        detected = self.presence[self.from_pipeline]
         return {"crops": len(self.presence), "hands": int(self.presence.sum()),
                 "no_hand": int((self.presence == 0).sum()), "right": int((self.right == 1).sum()),
-                "left": int((self.right == 0).sum())}
+                "left": int((self.right == 0).sum()), "pipeline_hands": int(detected.sum()),
+                "pipeline_no_hand": int((detected == 0).sum())}
 
 
 @torch.no_grad()
@@ -69,13 +75,16 @@ def encode(network: LandmarkNet, crops: list[np.ndarray], hands: list[bool]) -> 
 
 
 def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per_background: int,
-                  mirror_share: float, batch: int = 32, desc: str = "crops", camera: float = 0.0) -> CodedCrops:
+                  mirror_share: float, batch: int = 32, desc: str = "crops", camera: float = 0.0,
+                  pipeline: HandPipeline | None = None) -> CodedCrops:
     """Crops of every sample of the datasets (hand_crops, or background_crops for a sample
-    without hands), encoded batch by batch; camera: the share of crops, hands and no-hand
-    crops alike, given training/augment.py's camera effects (motion blur, defocus, low
-    light, noise, JPEG), so that presence learns blurred hands without blur meaning "hand"."""
+    without hands, and with a pipeline the crops of its detections, pipeline_crops),
+    encoded batch by batch; camera: the share of crops, hands and no-hand crops alike, given
+    training/augment.py's camera effects (motion blur, defocus, low light, noise, JPEG), so
+    that presence learns blurred hands without blur meaning "hand"."""
     rng = np.random.default_rng(seed)
     codes, sides, presence, right, palm_rule, pending, pending_hands = [], [], [], [], [], [], []
+    from_pipeline = []
 
     def flush():
         if pending:
@@ -90,7 +99,9 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
             for sample in read_samples(data):
                 labels: list[CropLabel] = (hand_crops(sample, rng, mirror_share) if sample.hands
                                            else background_crops(sample, rng, per_background))
-                for label in labels:
+                detected = pipeline_crops(pipeline, sample, rng, mirror_share) if pipeline else []
+                from_pipeline.extend([False] * len(labels) + [True] * len(detected))
+                for label in labels + detected:
                     pending.append(degraded(crop_pixels(sample.image, label), rng, camera))
                     pending_hands.append(label.palm_rule != UNKNOWN)
                     presence.append(label.presence)
@@ -103,7 +114,7 @@ def code_datasets(network: LandmarkNet, datasets: list[EvalData], seed: int, per
     if not presence:
         raise ValueError("the data gave no crops: it has no labelled hands and no hand-free photos")
     return CodedCrops(torch.cat(codes), torch.tensor(presence), torch.tensor(right), torch.tensor(palm_rule),
-                      torch.cat(sides))
+                      torch.cat(sides), torch.tensor(from_pipeline, dtype=torch.bool))
 
 
 def degraded(crop: np.ndarray, rng: np.random.Generator, camera: float) -> np.ndarray:
@@ -140,7 +151,8 @@ def auc(positives: np.ndarray, negatives: np.ndarray) -> float:
 
 
 def figures(heads: HandHeads, crops: CodedCrops) -> dict:
-    """{"presence_auc", "handedness_agreement" (share of known-side hands whose side the heads'
+    """{"presence_auc", "pipeline_presence_auc" (on the crops of detections alone: NaN without
+    them), "handedness_agreement" (share of known-side hands whose side the heads'
     back output and the network's landmarks give, as the runtime derives it), "back_accuracy"
     (share of them whose seen side, back or palm, the heads give), "heads_palm_rule" and
     "labels_palm_rule" (share of them where the heads' side, and the label, is the side the
@@ -148,6 +160,7 @@ def figures(heads: HandHeads, crops: CodedCrops) -> dict:
     shortcut, not the hand), counts} of the heads on the crops."""
     presence, back = probabilities(heads, crops)
     hand = crops.presence.numpy() == 1
+    detected = crops.from_pipeline.numpy()
     known = crops.right.numpy() != UNKNOWN
     seen_back = back[known] >= 0.5
     said = np.where(seen_back, 1 - crops.landmark_rule.numpy()[known], crops.landmark_rule.numpy()[known]) == 1
@@ -156,7 +169,9 @@ def figures(heads: HandHeads, crops: CodedCrops) -> dict:
     def share(values: np.ndarray) -> float:
         return float(values.mean()) if values.size else float("nan")
 
-    return {"presence_auc": auc(presence[hand], presence[~hand]), "handedness_agreement": share(said == labels),
+    return {"presence_auc": auc(presence[hand], presence[~hand]),
+            "pipeline_presence_auc": auc(presence[hand & detected], presence[~hand & detected]),
+            "handedness_agreement": share(said == labels),
             "back_accuracy": share(seen_back == (crops.back.numpy()[known] == 1)), "heads_palm_rule": share(said == rule), "labels_palm_rule": share(labels == rule), **crops.counts()}
 
 
@@ -184,7 +199,11 @@ def train_heads(heads: HandHeads, train: CodedCrops, val: CodedCrops, epochs: in
 
 
 def score(figures_: dict) -> tuple[float, float]:
-    """What chooses the epoch: presence AUC, then handedness agreement (NaN counts 0). Presence
-    comes first: tracking acts on it, and handedness is only reported when it agrees with the
-    teacher well enough (runtime/model_info.py HANDEDNESS_MIN_AGREEMENT)."""
-    return float(np.nan_to_num(figures_["presence_auc"])), float(np.nan_to_num(figures_["handedness_agreement"]))
+    """What chooses the epoch: presence AUC (on the crops of detections where the set has
+    them: the pipeline reports a detection on its presence), then handedness agreement (NaN
+    counts 0). Presence comes first: tracking acts on it, and handedness is only reported
+    when it agrees with the teacher well enough (runtime/model_info.py HANDEDNESS_MIN_AGREEMENT)."""
+    presence = figures_["pipeline_presence_auc"]
+    if np.isnan(presence):
+        presence = figures_["presence_auc"]
+    return float(np.nan_to_num(presence)), float(np.nan_to_num(figures_["handedness_agreement"]))
