@@ -141,6 +141,42 @@ def test_card_rows_append_under_their_heading(tmp_path):
     assert later.split("## Later section")[0].count("| 2026-12-15") == 3
 
 
+def test_a_pair_whose_calibrated_pipeline_is_not_better_is_named_as_not_kept(tmp_path):
+    card = tmp_path / "README.md"
+    gate = {"replaced_f1": 0.9455, "new_f1": 0.943, "min_gain": 0.0, "kept": False}
+    append_row(card, {**summary([]), "pipeline_gate": gate, "not_kept": ["w/landmarks-campaign-20261224.pt"]})
+    row = card.read_text().splitlines()[-1]
+    assert "calibrated pipeline F1 0.9455 -> 0.9430" in row
+    assert "nothing: landmarks-campaign-20261224.pt not kept" in row
+
+
+def test_the_pipeline_gate_keeps_only_a_better_calibrated_pair(tmp_path):
+    from training.campaign.pipeline_gate import calibrate_command, calibrated_f1, keeps_new_pair, put_back, set_aside
+
+    assert keeps_new_pair(0.951, 0.9455, 0.002) and not keeps_new_pair(0.946, 0.9455, 0.002)
+    assert not keeps_new_pair(None, 0.9, 0.0) and keeps_new_pair(0.9, None, 0.0) and keeps_new_pair(None, None, 0.0)
+    report = tmp_path / "calibration.json"
+    assert calibrated_f1(report) is None
+    report.write_text(json.dumps({"score_threshold": {"chosen": {"f1": 0.8}}, "pipeline": {"chosen": {"f1": 0.9}}}))
+    assert calibrated_f1(report) == 0.9
+    report.write_text(json.dumps({"score_threshold": {"chosen": {"f1": 0.8}}, "pipeline": {}}))
+    assert calibrated_f1(report) == 0.8
+    report.write_text(json.dumps({"score_threshold": {"error": "no true positive"}}))
+    assert calibrated_f1(report) is None
+    command = calibrate_command("py", tmp_path / "e", ["labels:v", "backgrounds:b:val"], report, [tmp_path / "d.pt"])
+    assert command[:3] == ["py", "-m", "training.calibrate"] and command.count("--data") == 2
+    assert command[command.index("--write-weights") + 1] == str(tmp_path / "d.pt")
+    assert "--write-weights" not in calibrate_command("py", tmp_path / "e", [], report)
+    weights = tmp_path / "landmarks-old.pt"
+    weights.write_bytes(b"w")
+    moved = set_aside(weights, tmp_path / "replaced")
+    assert moved == tmp_path / "replaced" / "landmarks-old.pt" and moved.read_bytes() == b"w" and not weights.exists()
+    new = tmp_path / "landmarks-new.pt"
+    new.write_bytes(b"n")
+    put_back({"landmarks": moved}, {"landmarks": new}, {"landmarks": weights}, tmp_path / "not_kept")
+    assert weights.read_bytes() == b"w" and not new.exists() and (tmp_path / "not_kept" / new.name).read_bytes() == b"n"
+
+
 def test_card_rows_name_the_recipe_settings_of_the_networks_trained(tmp_path):
     card = tmp_path / "README.md"
     config = CampaignConfig(networks=("landmarks",), lr_scale=0.05, source_power=0.5, rotations=0.0)
@@ -224,6 +260,7 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
     assert result["report"]["test"]["pipeline"]["hands"] >= 1
     assert 0.0 <= result["report"]["backgrounds_test"]["pipeline_frames_with_false_hand"] <= 1.0
     assert json.loads((config.run_dir / "campaign.json").read_text())["shipped"] == result["shipped"]
+    assert result["pipeline_gate"]["kept"] and not (config.run_dir / "replaced" / "detector-old.pt").exists()
     assert CAMPAIGN_HEADING in card.read_text() and "detector-campaign-" in card.read_text()
     with pytest.raises(InputError, match="no shipped"):
         run_campaign(CampaignConfig(weights_dir=tmp_path / "empty", distilled=distilled, backgrounds=backgrounds,

@@ -41,7 +41,13 @@ def row_cells(summary: dict) -> list[str]:
         trained += f" ({recipe_text(summary['recipe'])})"
     selection = "; ".join(f"{kind} {_num(s['shipped_score'])} -> {_num(s['candidate_score'])}"
                           for kind, s in summary["selection"].items())
+    gate = summary.get("pipeline_gate")
+    if gate:
+        selection += f"; calibrated pipeline F1 {_num(gate['replaced_f1'], 4)} -> {_num(gate['new_f1'], 4)}"
     shipped = ", ".join(Path(p).name for p in summary["shipped"]) or "nothing (no gain)"
+    if summary.get("not_kept"):
+        shipped = (f"nothing: {', '.join(Path(p).name for p in summary['not_kept'])} not kept (the calibrated "
+                   "pipeline was not better; the replaced files were put back)")
     figures = summary.get("report", {})
 
     def pipeline(name: str) -> tuple[str, str]:

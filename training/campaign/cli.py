@@ -24,6 +24,8 @@ from training.train_config import parse_config
 from training.sheets import write_sheet
 from training.campaign.card import append_row
 from training.campaign.jobs import StepFailed, TrainingJob, run_step, run_until, training_figures
+from training.campaign.pipeline_gate import (NOT_KEPT, REPLACED, calibrate_command, calibrated_f1, keeps_new_pair,
+                                             put_back, set_aside)
 from training.campaign.recipe import (NETWORKS, CampaignConfig, follow_command, hand_heads_command, missing_inputs,
                                       train_command, training_videos)
 from training.campaign.report import measure, selection_score
@@ -93,18 +95,12 @@ def carry_operating_point(kind: str, old: Path, new: Path) -> None:
         write_operating_points({kind: new}, {kind: point})
 
 
-def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, say=print) -> dict:
-    """Calibrate the exported pair on the selection set, store the thresholds in both
-    weights files, choose the follow confidence on the training sources' videos where the
-    teacher's files are there (training.calibrate_follow), and export again. When the data
-    cannot calibrate them (exit code 1, nothing written) the thresholds the files already
-    hold stay. Returns {"calibrated": bool, "follow_calibrated": bool, "score_threshold":
-    float or None}."""
-    command = [config.python, "-m", "training.calibrate", "--exports", str(config.exports),
-               "--json", str(config.run_dir / "calibration.json"),
-               "--write-weights", str(weights["detector"]), str(weights["landmarks"])]
-    for spec in config.selection_specs():
-        command += ["--data", spec]
+def calibrate_thresholds(config: CampaignConfig, weights: dict[str, Path], log: Path, say=print) -> bool:
+    """Calibrate the exported pair on the selection set (report RUN_DIR/calibration.json),
+    store the thresholds in both weights files and export again; False when the data cannot
+    calibrate them (exit code 1, nothing written: the files keep the thresholds they hold)."""
+    command = calibrate_command(config.python, config.exports, config.selection_specs(),
+                                config.run_dir / "calibration.json", [weights["detector"], weights["landmarks"]])
     calibrated = True
     try:
         run_step("calibrate", command, log)
@@ -112,18 +108,40 @@ def calibrate_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, 
         calibrated = False
         say(f"[campaign] {exc}: the weights keep the thresholds they had")
     export_pair(config, weights, log)
+    return calibrated
+
+
+def calibrate_follow(config: CampaignConfig, weights: dict[str, Path], log: Path, say=print) -> bool:
+    """Choose the follow confidence on the training sources' videos where the teacher's files
+    are there (training.calibrate_follow), write it into the landmarks and export again;
+    False when it was not chosen."""
     clips = training_videos(config)
-    follow_calibrated = bool(clips) and config.peer_models.is_dir()
-    if follow_calibrated:
-        try:
-            run_step("calibrate follow", follow_command(config, weights["landmarks"], clips), log)
-            export_pair(config, weights, log)
-        except StepFailed as exc:
-            follow_calibrated = False
-            say(f"[campaign] {exc}: the landmarks keep the follow confidence they had")
-    point = read_checkpoint(weights["detector"], mmap=True)["meta"].get("operating_point", {})
-    return {"calibrated": calibrated, "follow_calibrated": follow_calibrated,
-            "score_threshold": point.get("score_threshold")}
+    if not clips or not config.peer_models.is_dir():
+        return False
+    try:
+        run_step("calibrate follow", follow_command(config, weights["landmarks"], clips), log)
+    except StepFailed as exc:
+        say(f"[campaign] {exc}: the landmarks keep the follow confidence they had")
+        return False
+    export_pair(config, weights, log)
+    return True
+
+
+def judge_pipeline(config: CampaignConfig, replaced: dict[str, Path], log: Path) -> dict:
+    """training/campaign/pipeline_gate.py: calibrate the pair the new files replace (exported
+    to RUN_DIR/replaced/exports; nothing written into it) as the new pair was, and compare the
+    two F1s. Returns {"replaced_f1", "new_f1", "min_gain", "kept"}."""
+    folder = config.run_dir / REPLACED / "exports"
+    export_pair(config, replaced, log, folder)
+    report = config.run_dir / "calibration_replaced.json"
+    try:
+        run_step("calibrate the replaced pair", calibrate_command(config.python, folder, config.selection_specs(),
+                                                                  report), log)
+    except StepFailed:
+        report.unlink(missing_ok=True)
+    new, old = calibrated_f1(config.run_dir / "calibration.json"), calibrated_f1(report)
+    return {"replaced_f1": old, "new_f1": new, "min_gain": config.min_pipeline_gain,
+            "kept": keeps_new_pair(new, old, config.min_pipeline_gain)}
 
 
 def write_sheets(config: CampaignConfig, folder: Path, say=print) -> list[Path]:
@@ -160,7 +178,7 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
                "recipe": config.recipe(),
                "start_weights": {k: str(v) for k, v in start_weights.items()},
                "training": {}, "selection": {}, "shipped": []}
-    heads_to_refit = False
+    heads_to_refit, replaced = False, {}
     for kind in config.networks:
         run = config.run_dir / kind
         candidate = candidate_weights(run, kind)
@@ -181,18 +199,32 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
                                       "--trained-on", config.trained_on, "--card", str(config.card)], log)
             carry_operating_point(kind, start_weights[kind], out)
             heads_to_refit |= kind == "landmarks" and has_hand_heads(start_weights[kind])
-            start_weights[kind].unlink()
+            replaced[kind] = set_aside(start_weights[kind], config.run_dir / REPLACED)
             summary["shipped"].append(str(out))
-            say(f"[campaign] {kind}: shipped {out}; removed {start_weights[kind]} (it stays in git history)")
+            say(f"[campaign] {kind}: shipped {out}; {start_weights[kind].name} waits in {replaced[kind].parent} "
+                "until the pipeline is judged")
     if summary["shipped"]:
         current = shipped_weights(config)
         if heads_to_refit:
             retrain_hand_heads(config, current, log)
         export_pair(config, current, log)
-        summary["calibration"] = calibrate_pair(config, current, log, say)
-        threshold = summary["calibration"]["score_threshold"]
-        summary["report"] = measure(config, DETECTION_THRESHOLD if threshold is None else threshold,
-                                    config.run_dir / "report", log)
+        calibrated = calibrate_thresholds(config, current, log, say)
+        gate = summary["pipeline_gate"] = judge_pipeline(config, {**current, **replaced}, log)
+        say(f"[campaign] calibrated pipeline F1 on the selection set: {gate['replaced_f1']} (replaced pair) -> "
+            f"{gate['new_f1']} (new pair): {'keep the new pair' if gate['kept'] else 'put the replaced files back'}")
+        if gate["kept"]:
+            for path in replaced.values():
+                path.unlink()
+            point = read_checkpoint(current["detector"], mmap=True)["meta"].get("operating_point", {})
+            summary["calibration"] = {"calibrated": calibrated, "follow_calibrated": calibrate_follow(config, current, log, say),
+                                      "score_threshold": point.get("score_threshold")}
+            threshold = summary["calibration"]["score_threshold"]
+            summary["report"] = measure(config, DETECTION_THRESHOLD if threshold is None else threshold,
+                                        config.run_dir / "report", log)
+        else:
+            put_back(replaced, current, start_weights, config.run_dir / NOT_KEPT)
+            export_pair(config, start_weights, log)
+            summary["not_kept"], summary["shipped"] = summary["shipped"], []
     summary["minutes_total"] = (time.time() - started) / 60.0
     (config.run_dir / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
     append_row(config.card, summary)
@@ -214,6 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-steps", type=int, default=0, help="also stop each network after this many steps")
     parser.add_argument("--min-gain", type=float, default=defaults.min_gain,
                         help="ship only when the selection metric beats the shipped weights by more than this")
+    parser.add_argument("--min-pipeline-gain", type=float, default=defaults.min_pipeline_gain,
+                        help="keep a shipped pair only when its calibrated pipeline F1 on the selection set beats "
+                             "the replaced pair's by more than this (training/campaign/pipeline_gate.py)")
     parser.add_argument("--lr-scale", type=float, default=defaults.lr_scale,
                         help="multiply both networks' learning rates (training/campaign/recipe.py) by this "
                              "(default: landmarks 0.33, detector 0.1, recipe.py LR_SCALES)")

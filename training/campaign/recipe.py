@@ -57,6 +57,9 @@ class CampaignConfig:
     skip_training: only judge, ship and report the runs already in run_dir.
     max_steps: stop each network after this many steps (0: only the clock stops it).
     min_gain: the selection metric must beat the shipped weights by more than this.
+    min_pipeline_gain: the calibrated pipeline F1 of the new pair on the selection set must
+    beat the replaced pair's by more than this, or the replaced files go back in place
+    (training/campaign/pipeline_gate.py).
     lr_scale: multiplies both networks' learning rates; None: each network's LR_SCALES.
     synthetic_share: share of synthetic samples in both networks' mixes (training_data);
     None: each network's SYNTHETIC_SHARES.
@@ -95,6 +98,7 @@ class CampaignConfig:
     skip_training: bool = False
     max_steps: int = 0
     min_gain: float = 0.0
+    min_pipeline_gain: float = 0.0
     lr_scale: float | None = None
     synthetic_share: float | None = None
     fold_bn: bool = True
