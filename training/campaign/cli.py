@@ -215,8 +215,9 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
         if gate["kept"]:
             for path in replaced.values():
                 path.unlink()
+            followed = calibrate_follow(config, current, log, say)
             point = read_checkpoint(current["detector"], mmap=True)["meta"].get("operating_point", {})
-            summary["calibration"] = {"calibrated": calibrated, "follow_calibrated": calibrate_follow(config, current, log, say),
+            summary["calibration"] = {"calibrated": calibrated, "follow_calibrated": followed,
                                       "score_threshold": point.get("score_threshold")}
             threshold = summary["calibration"]["score_threshold"]
             summary["report"] = measure(config, DETECTION_THRESHOLD if threshold is None else threshold,

@@ -12,11 +12,11 @@ measured. With --exports DIR (the detector and these landmarks exported: `python
 --out DIR --landmarks-weights WEIGHTS --detector-weights DETECTOR`) every set also gets the
 crops of that detector's detections as the pipeline frames them, labelled by whether the
 pipeline would report a labelled hand (training/hand_heads/pipeline_crops.py), and the epoch
-is chosen by the presence AUC on those. The trunk and heatmap head are copied unchanged, so the landmarks are exactly
-those of --weights. The written file keeps the input's history (meta "stages" gains this
-stage) and its operating point, with tracking_confidence replaced by the presence threshold
-of highest Youden's J on the validation crops (``python -m training.calibrate`` refines it
-on the whole pipeline). A JSON report and a PNG of the validation curves and presence
+is chosen by the presence AUC on those. The trunk and heatmap head are copied unchanged, so
+the landmarks are exactly those of --weights. The written file keeps the input's history
+(meta "stages" gains this stage) and its operating point, with tracking_confidence
+replaced by the presence threshold of highest Youden's J on the validation crops
+(``python -m training.calibrate`` refines it on the whole pipeline). A JSON report and a PNG of the validation curves and presence
 distributions go next to --out.
 Exit codes: 0 done, 2 bad input.
 """
