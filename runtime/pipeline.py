@@ -36,7 +36,7 @@ from runtime.session import SPINNING_DEFAULT, ModelSession, SessionConfig
 from runtime.stabilizer import HISTORY, BoxStabilizer
 from runtime.stage_timer import StageTimer
 from runtime.model_info import DETECTION_THRESHOLD, FILE_NAMES, TRACKING_CONFIDENCE, int8_file_names
-from runtime.tracking import BoxRules, HandTracker, Track, TurnedBox, region_bounds
+from runtime.tracking import BoxRules, HandTracker, Track, TurnedBox, region_bounds, region_crop
 from runtime.two_stage import RegionLandmarks, TwoStagePipeline
 
 log = logging.getLogger("fasthand")
@@ -215,9 +215,8 @@ class HandPipeline(TwoStagePipeline):
                 for t, s in zip(tracks, stable)]
 
     def crop(self, frame: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
-        if isinstance(region, TurnedBox):
-            return self.estimator.preprocess(frame, region.box, region.angle_deg)
-        return self.estimator.preprocess(frame, region)
+        box, angle_deg = region_crop(region)
+        return self.estimator.preprocess(frame, box, angle_deg)
 
     def infer(self, tensor: np.ndarray) -> LandmarkOutputs:
         return self.estimator.infer(tensor)

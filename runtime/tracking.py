@@ -132,6 +132,14 @@ def region_bounds(region) -> np.ndarray:
     return region.bounds() if isinstance(region, TurnedBox) else np.asarray(region, dtype=np.float32)
 
 
+def region_crop(region) -> tuple[np.ndarray, float]:
+    """A FastHand region (a box, or a TurnedBox) -> (box (4,) float32, angle_deg), what
+    runtime/landmarks.py crop_hand takes to crop it."""
+    if isinstance(region, TurnedBox):
+        return region.box, float(region.angle_deg)
+    return np.asarray(region, dtype=np.float32), 0.0
+
+
 def turned_landmark_box(landmarks: np.ndarray, margin: float, frame_size: tuple[int, int]) -> TurnedBox | None:
     """FastHand's next turned region of a hand: its rotation from the landmarks
     (crop_framing.landmarks_rotation), and the box of its confident landmarks (as

@@ -276,13 +276,12 @@ def test_detections_on_a_hand_are_hands_those_off_every_hand_are_not_and_the_res
 
 
 def test_a_turned_region_is_cropped_turned():
-    from runtime.tracking import TurnedBox
+    from runtime.tracking import TurnedBox, region_crop
     from training.hand_heads.crops import CropLabel, crop_pixels
-    from training.hand_heads.pipeline_crops import region_box
 
-    box, angle = region_box(TurnedBox(np.array([40, 40, 120, 120], np.float32), 90.0))
+    box, angle = region_crop(TurnedBox(np.array([40, 40, 120, 120], np.float32), 90.0))
     assert angle == 90.0 and box.tolist() == [40, 40, 120, 120]
-    assert region_box(np.array([1, 2, 3, 4]))[1] == 0.0
+    assert region_crop(np.array([1, 2, 3, 4]))[1] == 0.0
     image = np.zeros((160, 160, 3), np.uint8)
     image[40:80, 40:120] = 255
     upright = crop_pixels(image, CropLabel(box, False, 0, UNKNOWN))

@@ -25,7 +25,7 @@ from runtime.errors import FastHandError, InputError
 from runtime.hand_side import palm_facing_side
 from runtime.model_info import DETECTOR_FILE, LANDMARKS_FILE
 from runtime.pipeline import HandPipeline
-from runtime.tracking import TurnedBox
+from runtime.tracking import region_crop
 from training import metrics
 from training.calibrate import detection_pass
 from training.evaluation.detections import labelled_boxes
@@ -76,13 +76,6 @@ def trunk_difference(pipeline: HandPipeline, heatmaps_of) -> float:
     return float(np.abs(exported - mine).max())
 
 
-def region_box(region) -> tuple[np.ndarray, float]:
-    """A pipeline region (a (4,) box or a TurnedBox) -> (box (4,) float32, angle_deg) for crop_hand."""
-    if isinstance(region, TurnedBox):
-        return region.box, float(region.angle_deg)
-    return np.asarray(region, dtype=np.float32), 0.0
-
-
 def pipeline_crops(pipeline: HandPipeline, sample: Sample, rng: np.random.Generator,
                    mirror_share: float) -> list[CropLabel]:
     """The labelled crops of the pipeline's detections in one sample (module docstring), each
@@ -95,7 +88,7 @@ def pipeline_crops(pipeline: HandPipeline, sample: Sample, rng: np.random.Genera
         track, found = detection_pass(pipeline, image, detection.box)
         reported = pipeline.hand(track, found, size).box
         overlaps = metrics.box_iou(reported, truths) if len(truths) else np.zeros(0)
-        box, angle = region_box(track.region)
+        box, angle = region_crop(track.region)
         mirror = bool(rng.random() < mirror_share)
         if len(overlaps) and overlaps.max() >= MATCH_IOU:
             hand = sample.hands[int(np.argmax(overlaps))]
