@@ -216,8 +216,9 @@ def labelled_folder(folder, spec, count):
     write_labels(folder, pairs, {"generator": "test"})
 
 
-@pytest.mark.slow
-def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path):
+def tiny_campaign(tmp_path, **settings) -> tuple[CampaignConfig, dict]:
+    """A campaign over tiny old weights (the landmarks with hand heads) and tiny data: (its
+    config with settings, the old files' operating points)."""
     weights = tmp_path / "weights"
     weights.mkdir()
     torch.manual_seed(0)
@@ -239,7 +240,14 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
     config = CampaignConfig(minutes=10, max_steps=2, min_gain=-10.0, run_dir=tmp_path / "run", weights_dir=weights,
                             card=card, exports=tmp_path / "exports", distilled=distilled, backgrounds=backgrounds,
                             real_val=tmp_path / "no_real_val", held_out_videos=tmp_path / "no_videos",
-                            synthetic_report_size=(3, 3), workers=0)
+                            synthetic_report_size=(3, 3), workers=0, **settings)
+    return config, points
+
+
+@pytest.mark.slow
+def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path):
+    config, points = tiny_campaign(tmp_path)
+    weights, card, distilled, backgrounds = config.weights_dir, config.card, config.distilled, config.backgrounds
     result = run_campaign(config, say=lambda *_: None)
     assert sorted(result["selection"]) == ["detector", "landmarks"]
     assert all(entry["improved"] for entry in result["selection"].values())  # min_gain -10: always ships
@@ -265,3 +273,28 @@ def test_a_whole_tiny_campaign_trains_ships_calibrates_reports_and_logs(tmp_path
     with pytest.raises(InputError, match="no shipped"):
         run_campaign(CampaignConfig(weights_dir=tmp_path / "empty", distilled=distilled, backgrounds=backgrounds,
                                     run_dir=tmp_path / "run2"), say=lambda *_: None)
+
+
+@pytest.mark.slow
+def test_a_new_detector_alone_gets_the_hand_heads_refitted_on_its_detections(tmp_path):
+    config, _ = tiny_campaign(tmp_path, networks=("detector",))
+    result = run_campaign(config, say=lambda *_: None)
+    landmarks = newest_weights("landmarks", config.weights_dir)
+    assert landmarks.name.startswith("landmarks-campaign-") and str(landmarks) in result["shipped"]
+    assert not (config.weights_dir / "landmarks-old.pt").exists()
+    stages = read_checkpoint(landmarks, mmap=True)["meta"]["stages"]
+    assert "--exports" in stages[-1] and "heads on a frozen trunk" in stages[-1]
+    assert result["pipeline_gate"]["kept"] and not list((config.run_dir / "replaced").glob("*.pt"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("network", ["detector", "landmarks"])
+def test_a_pair_not_kept_leaves_the_weights_as_they_were(tmp_path, network, monkeypatch):
+    from training.campaign import cli
+
+    monkeypatch.setattr(cli, "keeps_new_pair", lambda *_: False)  # tiny untrained pairs cannot be calibrated
+    config, _ = tiny_campaign(tmp_path, networks=(network,))
+    before = {path.name: path.read_bytes() for path in config.weights_dir.glob("*.pt")}
+    result = run_campaign(config, say=lambda *_: None)
+    assert not result["pipeline_gate"]["kept"] and result["shipped"] == []
+    assert {path.name: path.read_bytes() for path in config.weights_dir.glob("*.pt")} == before

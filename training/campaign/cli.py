@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import time
 from dataclasses import asdict, fields
 from pathlib import Path
@@ -24,8 +25,8 @@ from training.train_config import parse_config
 from training.sheets import write_sheet
 from training.campaign.card import append_row
 from training.campaign.jobs import StepFailed, TrainingJob, run_step, run_until, training_figures
-from training.campaign.pipeline_gate import (NOT_KEPT, REPLACED, calibrate_command, calibrated_f1, keeps_new_pair,
-                                             put_back, set_aside)
+from training.campaign.pipeline_gate import (NOT_KEPT, REPLACED, calibrate_command, calibrated_f1, copy_aside,
+                                             keeps_new_pair, put_back, set_aside)
 from training.campaign.recipe import (NETWORKS, CampaignConfig, follow_command, hand_heads_command, missing_inputs,
                                       train_command, training_videos)
 from training.campaign.report import measure, selection_score
@@ -70,14 +71,25 @@ def trains_heads(kind: str, weights: Path) -> bool:
 
 def retrain_hand_heads(config: CampaignConfig, weights: dict[str, Path], log: Path) -> None:
     """Train the hand heads of newly shipped landmark weights (weights["landmarks"]) again on
-    their new trunk (training.hand_heads), with the crops of the shipped detector's
-    detections (the pair exported to RUN_DIR/hand_heads/exports first), and put the result in
-    their place; the heads fine-tuning carried along belong to the old trunk."""
+    their trunk (training.hand_heads), with the crops of the shipped detector's detections
+    (the pair exported to RUN_DIR/hand_heads/exports first), and put the result in their
+    place: after new landmarks the heads fine-tuning carried along belong to the old trunk,
+    after a new detector the heads learnt the old detector's detections."""
     folder = config.run_dir / "hand_heads"
     export_pair(config, weights, log, folder / "exports")
     staged = folder / weights["landmarks"].name
     run_step("hand heads", hand_heads_command(config, weights["landmarks"], staged, folder / "exports"), log)
     staged.replace(weights["landmarks"])
+
+
+def heads_copy_for_new_detector(config: CampaignConfig, landmarks: Path) -> Path:
+    """A new landmarks file (new_weights_path) holding a copy of the shipped landmarks, whose
+    hand heads are then refitted on the crops of a newly shipped detector's detections: the
+    heads learn presence on the detections the pipeline will crop, so a new detector needs
+    them refitted even when the trunk stays. Returns its path."""
+    out = new_weights_path(config, "landmarks")
+    shutil.copy2(landmarks, out)
+    return out
 
 
 def export_pair(config: CampaignConfig, weights: dict[str, Path], log: Path, out: Path | None = None) -> None:
@@ -203,8 +215,17 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
             summary["shipped"].append(str(out))
             say(f"[campaign] {kind}: shipped {out}; {start_weights[kind].name} waits in {replaced[kind].parent} "
                 "until the pipeline is judged")
+    if "detector" in replaced and "landmarks" not in replaced and has_hand_heads(start_weights["landmarks"]):
+        out = heads_copy_for_new_detector(config, start_weights["landmarks"])
+        replaced["landmarks"] = set_aside(start_weights["landmarks"], config.run_dir / REPLACED)
+        heads_to_refit = True
+        summary["shipped"].append(str(out))
+        say(f"[campaign] landmarks: the hand heads are refitted on the new detector's detections in {out}; "
+            f"{start_weights['landmarks'].name} waits in {replaced['landmarks'].parent} until the pipeline is judged")
     if summary["shipped"]:
         current = shipped_weights(config)
+        untouched = {kind: copy_aside(current[kind], config.run_dir / REPLACED)
+                     for kind in NETWORKS if kind not in replaced}  # calibration writes into them too
         if heads_to_refit:
             retrain_hand_heads(config, current, log)
         export_pair(config, current, log)
@@ -213,7 +234,7 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
         say(f"[campaign] calibrated pipeline F1 on the selection set: {gate['replaced_f1']} (replaced pair) -> "
             f"{gate['new_f1']} (new pair): {'keep the new pair' if gate['kept'] else 'put the replaced files back'}")
         if gate["kept"]:
-            for path in replaced.values():
+            for path in [*replaced.values(), *untouched.values()]:
                 path.unlink()
             followed = calibrate_follow(config, current, log, say)
             point = read_checkpoint(current["detector"], mmap=True)["meta"].get("operating_point", {})
@@ -224,6 +245,8 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
                                         config.run_dir / "report", log)
         else:
             put_back(replaced, current, start_weights, config.run_dir / NOT_KEPT)
+            for kind, path in untouched.items():
+                path.replace(start_weights[kind])
             export_pair(config, start_weights, log)
             summary["not_kept"], summary["shipped"] = summary["shipped"], []
     summary["minutes_total"] = (time.time() - started) / 60.0

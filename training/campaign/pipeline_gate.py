@@ -16,6 +16,7 @@ heads), else of the detector's score threshold alone.
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 REPLACED = "replaced"
@@ -61,6 +62,13 @@ def set_aside(path: Path, folder: Path) -> Path:
     """Move a weights file into folder (created); returns its new path."""
     folder.mkdir(parents=True, exist_ok=True)
     return path.replace(folder / path.name)
+
+
+def copy_aside(path: Path, folder: Path) -> Path:
+    """Copy a weights file into folder (created), as it is before calibration writes its
+    thresholds: the copy goes back when the pair is not kept. Returns the copy's path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return Path(shutil.copy2(path, folder / f"unshipped-{path.name}"))
 
 
 def put_back(replaced: dict[str, Path], new: dict[str, Path], original: dict[str, Path], not_kept: Path) -> None:
