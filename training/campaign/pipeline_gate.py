@@ -8,6 +8,8 @@ files had to be taken back by hand. The campaign therefore calibrates both pairs
 ``python -m training.calibrate`` on the selection set and keeps the new pair only when its
 F1 is higher by more than ``min_pipeline_gain``; otherwise the replaced files go back in
 place (they wait in RUN_DIR/replaced until then) and the new ones to RUN_DIR/not_kept.
+The file of a network that did not ship gets the new pair's thresholds from calibration
+too, so a copy of it waits there as well and goes back with them (``copy_aside``).
 
 F1 is that of the pipeline section (both thresholds chosen together, files with hand
 heads), else of the detector's score threshold alone.
