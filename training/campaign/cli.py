@@ -190,7 +190,7 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
                "recipe": config.recipe(),
                "start_weights": {k: str(v) for k, v in start_weights.items()},
                "training": {}, "selection": {}, "shipped": []}
-    heads_to_refit, replaced = False, {}
+    replaced = {}
     for kind in config.networks:
         run = config.run_dir / kind
         candidate = candidate_weights(run, kind)
@@ -210,7 +210,6 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
             run_step(f"ship {kind}", [config.python, "-m", "training.ship", str(candidate), "--out", str(out),
                                       "--trained-on", config.trained_on, "--card", str(config.card)], log)
             carry_operating_point(kind, start_weights[kind], out)
-            heads_to_refit |= kind == "landmarks" and has_hand_heads(start_weights[kind])
             replaced[kind] = set_aside(start_weights[kind], config.run_dir / REPLACED)
             summary["shipped"].append(str(out))
             say(f"[campaign] {kind}: shipped {out}; {start_weights[kind].name} waits in {replaced[kind].parent} "
@@ -218,7 +217,6 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
     if "detector" in replaced and "landmarks" not in replaced and has_hand_heads(start_weights["landmarks"]):
         out = heads_copy_for_new_detector(config, start_weights["landmarks"])
         replaced["landmarks"] = set_aside(start_weights["landmarks"], config.run_dir / REPLACED)
-        heads_to_refit = True
         summary["shipped"].append(str(out))
         say(f"[campaign] landmarks: the hand heads are refitted on the new detector's detections in {out}; "
             f"{start_weights['landmarks'].name} waits in {replaced['landmarks'].parent} until the pipeline is judged")
@@ -226,7 +224,7 @@ def run_campaign(config: CampaignConfig, say=print) -> dict:
         current = shipped_weights(config)
         untouched = {kind: copy_aside(current[kind], config.run_dir / REPLACED)
                      for kind in NETWORKS if kind not in replaced}  # calibration writes into them too
-        if heads_to_refit:
+        if "landmarks" in replaced and has_hand_heads(replaced["landmarks"]):  # new trunk or new detector
             retrain_hand_heads(config, current, log)
         export_pair(config, current, log)
         calibrated = calibrate_thresholds(config, current, log, say)
