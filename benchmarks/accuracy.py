@@ -90,7 +90,7 @@ def open_pipeline(name: str, args: argparse.Namespace):
     try:
         threshold = args.detection_threshold if name == "fasthand" else PEER_THRESHOLD
         return make_pipeline(name, str(folder), provider=args.provider, max_hands=args.max_hands,
-                             detection_threshold=threshold, refine=args.refine)
+                             detection_threshold=threshold, refine=args.refine, frame_probe=args.frame_probe)
     except FastHandError as exc:
         raise InputError(f"{LABELS[name]}: {exc}") from None
 

@@ -235,7 +235,8 @@ def open_pipeline(args, model: str, tracking: bool):
                              tracking=tracking, detection_threshold=threshold, tracking_crop=args.tracking_crop,
                              intra_op_threads=args.threads, spinning=args.spin, int8=args.int8 and model == "fasthand",
                              refine=args.refine, tracking_confidence=args.tracking_confidence,
-                             follow_confidence=args.follow_confidence, detection_interval=args.detection_interval)
+                             follow_confidence=args.follow_confidence, detection_interval=args.detection_interval,
+                             frame_probe=args.frame_probe)
     pipeline.stage_clock = CLOCKS[args.clock]
     return pipeline
 

@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     for mode, tracking in (("tracking", True), ("detect-every-frame", False)):
         pipeline = make_pipeline(args.model, folder, provider=args.provider, max_hands=args.max_hands,
                                  detection_threshold=args.detection_threshold, allow_fallback=args.allow_fallback,
-                                 tracking=tracking, refine=args.refine)
+                                 tracking=tracking, refine=args.refine, frame_probe=args.frame_probe)
         report["modes"][mode] = result = soak(pipeline, frames, args.frames, args.every, mode)
         print(f"{mode}: RSS {result['samples'][0][1]:.0f} -> {result['samples'][-1][1]:.0f} MiB over "
               f"{args.frames} frames ({result['growth_percent']:+.2f}%), {result['hands_per_frame']:.2f} hands/frame")

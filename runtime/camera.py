@@ -185,7 +185,8 @@ def run(args: argparse.Namespace) -> int:
                              smoothing=args.smoothing,
                              gestures=args.gestures, tracking_crop=args.tracking_crop,
                              intra_op_threads=args.threads, spinning=args.spin, int8=args.int8,
-                             refine=args.refine, detection_interval=args.detection_interval)
+                             refine=args.refine, detection_interval=args.detection_interval,
+                             frame_probe=args.frame_probe)
     described = pipeline.describe()
     check_outputs({"--source": args.source, **{f"--{described.name} {role} model": path
                                                for role, path in described.files.items()}},

@@ -13,6 +13,7 @@
     --detection-interval N    while a hand is followed, look for more on every Nth frame
     --tracking-crop {box,rotated}   crop followed hands upright along their own axes
     --refine / --no-refine    a second landmark pass on each new detection (default on)
+    --frame-probe / --no-frame-probe   look for a hand filling the frame when none is detected
     --smoothing {off,default,strong}   landmark smoothing of followed hands on video
     --gestures {off,digits,asl,commands}   name each hand's gesture (default off)
 
@@ -28,7 +29,8 @@ import argparse
 
 from runtime.landmark_filter import SMOOTHING_PRESETS
 from runtime.gestures import GESTURE_SETS, GESTURES_OFF
-from runtime.pipeline import DEFAULT_DETECTION_INTERVAL, DEFAULT_REFINE, DEFAULT_TRACKING_CROP, TRACKING_CROPS
+from runtime.pipeline import (DEFAULT_DETECTION_INTERVAL, DEFAULT_FRAME_PROBE, DEFAULT_REFINE, DEFAULT_TRACKING_CROP,
+                              TRACKING_CROPS)
 from runtime.pipeline_choice import MODEL_NAMES
 from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.session import PROVIDER_NAMES, SPINNING_DEFAULT
@@ -142,7 +144,8 @@ def add_provider(parser: argparse.ArgumentParser, *, fallback: bool = True, fp16
 
 
 def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> None:
-    """--max-hands, --detection-threshold, --refine / --no-refine and (tracking=True)
+    """--max-hands, --detection-threshold, --refine / --no-refine, --frame-probe /
+    --no-frame-probe and (tracking=True)
     --tracking-confidence, --follow-confidence, --tracking / --no-tracking, --detection-interval
     and --tracking-crop."""
     parser.add_argument("--max-hands", type=at_least_one, default=DEFAULT_MAX_HANDS,
@@ -156,6 +159,10 @@ def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> 
                              "first landmarks frame (default on: more hands found and better landmarks on "
                              "stills; one more landmark run per new hand, so --no-tracking costs twice the "
                              "landmark time; docs/stability.md)")
+    parser.add_argument("--frame-probe", action=argparse.BooleanOptionalAction, default=DEFAULT_FRAME_PROBE,
+                        help="FastHand: where the detector finds no hand and none is followed, look for one "
+                             "hand filling the whole frame, which detectors miss most (two landmark runs on "
+                             "such frames; landmarks files with hand heads only; default on; docs/stability.md)")
     if not tracking:
         return
     parser.add_argument("--tracking-confidence", type=unit_interval, default=None,

@@ -14,8 +14,11 @@ while one is, on every detection_interval-th frame (DEFAULT_DETECTION_INTERVAL);
 "detector" and "detector_model" are 0 on frames without detection. tracking=False runs
 the detector on every frame. Either way the stabilizer smooths the boxes and keeps track
 ids, and a newly detected hand's landmarks come from a second landmark pass on the crop its
-first landmarks frame (refine, on by default; TwoStagePipeline.refined). The frame loop is
-runtime/two_stage.py's, shared with the MediaPipe peers.
+first landmarks frame (refine, on by default; TwoStagePipeline.refined). Where the
+detector found nothing and no hand is followed, the frame probe looks for a hand filling the
+whole frame (frame_probe, on by default for landmarks files with hand heads;
+TwoStagePipeline.probe_pass). The frame loop is runtime/two_stage.py's, shared with the
+MediaPipe peers.
 """
 
 from __future__ import annotations
@@ -53,6 +56,16 @@ val, 519 hands, and its 90 hand-free photos; shipped 2026-12-21 pair): one pass 
 hands with 11 false ones, PCK@0.2 of the box 0.793 (misses count as wrong); with the second
 pass 487 hands, 24 false, PCK 0.840, F1 0.938 -> 0.946 (docs/stability.md)."""
 
+DEFAULT_FRAME_PROBE = True
+"""Whether frames without detection and without followed hand get the frame probe (two
+landmark passes on the whole frame). Chosen on the selection set (distilled val, 1030 hands
+and 91 hand-free photos; shipped 2026-12-24 pair, recalibrated each way): without it 991
+hands found, calibrated F1 0.9735, PCK@0.2 of the box 0.899; with it 1001, 0.9790, 0.905
+(real_val: 4 -> 8 of 12 hands; docs/stability.md)."""
+DEFAULT_PROBE_INTERVAL = 3
+"""In tracking mode, a run of frames without hands is probed on its first frame and then on
+every third: a hand that fills the frame waits at most two frames, and video without hands
+pays the probe's two landmark runs on a third of its frames."""
 
 DEFAULT_DETECTION_INTERVAL = 3
 """While some but fewer than max_hands hands are followed, the detector runs on every third
@@ -108,7 +121,13 @@ class HandPipeline(TwoStagePipeline):
     precision). refine: a newly detected hand's landmarks come from a second landmark pass
     on the crop its first landmarks frame, the crop tracking would give it in the next frame
     (one more landmark run per new hand: on detection frames when tracking, on every frame
-    without; DEFAULT_REFINE).
+    without; DEFAULT_REFINE). frame_probe: on a frame where the detector ran and found
+    nothing and no hand is followed, look for one hand filling the whole frame, with two
+    landmark passes as a new detection gets (reported and followed when its presence
+    reaches tracking_confidence; its score is that presence); only with a landmarks file
+    with hand heads, since presence decides (DEFAULT_FRAME_PROBE). probe_interval: in
+    tracking mode, a run of such frames is probed on its first and then on every
+    probe_interval-th frame (DEFAULT_PROBE_INTERVAL; without tracking every frame is).
 
     Attributes: detector (HandDetector), stabilizer (BoxStabilizer), estimator
     (LandmarkEstimator), tracker (HandTracker), tracking, detector_session /
@@ -122,7 +141,8 @@ class HandPipeline(TwoStagePipeline):
                  stabilize=True, tracking=True, tracking_confidence=None, follow_confidence=None, smoothing="off",
                  frame_rate=DEFAULT_FRAME_RATE, tracking_crop=DEFAULT_TRACKING_CROP, intra_op_threads=0,
                  spinning=SPINNING_DEFAULT, int8=False, refine=DEFAULT_REFINE,
-                 detection_interval=DEFAULT_DETECTION_INTERVAL) -> None:
+                 detection_interval=DEFAULT_DETECTION_INTERVAL, frame_probe=DEFAULT_FRAME_PROBE,
+                 probe_interval=DEFAULT_PROBE_INTERVAL) -> None:
         super().__init__(smoothing, frame_rate)
         if max_hands < 1:
             raise ValueError(f"max_hands must be at least 1, got {max_hands}")
@@ -131,6 +151,8 @@ class HandPipeline(TwoStagePipeline):
         for name, value in (("tracking_confidence", tracking_confidence), ("follow_confidence", follow_confidence)):
             if value is not None and not 0.0 <= value <= 1.0:
                 raise ValueError(f"{name} is a confidence in [0, 1], got {value}")
+        if probe_interval < 1:
+            raise ValueError(f"probe_interval must be at least 1 (frames), got {probe_interval}")
         if intra_op_threads < 0:
             raise ValueError(f"intra_op_threads must be 0 (onnxruntime's default) or more, got {intra_op_threads}")
         trt_int8 = int8 and provider == "tensorrt"
@@ -157,6 +179,8 @@ class HandPipeline(TwoStagePipeline):
                                    detection_interval)
         self.tracking = tracking
         self.refine = refine
+        self.frame_probe = frame_probe and info.hand_outputs
+        self.probe_interval = probe_interval
         self.max_hands = max_hands
         for warning in self.weights_warnings:
             log.warning("\n%s\n!!! %s\n%s", "!" * 78, warning, "!" * 78)
@@ -213,6 +237,13 @@ class HandPipeline(TwoStagePipeline):
         rotated = self.tracking_crop == "rotated"
         return [replace(t, track_id=s.track_id, region=TurnedBox(s.box, s.angle) if rotated else s.box)
                 for t, s in zip(tracks, stable)]
+
+    def probe_region(self, frame: np.ndarray) -> np.ndarray | None:
+        """The whole frame as a (4,) float32 box x1, y1, x2, y2 when frame_probe is on, else None."""
+        if not self.frame_probe:
+            return None
+        height, width = frame.shape[:2]
+        return np.array([0, 0, width, height], dtype=np.float32)
 
     def crop(self, frame: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
         box, angle_deg = region_crop(region)

@@ -8,7 +8,7 @@ from runtime.landmark_filter import DEFAULT_FRAME_RATE
 from runtime.gestures import GESTURES_OFF, GesturePipeline, open_gestures
 from runtime.peer.model_sets import MODEL_SETS, PEER_MODELS_DIR, PEER_NAMES
 from runtime.peer.pipeline import PeerPipeline
-from runtime.pipeline import DEFAULT_REFINE, DEFAULT_TRACKING_CROP, HandPipeline
+from runtime.pipeline import DEFAULT_FRAME_PROBE, DEFAULT_REFINE, DEFAULT_TRACKING_CROP, HandPipeline
 from runtime.session import SPINNING_DEFAULT
 
 MODEL_NAMES = ("fasthand",) + PEER_NAMES
@@ -22,7 +22,8 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
                   follow_confidence: float | None = None, smoothing: str = "off", frame_rate: float | None = None,
                   gestures: str = GESTURES_OFF, tracking_crop: str = DEFAULT_TRACKING_CROP,
                   intra_op_threads: int = 0, spinning: bool = SPINNING_DEFAULT, int8: bool = False,
-                  refine: bool = DEFAULT_REFINE, detection_interval: int | None = None):
+                  refine: bool = DEFAULT_REFINE, detection_interval: int | None = None,
+                  frame_probe: bool = DEFAULT_FRAME_PROBE):
     """A HandPipeline or PeerPipeline: either implements runtime/protocol.py Pipeline.
 
     model: one of MODEL_NAMES. models_dir None = the model's default folder (exports,
@@ -34,8 +35,9 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
     peers, as MediaPipe Hands). detection_threshold
     None = the model's default (for fasthand the calibrated value in its detector file);
     tracking_confidence and follow_confidence (None = the landmarks file's values), tracking_crop ("box",
-    "rotated": runtime/pipeline.py TRACKING_CROPS) and refine (a second landmark pass on new
-    detections) apply to fasthand only.
+    "rotated": runtime/pipeline.py TRACKING_CROPS), refine (a second landmark pass on new
+    detections) and frame_probe (look for a hand filling the frame where none is detected)
+    apply to fasthand only.
     smoothing ("off", "default", "strong": runtime/landmark_filter.py) and frame_rate (the
     video's frames per second, None = DEFAULT_FRAME_RATE) apply to both.
     gestures: "off", or a set of runtime/gestures.py whose labels every hand then carries
@@ -58,6 +60,7 @@ def make_pipeline(model: str, models_dir: str | None = None, *, provider: str = 
         common["detection_interval"] = detection_interval
     if model == "fasthand":
         pipeline = HandPipeline(folder, stabilize=stabilize, tracking=tracking, int8=int8, refine=refine,
+                                frame_probe=frame_probe,
                                 tracking_confidence=tracking_confidence, follow_confidence=follow_confidence,
                                 tracking_crop=tracking_crop, **common)
     else:

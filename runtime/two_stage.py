@@ -13,6 +13,14 @@ A pipeline subclasses TwoStagePipeline and gives:
   tracker numbers new ones).
 With ``refine`` (False here, FastHand's default: runtime/pipeline.py) a new detection's
 landmarks come from a second pass on the region its first landmarks frame (``refined``).
+A subclass whose ``probe_region(frame)`` gives a region gets the frame probe: on a frame
+where the detector ran and found nothing, and no hand is followed, that region (FastHand:
+the whole frame) takes two landmark passes as a new detection would, so that a hand which
+fills the frame, where detectors fail most, is still found (``probe_pass``); it is reported
+and followed when its confidence reaches the tracker's. In tracking mode only every
+``probe_interval``-th such frame of a run without reported hands is probed, to spare the
+two passes on video without hands; without tracking every frame is (its frames are
+unrelated).
 It also implements the Pipeline protocol's ``describe()`` (runtime/protocol.py). The
 reported landmarks of each followed hand pass through a LandmarkSmoother
 (runtime/landmark_filter.py; ``smoothing`` "off" by default); tracking follows the
@@ -77,12 +85,14 @@ class TwoStagePipeline(ABC):
     tracker: HandTracker
     tracking: bool = True
     refine: bool = False
+    probe_interval: int = 1
     stage_clock: Callable[[], float] = staticmethod(CLOCKS["wall"])
 
     def __init__(self, smoothing: str | SmoothingConfig | None = "off",
                  frame_rate: float = DEFAULT_FRAME_RATE) -> None:
         self.smoother = LandmarkSmoother(smoothing_config(smoothing), frame_rate)
         self.frame_index = 0
+        self._unprobed = 0
         self._frame_shape: tuple[int, int] | None = None
         self._noted: set[str] = set()
 
@@ -102,6 +112,10 @@ class TwoStagePipeline(ABC):
     def hand(self, track: Track, found: RegionLandmarks, frame_size: tuple[int, int]) -> Hand:
         """The Hand reported for what was found in a track's region of a (width, height) frame."""
 
+    def probe_region(self, frame: np.ndarray):
+        """The region the frame probe crops in a checked BGR frame, or None for no probe (here)."""
+        return None
+
     def settle(self, tracks: list[Track]) -> list[Track]:
         """This frame's tracks with their final regions and ids: new ones numbered."""
         return self.tracker.number(tracks)
@@ -111,6 +125,7 @@ class TwoStagePipeline(ABC):
         videos); frame_rate: the next video's frames per second (None: unchanged)."""
         self.tracker.reset()
         self.smoother.reset()
+        self._unprobed = 0
         if frame_rate is not None:
             self.smoother = LandmarkSmoother(self.smoother.config, frame_rate)
 
@@ -151,6 +166,36 @@ class TwoStagePipeline(ABC):
             return track, found
         return replace(track, region=region), self.region_landmarks(frame, region, timer)
 
+    def probe_pass(self, frame: np.ndarray, timer: StageTimer | None = None) -> tuple[Track, RegionLandmarks] | None:
+        """The frame probe of a checked BGR frame (module docstring): a landmark pass on
+        probe_region, then the second pass on the region its landmarks frame; (the new track,
+        whose score is the second pass's confidence as no detector scored it, what that pass
+        found), or None without probe region. Timed into timer when one is given."""
+        region = self.probe_region(frame)
+        if region is None:
+            return None
+        track, found = self.refined(frame, Track(None, region, 0.0), self.region_landmarks(frame, region, timer), timer)
+        return replace(track, score=float(found.confidence)), found
+
+    def probe_due(self) -> bool:
+        """Whether this frame without detection gets the frame probe (call once per such frame):
+        always without tracking; in tracking mode on the first of a run of frames without
+        reported hands and then on every probe_interval-th such frame without detection."""
+        due = not self.tracking or self._unprobed % self.probe_interval == 0
+        self._unprobed += 1
+        return due
+
+    def _probed(self, frame: np.ndarray, timer: StageTimer) -> tuple[list[Track], list[Hand], list[float]] | None:
+        """The frame probe of a checked BGR frame where the detector found nothing: ([its settled
+        track], [its hand], [its confidence]), or None when the probe is not due or there is none."""
+        probed = self.probe_pass(frame, timer) if self.probe_due() else None
+        if probed is None:
+            return None
+        found, frame_size = probed[1], (frame.shape[1], frame.shape[0])
+        with timer.stage("regions"):
+            tracks = self.settle([probed[0]])
+        return tracks, [self.hand(tracks[0], found, frame_size)], [found.confidence]
+
     def _landmarks(self, frame: np.ndarray, tracks: list[Track], timer: StageTimer,
                    refine: bool) -> tuple[list[Hand], list[float]]:
         hands, confidences = [], []
@@ -178,11 +223,18 @@ class TwoStagePipeline(ABC):
             self.smoother.reset()
         elif not self.tracking:
             self.tracker.reset()
-        detections = self.detect(frame, timer) if self.tracker.detection_due() else []
+        due = self.tracker.detection_due()
+        detections = self.detect(frame, timer) if due else []
         with timer.stage("regions"):
             tracks = self.settle(self.tracker.regions(detections))
-        hands, confidences = self._landmarks(frame, tracks, timer, self.refine)
+        probed = self._probed(frame, timer) if due and not tracks else None
+        if probed is None:
+            hands, confidences = self._landmarks(frame, tracks, timer, self.refine)
+        else:
+            tracks, hands, confidences = probed
         with timer.stage("postprocess"):
             height, width = frame.shape[:2]
             hands = self.smoother(self.tracker.follow(tracks, hands, confidences, (width, height)))
+        if hands:
+            self._unprobed = 0
         return self._result(hands, timer, notes)

@@ -20,7 +20,7 @@ from runtime.pipeline import HandPipeline
 from runtime.session import ModelSession
 from tests.test_train_support import TINY_DETECTOR, TINY_LANDMARKS
 from training import metrics
-from training.calibrate import (NotCalibrated, best_f1_threshold, detection_figures, inside_fraction, main,
+from training.calibrate import (NotCalibrated, ProbeHands, best_f1_threshold, detection_figures, inside_fraction, main,
                                 negative_boxes, operating_points, write_operating_points, youden_threshold)
 
 
@@ -51,6 +51,20 @@ def test_f1_threshold_keeps_tied_scores_together_and_needs_a_true_positive():
     assert chosen["threshold"] == pytest.approx(0.4) and chosen["f1"] == pytest.approx(0.8)
     with pytest.raises(NotCalibrated, match="no true positive"):
         best_f1_threshold([0.9, 0.2], [False, False], 3)
+
+
+def test_f1_threshold_counts_the_probe_hands_of_the_frames_it_leaves_without_detection():
+    scores, hits = [0.9, 0.6, 0.3], [True, True, False]
+    # Four labelled hands; probe hands in a frame whose best detection scores 0.6 (no hit) and
+    # in one without detection (a hit). Cut 0.75: 1 + 2 probes -> TP 2 of 3, F1 4 / 7; cut 0.45:
+    # 2 + 1 probe -> TP 3 of 3, F1 6 / 7; cut 0.3: 3 + 1 -> TP 3 of 4, F1 6 / 8.
+    probes = ProbeHands(np.array([0.6, -np.inf]), np.array([False, True]))
+    chosen = best_f1_threshold(scores, hits, 4, probes)
+    assert chosen["threshold"] == pytest.approx(0.45)
+    assert (chosen["true_positives"], chosen["detections"], chosen["probe_hands"]) == (3, 3, 1)
+    assert chosen["f1"] == pytest.approx(6 / 7)
+    assert best_f1_threshold(scores, hits, 4)["f1"] == pytest.approx(4 / 6)
+    assert detection_figures(scores, hits, 4, 0.75, probes)["f1"] == pytest.approx(4 / 7)
 
 
 def test_youden_threshold_on_two_hand_made_distributions():

@@ -110,6 +110,53 @@ def test_handedness_is_reported_only_from_a_file_that_agreed_with_the_teacher(he
     assert not parse_model_info(unsaid, "x.onnx").reports_handedness
 
 
+def test_the_frame_probe_reports_a_hand_filling_the_frame_where_the_detector_finds_none(heads_export):
+    from runtime.pipeline import HandPipeline
+
+    frame = np.random.default_rng(2).integers(0, 255, (200, 240, 3), dtype=np.uint8)
+    settings = dict(detection_threshold=1.0, max_hands=2, tracking=False)
+    probing = HandPipeline(heads_export, tracking_confidence=0.0, **settings)
+    assert probing.probe_region(frame).tolist() == [0, 0, 240, 200]
+    hands = probing.process(frame).hands
+    assert len(hands) == 1 and hands[0].score == pytest.approx(hands[0].presence)
+    track, found = probing.probe_pass(frame)
+    assert found.presence == pytest.approx(hands[0].presence)  # the second pass, on the region the first framed
+    assert np.allclose(hands[0].landmarks, found.landmarks, atol=1e-4)
+    assert not HandPipeline(heads_export, tracking_confidence=0.0, frame_probe=False, **settings).process(frame).hands
+    assert not HandPipeline(heads_export, tracking_confidence=1.0, **settings).process(frame).hands
+    tracked = HandPipeline(heads_export, tracking_confidence=0.0, detection_threshold=1.0, max_hands=1)
+    first, second = tracked.process(frame).hands, tracked.process(frame).hands
+    assert len(first) == len(second) == 1 and second[0].track_id == first[0].track_id  # then followed
+
+
+def test_on_video_a_run_of_frames_without_hands_is_probed_on_every_third(heads_export):
+    from runtime.pipeline import HandPipeline
+
+    frame = np.random.default_rng(3).integers(0, 255, (200, 240, 3), dtype=np.uint8)
+    calls = []
+    pipeline = HandPipeline(heads_export, detection_threshold=1.0, tracking_confidence=1.0, probe_interval=3)
+    probe = pipeline.probe_pass
+    pipeline.probe_pass = lambda *args: calls.append(pipeline.frame_index) or probe(*args)
+    for _ in range(7):
+        assert not pipeline.process(frame).hands
+    assert calls == [0, 3, 6]
+    pipeline.tracking, calls[:] = False, []
+    for _ in range(3):
+        pipeline.process(frame)
+    assert calls == [7, 8, 9]
+    with pytest.raises(ValueError, match="probe_interval"):
+        HandPipeline(heads_export, probe_interval=0)
+
+
+def test_files_without_heads_are_not_probed(exported_models):
+    from runtime.pipeline import HandPipeline
+
+    pipeline = HandPipeline(exported_models, detection_threshold=1.0, max_hands=1)
+    frame = np.zeros((240, 320, 3), np.uint8)
+    assert pipeline.probe_region(frame) is None and pipeline.probe_pass(frame) is None
+    assert not pipeline.process(frame).hands
+
+
 def test_files_without_heads_give_no_presence_or_handedness(exported_models):
     from runtime.pipeline import HandPipeline
 

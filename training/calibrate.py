@@ -20,13 +20,18 @@ Both models run through the runtime (onnxruntime), opened by the evaluation libr
   crop's presence (that of the second landmark pass, as the pipeline refines new
   detections: runtime/pipeline.py DEFAULT_REFINE) reaches tracking_confidence too, so both
   thresholds are chosen together on what the pipeline reports (section "pipeline"): for
-  each presence threshold of PRESENCE_GRID (and Youden's), the detections whose presence is
-  below it are dropped and the score threshold of highest F1 is found, each detection
+  each presence threshold of PRESENCE_GRID (and Youden's), of the detections the pipeline
+  takes (a frame's first MAX_HANDS, the evaluation's, less those that repeat a better one's
+  hand: runtime/tracking.py HandTracker.regions) those whose presence is below it are
+  dropped and the score threshold of highest F1 is found, each detection
   matched to the labelled boxes by the box the pipeline reports for it (with refine, the
   region of its second pass) at the pipeline evaluation's MATCH_IOU
   (training/evaluation/full_pipeline.py); the pair of highest F1 (the lower presence
   threshold on ties: followed hands are then kept longer) is written. Youden's choice
-  stays in the report, for comparison.
+  stays in the report, for comparison. With the pipeline's frame probe (runtime/pipeline.py
+  frame_probe) each frame's probe hand is gathered too, and counted, at a pair of
+  thresholds, on the frames whose detections all score below the score threshold (the
+  frames the pipeline probes) where its presence reaches the presence threshold.
 
 A chosen threshold lies halfway between the score it keeps last and the next lower one.
 --write-weights adds meta["operating_point"] to the weights files the models were exported
@@ -57,7 +62,7 @@ with interruptible_imports(__name__):
     from training import metrics
     from training.evaluation.data import EvalData, data_entries, open_data, read_samples, spec_parser
     from training.evaluation.detections import DETECTION_FLOOR, DetectionRecords, labelled_boxes
-    from training.evaluation.full_pipeline import MATCH_IOU
+    from training.evaluation.full_pipeline import MATCH_IOU, MAX_HANDS
     from training.evaluation.landmarks import scored_hands
     from training.evaluation.model_files import ModelNames, Models, open_models, resolve_models
     from training.evaluation.report import json_safe, write_json
@@ -105,8 +110,11 @@ class Gathered:
     frames: the detector's detections and the labelled boxes per frame; positives /
     negatives: the tracking signal on each hand's box / each negative box; presence and
     reported (files with hand heads only): per frame, (D,) float64 presence of each
-    detection as the pipeline measures it, and (D, 5) float64 rows x1, y1, x2, y2, score
-    of the box the pipeline reports for it with its detector score.
+    detection the pipeline takes (the first MAX_HANDS, less those that repeat a better one's
+    hand: runtime/tracking.py HandTracker.regions) as the pipeline measures it, and (D, 5)
+    float64 rows x1, y1, x2, y2, score of the box the pipeline reports for it with its
+    detector score; probes (with the frame probe only): per frame, (5,) float64 x1, y1,
+    x2, y2, presence of the frame probe's hand.
     """
 
     frames: DetectionRecords = field(default_factory=DetectionRecords)
@@ -114,6 +122,7 @@ class Gathered:
     negatives: list = field(default_factory=list)
     presence: list = field(default_factory=list)
     reported: list = field(default_factory=list)
+    probes: list = field(default_factory=list)
 
 
 def _cut_threshold(values_desc: np.ndarray, index: int) -> float:
@@ -123,24 +132,47 @@ def _cut_threshold(values_desc: np.ndarray, index: int) -> float:
     return float(values_desc[index])
 
 
-def detection_figures(scores, hits, total: int, threshold: float) -> dict:
-    """Precision, recall and F1 of the detections scoring >= threshold.
+@dataclass(frozen=True)
+class ProbeHands:
+    """The frame probe's hands that a presence threshold keeps: frame_best (P,) float64, the
+    best detector score of each one's frame (-inf without detection; the pipeline probes
+    the frame when it is below the score threshold), and hits (P,) bool, whether the hand
+    matches a labelled box."""
+
+    frame_best: np.ndarray
+    hits: np.ndarray
+
+    def counted(self, threshold: float) -> tuple[int, int]:
+        """(hands reported, true positives) at a score threshold."""
+        probed = self.frame_best < threshold
+        return int(probed.sum()), int(self.hits[probed].sum())
+
+
+NO_PROBE = ProbeHands(np.zeros(0), np.zeros(0, dtype=bool))
+
+
+def detection_figures(scores, hits, total: int, threshold: float, probes: ProbeHands = NO_PROBE) -> dict:
+    """Precision, recall and F1 of the detections scoring >= threshold and of the probe's
+    hands then reported ("probe_hands" of the "detections").
 
     scores (D,) and hits (D,) bool as metrics.match_detections returns them (matching is
     done highest score first, so dropping low scores leaves the other matches unchanged);
     total: number of labelled boxes.
     """
     kept = np.asarray(scores, dtype=np.float64) >= threshold
-    tp = int(np.asarray(hits, dtype=bool)[kept].sum())
-    precision = tp / int(kept.sum()) if kept.any() else float("nan")
+    probed, probe_tp = probes.counted(threshold)
+    reported = int(kept.sum()) + probed
+    tp = int(np.asarray(hits, dtype=bool)[kept].sum()) + probe_tp
+    precision = tp / reported if reported else float("nan")
     recall = tp / total if total else float("nan")
-    f1 = 2 * tp / (int(kept.sum()) + total) if kept.any() or total else float("nan")
+    f1 = 2 * tp / (reported + total) if reported or total else float("nan")
     return {"threshold": float(threshold), "precision": precision, "recall": recall, "f1": f1,
-            "true_positives": tp, "detections": int(kept.sum())}
+            "true_positives": tp, "detections": reported, "probe_hands": probed}
 
 
-def best_f1_threshold(scores, hits, total: int) -> dict:
-    """The score threshold of highest F1 (the highest such threshold on ties) and its figures.
+def best_f1_threshold(scores, hits, total: int, probes: ProbeHands = NO_PROBE) -> dict:
+    """The score threshold of highest F1 (the highest such threshold on ties) and its
+    figures, the probe's hands of the frames it leaves without detection counted.
 
     Raises NotCalibrated when no detection is a true positive.
     """
@@ -153,9 +185,11 @@ def best_f1_threshold(scores, hits, total: int) -> dict:
     order = np.argsort(-scores, kind="stable")
     ranked, tp = scores[order], np.cumsum(hits[order])
     cuts = np.nonzero(np.append(ranked[:-1] > ranked[1:], True))[0]
-    f1 = 2 * tp[cuts] / (cuts + 1 + total)
-    best = int(cuts[int(np.argmax(f1))])
-    return detection_figures(scores, hits, total, _cut_threshold(ranked, best))
+    thresholds = np.array([_cut_threshold(ranked, int(c)) for c in cuts])
+    probed = np.searchsorted(np.sort(probes.frame_best), thresholds, side="left")
+    probe_tp = np.searchsorted(np.sort(probes.frame_best[probes.hits]), thresholds, side="left")
+    f1 = 2 * (tp[cuts] + probe_tp) / (cuts + 1 + probed + total)
+    return detection_figures(scores, hits, total, float(thresholds[int(np.argmax(f1))]), probes)
 
 
 def rates_at(positives, negatives, threshold: float) -> dict:
@@ -253,10 +287,16 @@ def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: 
     found = models.detector.detect(image)[:MAX_DETECTIONS]
     gathered.frames.add(found, sample)
     if pipeline is not None:
-        signals = [detection_signal(pipeline, image, d.box) for d in found]
+        pipeline.tracker.reset()
+        taken = pipeline.tracker.regions(found[:pipeline.max_hands])
+        signals = [detection_signal(pipeline, image, t.region) for t in taken]
         gathered.presence.append(np.array([presence for presence, _ in signals], dtype=np.float64))
-        gathered.reported.append(np.array([[*box, d.score] for (_, box), d in zip(signals, found)],
+        gathered.reported.append(np.array([[*box, t.score] for (_, box), t in zip(signals, taken)],
                                           dtype=np.float64).reshape(-1, 5))
+        probed = pipeline.probe_pass(image)
+        if probed is not None:
+            track, hand = probed
+            gathered.probes.append(np.array([*pipeline.hand(track, hand, size).box, hand.confidence], dtype=np.float64))
     for hand in scored_hands(sample):
         gathered.positives.append(tracking_signal(models, image, hand.box))
         gathered.negatives.extend(tracking_signal(models, image, box) for box in negative_boxes(hand.box, size, truths))
@@ -269,7 +309,7 @@ def gather(models: Models, datasets: list[EvalData]) -> Gathered:
     if models.estimator.session.info.hand_outputs:
         landmarks = models.estimator.session
         pipeline = HandPipeline(detector_path=models.detector.session.path, landmarks_path=landmarks.path,
-                                provider=landmarks.provider, max_hands=1, intra_op_threads=landmarks.threads)
+                                provider=landmarks.provider, max_hands=MAX_HANDS, intra_op_threads=landmarks.threads)
     with tqdm(total=sum(d.count for d in datasets), desc="calibrate", unit="sample") as bar:
         for data in datasets:
             for sample in read_samples(data):
@@ -310,6 +350,19 @@ def tracking_section(gathered: Gathered, current: float | None) -> dict:
     return section
 
 
+def probe_hands(gathered: Gathered, presence: float) -> ProbeHands:
+    """The frame probe's hands whose presence reaches presence (NO_PROBE without probe), each
+    matched to its frame's labelled boxes at MATCH_IOU."""
+    if not gathered.probes:
+        return NO_PROBE
+    frames = gathered.frames
+    kept = [f for f, probe in enumerate(gathered.probes) if probe[4] >= presence]
+    best = np.array([frames.detections[f][:, 4].max() if len(frames.detections[f]) else -np.inf for f in kept])
+    hits = np.array([len(frames.truths[f]) > 0 and metrics.box_iou(gathered.probes[f][:4], frames.truths[f]).max()
+                     >= MATCH_IOU for f in kept], dtype=bool)
+    return ProbeHands(best.reshape(-1), hits)
+
+
 def pipeline_section(gathered: Gathered, youden: float | None) -> dict:
     """Both thresholds chosen together on what the pipeline reports (module docstring): the
     chosen pair's {"score_threshold", "tracking_confidence", "precision", "recall", "f1",
@@ -324,7 +377,7 @@ def pipeline_section(gathered: Gathered, youden: float | None) -> dict:
         kept = [rows[p >= presence] for rows, p in zip(gathered.reported, gathered.presence)]
         scores, hits, total = metrics.match_detections(kept, frames.truths, MATCH_IOU)
         try:
-            figures = best_f1_threshold(scores, hits, total)
+            figures = best_f1_threshold(scores, hits, total, probe_hands(gathered, presence))
         except NotCalibrated:
             continue
         tried.append({"tracking_confidence": float(presence), "score_threshold": figures.pop("threshold"), **figures})
