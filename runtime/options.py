@@ -160,7 +160,7 @@ def add_detection(parser: argparse.ArgumentParser, *, tracking: bool = True) -> 
                              "stills; one more landmark run per new hand, so --no-tracking costs twice the "
                              "landmark time; docs/stability.md)")
     parser.add_argument("--frame-probe", action=argparse.BooleanOptionalAction, default=DEFAULT_FRAME_PROBE,
-                        help="FastHand: where the detector finds no hand and none is followed, look for one "
+                        help="FastHand: where the detector ran and no hand is reported, look for one "
                              "hand filling the whole frame, which detectors miss most (two landmark runs on "
                              "such frames; landmarks files with hand heads only; default on; docs/stability.md)")
     if not tracking:

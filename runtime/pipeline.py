@@ -15,7 +15,7 @@ while one is, on every detection_interval-th frame (DEFAULT_DETECTION_INTERVAL);
 the detector on every frame. Either way the stabilizer smooths the boxes and keeps track
 ids, and a newly detected hand's landmarks come from a second landmark pass on the crop its
 first landmarks frame (refine, on by default; TwoStagePipeline.refined). Where the
-detector found nothing and no hand is followed, the frame probe looks for a hand filling the
+detector ran and no hand is reported, the frame probe looks for a hand filling the
 whole frame (frame_probe, on by default for landmarks files with hand heads;
 TwoStagePipeline.probe_pass). The frame loop is runtime/two_stage.py's, shared with the
 MediaPipe peers.
@@ -57,11 +57,12 @@ hands with 11 false ones, PCK@0.2 of the box 0.793 (misses count as wrong); with
 pass 487 hands, 24 false, PCK 0.840, F1 0.938 -> 0.946 (docs/stability.md)."""
 
 DEFAULT_FRAME_PROBE = True
-"""Whether frames without detection and without followed hand get the frame probe (two
+"""Whether frames on which the detector ran and no hand is reported get the frame probe (two
 landmark passes on the whole frame). Chosen on the selection set (distilled val, 1030 hands
 and 91 hand-free photos; shipped 2026-12-24 pair, recalibrated each way): without it 991
-hands found, calibrated F1 0.9735, PCK@0.2 of the box 0.899; with it 1001, 0.9790, 0.905
-(real_val: 4 -> 8 of 12 hands; docs/stability.md)."""
+hands found, calibrated F1 0.9735, PCK@0.2 of the box 0.899; with it 1005, 0.9829, 0.911
+(probing only frames without any detection: 1001, 0.9790, 0.905; real_val: 4 -> 9 of 12
+hands; docs/stability.md)."""
 DEFAULT_PROBE_INTERVAL = 3
 """In tracking mode, a run of frames without hands is probed on its first frame and then on
 every third: a hand that fills the frame waits at most two frames, and video without hands
@@ -121,8 +122,8 @@ class HandPipeline(TwoStagePipeline):
     precision). refine: a newly detected hand's landmarks come from a second landmark pass
     on the crop its first landmarks frame, the crop tracking would give it in the next frame
     (one more landmark run per new hand: on detection frames when tracking, on every frame
-    without; DEFAULT_REFINE). frame_probe: on a frame where the detector ran and found
-    nothing and no hand is followed, look for one hand filling the whole frame, with two
+    without; DEFAULT_REFINE). frame_probe: on a frame where the detector ran and no hand
+    is reported, look for one hand filling the whole frame, with two
     landmark passes as a new detection gets (reported and followed when its presence
     reaches tracking_confidence; its score is that presence); only with a landmarks file
     with hand heads, since presence decides (DEFAULT_FRAME_PROBE). probe_interval: in
@@ -244,6 +245,10 @@ class HandPipeline(TwoStagePipeline):
             return None
         height, width = frame.shape[:2]
         return np.array([0, 0, width, height], dtype=np.float32)
+
+    def forget_regions(self) -> None:
+        """Forget the boxes the stabilizer was given this frame (none of them was reported)."""
+        self.stabilizer.reset()
 
     def crop(self, frame: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
         box, angle_deg = region_crop(region)

@@ -14,7 +14,8 @@ A pipeline subclasses TwoStagePipeline and gives:
 With ``refine`` (False here, FastHand's default: runtime/pipeline.py) a new detection's
 landmarks come from a second pass on the region its first landmarks frame (``refined``).
 A subclass whose ``probe_region(frame)`` gives a region gets the frame probe: on a frame
-where the detector ran and found nothing, and no hand is followed, that region (FastHand:
+where the detector ran and no hand is reported (none followed, none of the detections
+sure enough), that region (FastHand:
 the whole frame) takes two landmark passes as a new detection would, so that a hand which
 fills the frame, where detectors fail most, is still found (``probe_pass``); it is reported
 and followed when its confidence reaches the tracker's. In tracking mode only every
@@ -116,6 +117,9 @@ class TwoStagePipeline(ABC):
         """The region the frame probe crops in a checked BGR frame, or None for no probe (here)."""
         return None
 
+    def forget_regions(self) -> None:
+        """Forget what settle learnt from this frame's regions (here: nothing to forget)."""
+
     def settle(self, tracks: list[Track]) -> list[Track]:
         """This frame's tracks with their final regions and ids: new ones numbered."""
         return self.tracker.number(tracks)
@@ -178,21 +182,25 @@ class TwoStagePipeline(ABC):
         return replace(track, score=float(found.confidence)), found
 
     def probe_due(self) -> bool:
-        """Whether this frame without detection gets the frame probe (call once per such frame):
-        always without tracking; in tracking mode on the first of a run of frames without
-        reported hands and then on every probe_interval-th such frame without detection."""
+        """Whether this frame, on which the detector ran and no hand was reported, gets the
+        frame probe (call once per such frame): always without tracking; in tracking mode on
+        the first of a run of frames without reported hands and then on every
+        probe_interval-th."""
         due = not self.tracking or self._unprobed % self.probe_interval == 0
         self._unprobed += 1
         return due
 
     def _probed(self, frame: np.ndarray, timer: StageTimer) -> tuple[list[Track], list[Hand], list[float]] | None:
-        """The frame probe of a checked BGR frame where the detector found nothing: ([its settled
-        track], [its hand], [its confidence]), or None when the probe is not due or there is none."""
+        """The frame probe of a checked BGR frame where the detector ran and no hand was
+        reported: ([its settled track], [its hand], [its confidence]), or None when the probe
+        is not due or there is none. The regions settled before it, none of them reported,
+        are forgotten first (forget_regions)."""
         probed = self.probe_pass(frame, timer) if self.probe_due() else None
         if probed is None:
             return None
         found, frame_size = probed[1], (frame.shape[1], frame.shape[0])
         with timer.stage("regions"):
+            self.forget_regions()
             tracks = self.settle([probed[0]])
         return tracks, [self.hand(tracks[0], found, frame_size)], [found.confidence]
 
@@ -227,14 +235,14 @@ class TwoStagePipeline(ABC):
         detections = self.detect(frame, timer) if due else []
         with timer.stage("regions"):
             tracks = self.settle(self.tracker.regions(detections))
-        probed = self._probed(frame, timer) if due and not tracks else None
-        if probed is None:
-            hands, confidences = self._landmarks(frame, tracks, timer, self.refine)
-        else:
-            tracks, hands, confidences = probed
+        hands, confidences = self._landmarks(frame, tracks, timer, self.refine)
+        frame_size = frame.shape[1], frame.shape[0]
         with timer.stage("postprocess"):
-            height, width = frame.shape[:2]
-            hands = self.smoother(self.tracker.follow(tracks, hands, confidences, (width, height)))
+            hands = self.tracker.follow(tracks, hands, confidences, frame_size)
+        probed = self._probed(frame, timer) if due and not hands else None
+        if probed is not None:
+            with timer.stage("postprocess"):
+                hands = self.tracker.follow(*probed, frame_size)
         if hands:
             self._unprobed = 0
-        return self._result(hands, timer, notes)
+        return self._result(self.smoother(hands), timer, notes)

@@ -129,6 +129,28 @@ def test_the_frame_probe_reports_a_hand_filling_the_frame_where_the_detector_fin
     assert len(first) == len(second) == 1 and second[0].track_id == first[0].track_id  # then followed
 
 
+def test_the_probe_also_runs_where_every_detection_was_too_unsure_to_report(heads_export):
+    from dataclasses import replace
+
+    from runtime.pipeline import HandPipeline
+
+    frame = np.random.default_rng(4).integers(0, 255, (200, 240, 3), dtype=np.uint8)
+    for confidence, probes in ((1.0, 1), (0.0, 0)):
+        pipeline = HandPipeline(heads_export, detection_threshold=0.0, tracking_confidence=confidence, tracking=False)
+        calls = []
+        probe = pipeline.probe_pass
+        pipeline.probe_pass = lambda *args: calls.append(1) or probe(*args)
+        assert pipeline.detector.detect(frame)
+        hands = pipeline.process(frame).hands
+        assert len(calls) == probes and bool(hands) == (confidence == 0.0)
+    track, found = probe(frame)  # a probe hand where the unsure detection was: its box is not averaged with it
+    box = pipeline.detector.detect(frame)[0].box.copy()
+    pipeline.tracker.confidence = 1.0
+    pipeline.probe_pass = lambda *args: (replace(track, region=box), found)
+    pipeline.process(frame)
+    assert [len(t.boxes) for t in pipeline.stabilizer.tracks] == [1]
+
+
 def test_on_video_a_run_of_frames_without_hands_is_probed_on_every_third(heads_export):
     from runtime.pipeline import HandPipeline
 

@@ -30,8 +30,8 @@ Both models run through the runtime (onnxruntime), opened by the evaluation libr
   threshold on ties: followed hands are then kept longer) is written. Youden's choice
   stays in the report, for comparison. With the pipeline's frame probe (runtime/pipeline.py
   frame_probe) each frame's probe hand is gathered too, and counted, at a pair of
-  thresholds, on the frames whose detections all score below the score threshold (the
-  frames the pipeline probes) where its presence reaches the presence threshold.
+  thresholds, on the frames where no detection reaches both (the frames where the pipeline
+  reports no detected hand and probes) when its presence reaches the presence threshold.
 
 A chosen threshold lies halfway between the score it keeps last and the next lower one.
 --write-weights adds meta["operating_point"] to the weights files the models were exported
@@ -135,9 +135,9 @@ def _cut_threshold(values_desc: np.ndarray, index: int) -> float:
 @dataclass(frozen=True)
 class ProbeHands:
     """The frame probe's hands that a presence threshold keeps: frame_best (P,) float64, the
-    best detector score of each one's frame (-inf without detection; the pipeline probes
-    the frame when it is below the score threshold), and hits (P,) bool, whether the hand
-    matches a labelled box."""
+    best detector score among the detections of each one's frame that reach the presence
+    threshold (-inf without such; the pipeline probes the frame when it is below the score
+    threshold), and hits (P,) bool, whether the hand matches a labelled box."""
 
     frame_best: np.ndarray
     hits: np.ndarray
@@ -357,7 +357,8 @@ def probe_hands(gathered: Gathered, presence: float) -> ProbeHands:
         return NO_PROBE
     frames = gathered.frames
     kept = [f for f, probe in enumerate(gathered.probes) if probe[4] >= presence]
-    best = np.array([frames.detections[f][:, 4].max() if len(frames.detections[f]) else -np.inf for f in kept])
+    sure = [gathered.reported[f][gathered.presence[f] >= presence, 4] for f in kept]
+    best = np.array([scores.max() if len(scores) else -np.inf for scores in sure])
     hits = np.array([len(frames.truths[f]) > 0 and metrics.box_iou(gathered.probes[f][:4], frames.truths[f]).max()
                      >= MATCH_IOU for f in kept], dtype=bool)
     return ProbeHands(best.reshape(-1), hits)
