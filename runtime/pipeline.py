@@ -123,10 +123,10 @@ class HandPipeline(TwoStagePipeline):
     on the crop its first landmarks frame, the crop tracking would give it in the next frame
     (one more landmark run per new hand: on detection frames when tracking, on every frame
     without; DEFAULT_REFINE). frame_probe: on a frame where the detector ran and no hand
-    is reported, look for one hand filling the whole frame, with two
-    landmark passes as a new detection gets (reported and followed when its presence
-    reaches tracking_confidence; its score is that presence); only with a landmarks file
-    with hand heads, since presence decides (DEFAULT_FRAME_PROBE). probe_interval: in
+    is reported, look for one hand filling the whole frame, with the two landmark passes a
+    new detection gets (reported and followed when its presence reaches
+    tracking_confidence; its score is that presence); only with a landmarks file with hand
+    heads, since presence decides (DEFAULT_FRAME_PROBE). probe_interval: in
     tracking mode, a run of such frames is probed on its first and then on every
     probe_interval-th frame (DEFAULT_PROBE_INTERVAL; without tracking every frame is).
 

@@ -14,14 +14,13 @@ A pipeline subclasses TwoStagePipeline and gives:
 With ``refine`` (False here, FastHand's default: runtime/pipeline.py) a new detection's
 landmarks come from a second pass on the region its first landmarks frame (``refined``).
 A subclass whose ``probe_region(frame)`` gives a region gets the frame probe: on a frame
-where the detector ran and no hand is reported (none followed, none of the detections
-sure enough), that region (FastHand:
-the whole frame) takes two landmark passes as a new detection would, so that a hand which
-fills the frame, where detectors fail most, is still found (``probe_pass``); it is reported
-and followed when its confidence reaches the tracker's. In tracking mode only every
-``probe_interval``-th such frame of a run without reported hands is probed, to spare the
-two passes on video without hands; without tracking every frame is (its frames are
-unrelated).
+where the detector ran and no hand is reported (none followed, none of the detections sure
+enough), that region (FastHand: the whole frame) takes two landmark passes as a new
+detection would, so that a hand which fills the frame, where detectors fail most, is still
+found (``probe_pass``); it is reported and followed when its confidence reaches the
+tracker's. In tracking mode only every ``probe_interval``-th such frame of a run without
+reported hands is probed, to spare the two passes on video without hands; without tracking
+every frame is (its frames are unrelated).
 It also implements the Pipeline protocol's ``describe()`` (runtime/protocol.py). The
 reported landmarks of each followed hand pass through a LandmarkSmoother
 (runtime/landmark_filter.py; ``smoothing`` "off" by default); tracking follows the
@@ -178,7 +177,8 @@ class TwoStagePipeline(ABC):
         region = self.probe_region(frame)
         if region is None:
             return None
-        track, found = self.refined(frame, Track(None, region, 0.0), self.region_landmarks(frame, region, timer), timer)
+        first = self.region_landmarks(frame, region, timer)
+        track, found = self.refined(frame, Track(None, region, 0.0), first, timer)
         return replace(track, score=float(found.confidence)), found
 
     def probe_due(self) -> bool:
@@ -245,4 +245,6 @@ class TwoStagePipeline(ABC):
                 hands = self.tracker.follow(*probed, frame_size)
         if hands:
             self._unprobed = 0
-        return self._result(self.smoother(hands), timer, notes)
+        with timer.stage("postprocess"):
+            hands = self.smoother(hands)
+        return self._result(hands, timer, notes)

@@ -113,8 +113,8 @@ class Gathered:
     detection the pipeline takes (the first MAX_HANDS, less those that repeat a better one's
     hand: runtime/tracking.py HandTracker.regions) as the pipeline measures it, and (D, 5)
     float64 rows x1, y1, x2, y2, score of the box the pipeline reports for it with its
-    detector score; probes (with the frame probe only): per frame, (5,) float64 x1, y1,
-    x2, y2, presence of the frame probe's hand.
+    detector score; probes (with the frame probe only, then for every frame): per frame,
+    (5,) float64 x1, y1, x2, y2, presence of the frame probe's hand.
     """
 
     frames: DetectionRecords = field(default_factory=DetectionRecords)
@@ -172,7 +172,7 @@ def detection_figures(scores, hits, total: int, threshold: float, probes: ProbeH
 
 def best_f1_threshold(scores, hits, total: int, probes: ProbeHands = NO_PROBE) -> dict:
     """The score threshold of highest F1 (the highest such threshold on ties) and its
-    figures, the probe's hands of the frames it leaves without detection counted.
+    figures, the probe's hands counted on the frames it leaves without a reported detection.
 
     Raises NotCalibrated when no detection is a true positive.
     """
@@ -296,7 +296,8 @@ def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: 
         probed = pipeline.probe_pass(image)
         if probed is not None:
             track, hand = probed
-            gathered.probes.append(np.array([*pipeline.hand(track, hand, size).box, hand.confidence], dtype=np.float64))
+            box = pipeline.hand(track, hand, size).box
+            gathered.probes.append(np.array([*box, hand.confidence], dtype=np.float64))
     for hand in scored_hands(sample):
         gathered.positives.append(tracking_signal(models, image, hand.box))
         gathered.negatives.extend(tracking_signal(models, image, box) for box in negative_boxes(hand.box, size, truths))
