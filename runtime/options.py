@@ -13,7 +13,7 @@
     --detection-interval N    while a hand is followed, look for more on every Nth frame
     --tracking-crop {box,rotated}   crop followed hands upright along their own axes
     --refine / --no-refine    a second landmark pass on each new detection (default on)
-    --frame-probe / --no-frame-probe   look for a hand filling the frame when none is detected
+    --frame-probe / --no-frame-probe   look for a hand filling the frame when none is reported
     --smoothing {off,default,strong}   landmark smoothing of followed hands on video
     --gestures {off,digits,asl,commands}   name each hand's gesture (default off)
 
