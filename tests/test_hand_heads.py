@@ -151,6 +151,20 @@ def test_the_probe_also_runs_where_every_detection_was_too_unsure_to_report(head
     assert [len(t.boxes) for t in pipeline.stabilizer.tracks] == [1]
 
 
+def test_calibration_takes_the_detections_the_pipeline_takes_and_probes_every_frame(heads_export):
+    from training import calibrate
+    from training.evaluation.data import open_data
+    from training.evaluation.detections import DETECTION_FLOOR
+    from training.evaluation.model_files import ModelNames, open_models, resolve_models
+
+    files = resolve_models(ModelNames(models=heads_export), scratch=heads_export)
+    models = open_models(files, "cpu", DETECTION_FLOOR, calibrate.MAX_DETECTIONS)
+    gathered = calibrate.gather(models, open_data(["synth-frames:3:0"], 0))
+    assert any(len(found) > calibrate.MAX_HANDS for found in gathered.frames.detections)
+    assert all(len(rows) <= calibrate.MAX_HANDS for rows in gathered.reported)  # the first two, repeats dropped
+    assert len(gathered.probes) == len(gathered.reported) == 3
+
+
 def test_on_video_a_run_of_frames_without_hands_is_probed_on_every_third(heads_export):
     from runtime.pipeline import HandPipeline
 
