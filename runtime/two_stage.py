@@ -190,15 +190,16 @@ class TwoStagePipeline(ABC):
         self._unprobed += 1
         return due
 
-    def _probed(self, frame: np.ndarray, timer: StageTimer) -> tuple[list[Track], list[Hand], list[float]] | None:
-        """The frame probe of a checked BGR frame where the detector ran and no hand was
-        reported: ([its settled track], [its hand], [its confidence]), or None when the probe
-        is not due or there is none. The regions settled before it, none of them reported,
-        are forgotten first (forget_regions)."""
+    def _probed(self, frame: np.ndarray, frame_size: tuple[int, int],
+                timer: StageTimer) -> tuple[list[Track], list[Hand], list[float]] | None:
+        """The frame probe of a checked BGR frame of (width, height) frame_size where the
+        detector ran and no hand was reported: ([its settled track], [its hand], [its
+        confidence]), or None when the probe is not due or there is none. The regions
+        settled before it, none of them reported, are forgotten first (forget_regions)."""
         probed = self.probe_pass(frame, timer) if self.probe_due() else None
         if probed is None:
             return None
-        found, frame_size = probed[1], (frame.shape[1], frame.shape[0])
+        found = probed[1]
         with timer.stage("regions"):
             self.forget_regions()
             tracks = self.settle([probed[0]])
@@ -239,7 +240,7 @@ class TwoStagePipeline(ABC):
         frame_size = frame.shape[1], frame.shape[0]
         with timer.stage("postprocess"):
             hands = self.tracker.follow(tracks, hands, confidences, frame_size)
-        probed = self._probed(frame, timer) if due and not hands else None
+        probed = self._probed(frame, frame_size, timer) if due and not hands else None
         if probed is not None:
             with timer.stage("postprocess"):
                 hands = self.tracker.follow(*probed, frame_size)

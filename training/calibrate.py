@@ -270,10 +270,12 @@ def detection_pass(pipeline: HandPipeline, image: np.ndarray, box) -> tuple[Trac
     return track, found
 
 
-def detection_signal(pipeline: HandPipeline, image: np.ndarray, box) -> tuple[float, np.ndarray]:
-    """(what the pipeline compares with tracking_confidence, the (4,) box it reports) for a
-    new detection in box (4,) (detection_pass)."""
-    track, found = detection_pass(pipeline, image, box)
+def reported_signal(pipeline: HandPipeline, image: np.ndarray,
+                    passed: tuple[Track, RegionLandmarks]) -> tuple[float, np.ndarray]:
+    """(what the pipeline compares with tracking_confidence, the (4,) box it reports) for a new
+    hand of a BGR image after its last landmark pass (detection_pass, or the frame probe's
+    TwoStagePipeline.probe_pass)."""
+    track, found = passed
     return found.confidence, pipeline.hand(track, found, (image.shape[1], image.shape[0])).box
 
 
@@ -289,15 +291,14 @@ def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: 
     if pipeline is not None:
         pipeline.tracker.reset()
         taken = pipeline.tracker.regions(found[:pipeline.max_hands])
-        signals = [detection_signal(pipeline, image, t.region) for t in taken]
+        signals = [reported_signal(pipeline, image, detection_pass(pipeline, image, t.region)) for t in taken]
         gathered.presence.append(np.array([presence for presence, _ in signals], dtype=np.float64))
         gathered.reported.append(np.array([[*box, t.score] for (_, box), t in zip(signals, taken)],
                                           dtype=np.float64).reshape(-1, 5))
         probed = pipeline.probe_pass(image)
         if probed is not None:
-            track, hand = probed
-            box = pipeline.hand(track, hand, size).box
-            gathered.probes.append(np.array([*box, hand.confidence], dtype=np.float64))
+            presence, box = reported_signal(pipeline, image, probed)
+            gathered.probes.append(np.array([*box, presence], dtype=np.float64))
     for hand in scored_hands(sample):
         gathered.positives.append(tracking_signal(models, image, hand.box))
         gathered.negatives.extend(tracking_signal(models, image, box) for box in negative_boxes(hand.box, size, truths))
