@@ -101,3 +101,38 @@ def test_paste_spec_makes_deterministic_frames_of_real_hands(tmp_path):
         empty.mkdir()
         write_labels(empty, [], {})
         open_dataset(f"paste:{empty}:{backgrounds}")
+
+
+def test_paste_scenes_keeps_the_scenes_hands_and_pastes_beside_them(tmp_path):
+    labels, backgrounds = tmp_path / "labels", tmp_path / "bg"
+    labels.mkdir(), backgrounds.mkdir()
+    rng = np.random.default_rng(1)
+    scene = rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)
+    scene[100:140, 60:100] = 255
+    close_up = rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)
+    cv2.imwrite(str(labels / "scene.png"), scene)
+    cv2.imwrite(str(labels / "close.png"), close_up)
+    write_labels(labels, [(Sample(scene, [square_hand(60, 100, 40)]), "scene.png"),
+                          (Sample(close_up, [square_hand(20, 20, 200)]), "close.png")], {})
+    for i in range(12):
+        cv2.imwrite(str(backgrounds / f"{i}.jpg"), rng.integers(0, 255, (90, 120, 3), dtype=np.uint8))
+    dataset = open_dataset(f"paste-scenes:{labels}:{backgrounds}:6:4")
+    assert dataset.scenes == [0]
+    frame = dataset[3]
+    np.testing.assert_array_equal(frame.image, open_dataset(f"paste-scenes:{labels}:{backgrounds}:6:4")[3].image)
+    assert frame.image.shape == (480, 640, 3) and 2 <= len(frame.hands) <= 3
+    kept = frame.hands[0]
+    # the 320x240 scene is fitted to 640x480 (x2) with no room left: its white 40 px square is 80 px.
+    np.testing.assert_allclose(kept.box, [120.5, 200.5, 200.5, 280.5])
+    assert frame.image[240, 160].min() == 255
+    for pasted in frame.hands[1:]:
+        side = max(pasted.box[2] - pasted.box[0], pasted.box[3] - pasted.box[1])
+        assert 0.6 * 80 * 0.99 <= side <= 1.6 * 80 * 1.01
+        centre = (pasted.box[:2] + pasted.box[2:]) / 2
+        assert np.linalg.norm(centre - (kept.box[:2] + kept.box[2:]) / 2) <= 2.5 * 80 * 1.6 + 1
+    with pytest.raises(ValueError, match="no scene to paste hands into"):
+        only_close = tmp_path / "close"
+        only_close.mkdir()
+        cv2.imwrite(str(only_close / "close.png"), close_up)
+        write_labels(only_close, [(Sample(close_up, [square_hand(20, 20, 200)]), "close.png")], {})
+        open_dataset(f"paste-scenes:{only_close}:{backgrounds}")

@@ -10,9 +10,17 @@ uniform in +-180 degrees: hands pointing down and sideways), maybe mirrored, and
 random place (hands do not overlap). Real hands at every scale on real rooms, fabrics and faces: what the detector
 needs and neither the synthetic engine nor the labelled photos give. Sample i is made
 with a generator seeded by (SEED, i).
+
+``paste-scenes:LABELS_DIR:BG_DIR[:N[:SEED[:ROTATE]]]`` pastes the same hands onto LABELS_DIR's own
+photos of people instead (ScenePasteDataset): photos whose hands are small in them (people in
+rooms, signers), fitted whole into the frame on a BG_DIR photo and keeping their hands as
+labels, with 1-2 more hands pasted beside those hands, at their size: beside and in front of
+faces and bodies, where a hand-free background photo never puts them.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import cv2
 import numpy as np
@@ -23,6 +31,7 @@ from training.datasets.backgrounds import background_files
 from training.augment import compose_affine
 from training.datasets.base import HandDataset, keypoint_box, read_image
 from training.datasets.labels import LabelsDataset
+from training.labels_json import LabelRecord
 from training.sample import HandAnnotation, Sample
 from training.synth.backgrounds import image_crop
 
@@ -37,6 +46,16 @@ MAX_HANDS = 3
 MAX_OVERLAP = 0.05
 """A pasted hand's box may share at most this much IoU with one already pasted."""
 SWAPPED = {"left": "right", "right": "left", "unknown": "unknown"}
+SCENE_MIN_SIDE = 200
+"""paste-scenes: photos whose shorter side is at least this many pixels..."""
+SCENE_MAX_HAND = 0.35
+"""...and whose every hand's box side is at most this fraction of that side are the scenes."""
+SCENE_HANDS = 2
+"""paste-scenes pastes 1 to this many hands into a scene."""
+SCENE_SIZE_RATIO = (0.6, 1.6)
+"""A hand pasted into a scene is this many times (log-uniform) the side of the scene's hand it goes beside."""
+SCENE_DISTANCE = (0.8, 2.5)
+"""Its centre lies this many times that side (uniform) from that hand's centre, in any direction."""
 
 
 def hand_mask(keypoints: np.ndarray, box: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -145,20 +164,105 @@ class PasteDataset(HandDataset):
         canvas = image_crop(rng, height, width, self.background_files)
         pasted: list[HandAnnotation] = []
         for _ in range(int(rng.integers(1, MAX_HANDS + 1))):
-            record, k = self.pairs[int(rng.integers(len(self.pairs)))]
-            source = self.hands.records[record]
-            hand = source.hands[k]
-            size = float(max(hand.box[2] - hand.box[0], hand.box[3] - hand.box[1], 2.0))
-            target = float(np.exp(rng.uniform(np.log(MIN_HAND_PX), np.log(MAX_HAND_FRACTION * min(width, height)))))
-            scale = target / size
-            angle = float(rng.uniform(-180.0, 180.0)) if self.rotate and rng.random() < self.rotate else 0.0
-            turned = turned_box(hand, angle)
-            w, h = (turned[2:] - turned[:2]) * scale
-            x, y = rng.uniform(0, max(width - w, 1.0)), rng.uniform(0, max(height - h, 1.0))
-            offset = (x - turned[0] * scale, y - turned[1] * scale)
-            planned = np.array([x, y, x + w, y + h])
-            if pasted and box_iou(planned, np.stack([other.box for other in pasted])).max() > MAX_OVERLAP:
-                continue
-            pasted.append(paste_hand(canvas, read_image(source.image_path), hand, scale, offset,
-                                     bool(rng.random() < 0.5), angle))
+            hand = self.paste_one(rng, canvas, pasted,
+                                  lambda: float(np.exp(rng.uniform(np.log(MIN_HAND_PX), np.log(MAX_HAND_FRACTION * min(width, height))))),
+                                  lambda w, h: (rng.uniform(0, max(width - w, 1.0)), rng.uniform(0, max(height - h, 1.0))))
+            if hand is not None:
+                pasted.append(hand)
         return Sample(canvas, pasted, f"{self.name}/{index}")
+
+    def paste_one(self, rng: np.random.Generator, canvas: np.ndarray, others: list[HandAnnotation],
+                  side: Callable[[], float], place: Callable[[float, float], tuple[float, float]]) -> HandAnnotation | None:
+        """Paste a random hand of the labels into canvas (H, W, 3 uint8, in place): its box's
+        longer side side() pixels, maybe turned (rotate) and mirrored, the top-left corner of
+        its turned box at place(width, height of that box). Returns its annotation in canvas
+        pixels, or None (nothing pasted) where its box would overlap one of others' boxes by
+        more than MAX_OVERLAP IoU."""
+        record, k = self.pairs[int(rng.integers(len(self.pairs)))]
+        source = self.hands.records[record]
+        hand = source.hands[k]
+        size = float(max(hand.box[2] - hand.box[0], hand.box[3] - hand.box[1], 2.0))
+        scale = side() / size
+        angle = float(rng.uniform(-180.0, 180.0)) if self.rotate and rng.random() < self.rotate else 0.0
+        turned = turned_box(hand, angle)
+        w, h = (turned[2:] - turned[:2]) * scale
+        x, y = place(w, h)
+        offset = (x - turned[0] * scale, y - turned[1] * scale)
+        planned = np.array([x, y, x + w, y + h])
+        if others and box_iou(planned, np.stack([other.box for other in others])).max() > MAX_OVERLAP:
+            return None
+        return paste_hand(canvas, read_image(source.image_path), hand, scale, offset, bool(rng.random() < 0.5), angle)
+
+
+def hand_side(hand: HandAnnotation) -> float:
+    """The longer side of a hand's box in pixels (at least 2)."""
+    return float(max(hand.box[2] - hand.box[0], hand.box[3] - hand.box[1], 2.0))
+
+
+def is_scene(record: LabelRecord) -> bool:
+    """Whether a labelled photo is a scene for paste-scenes: its size is stored, its shorter
+    side is at least SCENE_MIN_SIDE pixels and each of its hands' boxes at most SCENE_MAX_HAND
+    of that side."""
+    if not record.width or not record.height or not record.hands:
+        return False
+    shorter = min(record.width, record.height)
+    return shorter >= SCENE_MIN_SIDE and max(hand_side(hand) for hand in record.hands) <= SCENE_MAX_HAND * shorter
+
+
+def fitted_scene(rng: np.random.Generator, scene: Sample, canvas: np.ndarray) -> list[HandAnnotation]:
+    """Put scene's whole image into canvas (H, W, 3 uint8 BGR, changed in place), scaled to
+    fit it and at a random place, and return the scene's hands moved with it (canvas pixels)."""
+    height, width = canvas.shape[:2]
+    image_height, image_width = scene.image.shape[:2]
+    scale = min(width / image_width, height / image_height)
+    fitted_width, fitted_height = min(width, round(image_width * scale)), min(height, round(image_height * scale))
+    resized = cv2.resize(scene.image, (fitted_width, fitted_height),
+                         interpolation=cv2.INTER_AREA if scale < 1.0 else cv2.INTER_LINEAR)
+    x0, y0 = int(rng.integers(0, width - fitted_width + 1)), int(rng.integers(0, height - fitted_height + 1))
+    canvas[y0:y0 + fitted_height, x0:x0 + fitted_width] = resized
+    # pixel-centre convention: x' = (x + 0.5) * fitted / original - 0.5 + x0.
+    sx, sy = fitted_width / image_width, fitted_height / image_height
+    shift = np.array([0.5 * sx - 0.5 + x0, 0.5 * sy - 0.5 + y0])
+    factor = np.array([sx, sy])
+    return [HandAnnotation(hand.keypoints * factor + shift, hand.visible, hand.box * np.tile(factor, 2) + np.tile(shift, 2),
+                           hand.handedness, hand.keypoints_3d) for hand in scene.hands]
+
+
+class ScenePasteDataset(PasteDataset):
+    """``count`` frames of the scenes of ``labels`` (is_scene: people with small hands),
+    each fitted on a photo of ``backgrounds`` with its hands kept, and 1 to SCENE_HANDS more
+    hands of ``labels`` pasted beside a hand of the scene at about its size
+    (SCENE_SIZE_RATIO, SCENE_DISTANCE); turned with probability ``rotate`` as PasteDataset."""
+
+    def __init__(self, labels, backgrounds, count: int, seed: int = 0, rotate: float = 0.0) -> None:
+        super().__init__(labels, backgrounds, count, seed, rotate)
+        self.scenes = [i for i, record in enumerate(self.hands.records) if is_scene(record)]
+        if not self.scenes:
+            raise ValueError(f"{labels} holds no scene to paste hands into: a photo whose shorter side is at least "
+                             f"{SCENE_MIN_SIDE} px and whose hands are at most {SCENE_MAX_HAND:g} of it, its size stored")
+        self.name = "paste-scenes" + self.name[len("paste"):]
+
+    def load(self, index: int) -> Sample:
+        rng = np.random.default_rng([self.seed, index])
+        width, height = FRAME_SIZE
+        canvas = image_crop(rng, height, width, self.background_files)
+        scene = self.hands.records[self.scenes[int(rng.integers(len(self.scenes)))]].load()
+        hands = fitted_scene(rng, scene, canvas)
+        anchors = list(hands)
+        for _ in range(int(rng.integers(1, SCENE_HANDS + 1))):
+            anchor = anchors[int(rng.integers(len(anchors)))]
+            side = hand_side(anchor)
+            centre = (anchor.box[:2] + anchor.box[2:]) / 2.0
+            turn = rng.uniform(0.0, 2.0 * np.pi)
+            reach = rng.uniform(*SCENE_DISTANCE) * side
+
+            def place(w: float, h: float) -> tuple[float, float]:
+                x = centre[0] + reach * np.cos(turn) - w / 2.0
+                y = centre[1] + reach * np.sin(turn) - h / 2.0
+                return float(np.clip(x, 0.0, max(width - w, 0.0))), float(np.clip(y, 0.0, max(height - h, 0.0)))
+
+            hand = self.paste_one(rng, canvas, hands,
+                                  lambda: side * float(np.exp(rng.uniform(*np.log(SCENE_SIZE_RATIO)))), place)
+            if hand is not None:
+                hands.append(hand)
+        return Sample(canvas, hands, f"{self.name}/{index}")

@@ -26,6 +26,10 @@ Kinds:
                                          cut out and pasted onto BG_DIR photos at every scale;
                                          each turned by up to +-180 degrees with probability
                                          ROTATE (default 0)
+    paste-scenes:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]
+                                         likewise, pasted beside the hands of LABELS' own
+                                         photos of people (kept with their labels), at
+                                         those hands' size: hands by faces and bodies
     rhd:ROOT[:training|evaluation]       RHD (default training)
     stb:ROOT[:train|test|all|SEQ,SEQ]    STB SK colour images (default all; test = B1)
     freihand:ROOT[:training|evaluation]  FreiHAND (default training)
@@ -121,6 +125,14 @@ def _paste(labels: str, background_dir: str, count: str = "100000", seed: str = 
                         _number(rotate, "ROTATE", "a probability in [0, 1]"))
 
 
+def _paste_scenes(labels: str, background_dir: str, count: str = "100000", seed: str = "0",
+                  rotate: str = "0") -> HandDataset:
+    from training.datasets.paste import ScenePasteDataset
+
+    return ScenePasteDataset(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"),
+                             _number(rotate, "ROTATE", "a probability in [0, 1]"))
+
+
 KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "labels": (_labels, "labels:PATH"),
     "labels-by-source": (_labels_by_source, "labels-by-source:PATH[:POWER[:views]]"),
@@ -128,6 +140,7 @@ KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "synth-frames": (_synth("frames"), "synth-frames:N[:SEED[:BG_DIR]]"),
     "backgrounds": (_backgrounds, "backgrounds:DIR[:train|val|test|all]"),
     "paste": (_paste, "paste:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]"),
+    "paste-scenes": (_paste_scenes, "paste-scenes:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]"),
     "rhd": (_rhd, "rhd:ROOT[:training|evaluation]"),
     "stb": (_stb, "stb:ROOT[:train|test|all|SEQ,SEQ...]"),
     "freihand": (_freihand, "freihand:ROOT[:training|evaluation]"),
