@@ -24,7 +24,6 @@ models, an unwritable output).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
@@ -45,6 +44,7 @@ with interruptible_imports(__name__):
     from runtime.pipeline_choice import make_pipeline
     from runtime.sources import read_frames
     from training.evaluation.full_pipeline import MATCH_IOU
+    from training.evaluation.report import write_json
 
 DEFAULT_ZOOMS = (1.0, 1.5, 2.0, 3.0, 5.0)
 SIZE_BANDS = (0.0, 24.0, 48.0, 96.0, 192.0, float("inf"))
@@ -230,8 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     report = benchmark(args)
     print(format_report(report))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        write_json(Path(args.json), report, "--json")
         print(f"wrote {args.json}", file=sys.stderr)
     if args.plot:
         plot_report(report, args.plot)
