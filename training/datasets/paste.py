@@ -181,8 +181,7 @@ class PasteDataset(HandDataset):
         record, k = self.pairs[int(rng.integers(len(self.pairs)))]
         source = self.hands.records[record]
         hand = source.hands[k]
-        size = float(max(hand.box[2] - hand.box[0], hand.box[3] - hand.box[1], 2.0))
-        scale = side() / size
+        scale = side() / hand_side(hand)
         angle = float(rng.uniform(-180.0, 180.0)) if self.rotate and rng.random() < self.rotate else 0.0
         turned = turned_box(hand, angle)
         w, h = (turned[2:] - turned[:2]) * scale

@@ -118,19 +118,18 @@ def _coco(annotations: str, image_root: str) -> HandDataset:
     return CocoHandDataset(annotations, image_root)
 
 
-def _paste(labels: str, background_dir: str, count: str = "100000", seed: str = "0", rotate: str = "0") -> HandDataset:
-    from training.datasets.paste import PasteDataset
+def _pasted(scenes: bool) -> Callable[..., HandDataset]:
+    """The factory of ``paste:`` (onto hand-free photos) or ``paste-scenes:`` (beside the hands
+    of the labels' own photos of people)."""
 
-    return PasteDataset(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"),
-                        _number(rotate, "ROTATE", "a probability in [0, 1]"))
+    def make(labels: str, background_dir: str, count: str = "100000", seed: str = "0", rotate: str = "0") -> HandDataset:
+        from training.datasets.paste import PasteDataset, ScenePasteDataset
 
+        kind = ScenePasteDataset if scenes else PasteDataset
+        return kind(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"),
+                    _number(rotate, "ROTATE", "a probability in [0, 1]"))
 
-def _paste_scenes(labels: str, background_dir: str, count: str = "100000", seed: str = "0",
-                  rotate: str = "0") -> HandDataset:
-    from training.datasets.paste import ScenePasteDataset
-
-    return ScenePasteDataset(labels, background_dir, _integer(count, "N"), _integer(seed, "SEED"),
-                             _number(rotate, "ROTATE", "a probability in [0, 1]"))
+    return make
 
 
 KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
@@ -139,8 +138,8 @@ KINDS: dict[str, tuple[Callable[..., HandDataset], str]] = {
     "synth-crops": (_synth("crops"), "synth-crops:N[:SEED[:BG_DIR]]"),
     "synth-frames": (_synth("frames"), "synth-frames:N[:SEED[:BG_DIR]]"),
     "backgrounds": (_backgrounds, "backgrounds:DIR[:train|val|test|all]"),
-    "paste": (_paste, "paste:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]"),
-    "paste-scenes": (_paste_scenes, "paste-scenes:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]"),
+    "paste": (_pasted(scenes=False), "paste:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]"),
+    "paste-scenes": (_pasted(scenes=True), "paste-scenes:LABELS:BG_DIR[:N[:SEED[:ROTATE]]]"),
     "rhd": (_rhd, "rhd:ROOT[:training|evaluation]"),
     "stb": (_stb, "stb:ROOT[:train|test|all|SEQ,SEQ...]"),
     "freihand": (_freihand, "freihand:ROOT[:training|evaluation]"),
