@@ -42,7 +42,8 @@ with interruptible_imports(__name__):
     from runtime.output_paths import check_outputs, check_writable
     from runtime.pipeline import HandPipeline
     from runtime.pipeline_choice import make_pipeline
-    from runtime.sources import read_frames
+    from runtime.sources import open_source
+    from training.evaluation.data import open_data, read_samples
     from training.evaluation.full_pipeline import MATCH_IOU
     from training.evaluation.report import write_json
 
@@ -110,8 +111,6 @@ def measure_hands(detector, hands, zooms, input_size: int, label: str) -> dict:
 
 def labelled_hands(spec: str):
     """(image, box (4,) float32) of every labelled hand of a dataset spec."""
-    from training.evaluation.data import open_data, read_samples
-
     for sample in read_samples(open_data([spec], 0)[0]):
         for hand in sample.hands:
             yield sample.image, np.asarray(hand.box, np.float32)
@@ -120,11 +119,13 @@ def labelled_hands(spec: str):
 def reference_hands(clip: str, reference, every: int):
     """(frame, box (4,) float32) of every hand the reference pipeline finds on every every-th
     frame of a video, each frame a still."""
-    frames, _ = read_frames(clip)
-    for frame in frames[::every]:
-        reference.reset()
-        for hand in reference.process(frame).hands:
-            yield frame, np.asarray(hand.box, np.float32)
+    with open_source(clip) as source:
+        for index, frame in enumerate(source):
+            if index % every:
+                continue
+            reference.reset()
+            for hand in reference.process(frame).hands:
+                yield frame, np.asarray(hand.box, np.float32)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -84,3 +84,10 @@ def test_cli_refuses_bad_input(exported_models, labels_dir, argv, message, capsy
     data = ["--data", f"labels:{labels_dir}"] if argv else []
     assert scales.main([*argv, *data, "--exports", str(exported_models)]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_cli_names_a_clip_it_cannot_read(exported_models, peer_dir, tmp_path, capsys):
+    broken = tmp_path / "clip.mp4"
+    broken.write_bytes(b"not a video")
+    assert scales.main(["--clips", str(broken), "--exports", str(exported_models), "--peer-models", str(peer_dir)]) == 2
+    assert "clip.mp4" in capsys.readouterr().err
