@@ -9,8 +9,8 @@ frame, given to FastHand's detector (its calibrated threshold, or --threshold) a
 its own. The hand counts as found at that zoom when a detection overlaps its box by IoU >=
 MATCH_IOU (the pipeline evaluation's, training/evaluation/full_pipeline.py). Zoom 1 is the
 frame as the pipeline sees it; larger zooms show the same hand bigger, in the same room, so
-a rate that falls and rises again with the zoom shows sizes the detector was not trained
-on, not a lack of pixels. Reported per set: the share found at each zoom, and the share
+a rate that falls and rises again with the zoom shows sizes the detector handles badly in
+that context, not a lack of pixels. Reported per set: the share found at each zoom, and the share
 found per band of the hand's longer side in detector-input pixels (SIZE_BANDS, the
 letterbox scale of each window), over every zoom; --plot draws both.
 
