@@ -270,13 +270,13 @@ def detection_pass(pipeline: HandPipeline, image: np.ndarray, box) -> tuple[Trac
     return track, found
 
 
-def reported_signal(pipeline: HandPipeline, image: np.ndarray,
+def reported_signal(pipeline: HandPipeline, frame_size: tuple[int, int],
                     passed: tuple[Track, RegionLandmarks]) -> tuple[float, np.ndarray]:
     """(what the pipeline compares with tracking_confidence, the (4,) box it reports) for a new
-    hand of a BGR image after its last landmark pass (detection_pass, or the frame probe's
-    TwoStagePipeline.probe_pass)."""
+    hand of an image of (width, height) frame_size after its last landmark pass
+    (detection_pass, or the frame probe's TwoStagePipeline.probe_pass)."""
     track, found = passed
-    return found.confidence, pipeline.hand(track, found, (image.shape[1], image.shape[0])).box
+    return found.confidence, pipeline.hand(track, found, frame_size).box
 
 
 def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: HandPipeline | None) -> None:
@@ -291,13 +291,13 @@ def gather_sample(sample: Sample, models: Models, gathered: Gathered, pipeline: 
     if pipeline is not None:
         pipeline.tracker.reset()
         taken = pipeline.tracker.regions(found[:pipeline.max_hands])
-        signals = [reported_signal(pipeline, image, detection_pass(pipeline, image, t.region)) for t in taken]
+        signals = [reported_signal(pipeline, size, detection_pass(pipeline, image, t.region)) for t in taken]
         gathered.presence.append(np.array([presence for presence, _ in signals], dtype=np.float64))
         gathered.reported.append(np.array([[*box, t.score] for (_, box), t in zip(signals, taken)],
                                           dtype=np.float64).reshape(-1, 5))
         probed = pipeline.probe_pass(image)
         if probed is not None:
-            presence, box = reported_signal(pipeline, image, probed)
+            presence, box = reported_signal(pipeline, size, probed)
             gathered.probes.append(np.array([*box, presence], dtype=np.float64))
     for hand in scored_hands(sample):
         gathered.positives.append(tracking_signal(models, image, hand.box))

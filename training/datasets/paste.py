@@ -58,11 +58,16 @@ SCENE_DISTANCE = (0.8, 2.5)
 """Its centre lies this many times that side (uniform) from that hand's centre, in any direction."""
 
 
+def box_side(box) -> float:
+    """The longer side of a hand box (4,) x1, y1, x2, y2 in pixels, at least 2."""
+    return float(max(box[2] - box[0], box[3] - box[1], 2.0))
+
+
 def hand_mask(keypoints: np.ndarray, box: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """Soft mask (H, W) float32 in [0, 1] of one hand: the keypoints' convex hull dilated
     by HULL_MARGIN and feathered by FEATHER of the box's longer side. keypoints (21, 2)
     and box (4,) in pixels of an image of ``shape`` (H, W)."""
-    size = float(max(box[2] - box[0], box[3] - box[1], 2.0))
+    size = box_side(box)
     mask = np.zeros(shape, np.uint8)
     hull = cv2.convexHull(np.round(keypoints).astype(np.int32).reshape(-1, 1, 2))
     cv2.fillConvexPoly(mask, hull, 255)
@@ -76,7 +81,7 @@ def source_window(box: np.ndarray, shape: tuple[int, int]) -> tuple[int, int, in
     """The pixel rectangle (x0, y0, x1, y1) of an image of ``shape`` (H, W) that holds all of
     a hand's soft mask (hand_mask) and the pixels a warp of it reads: the box grown by the
     hull margin, four feather sigmas (the Gaussian kernel's reach) and two pixels."""
-    size = float(max(box[2] - box[0], box[3] - box[1], 2.0))
+    size = box_side(box)
     reach = HULL_MARGIN * size + 4.0 * max(0.5, FEATHER * size) + 2.0
     h, w = shape
     x0, y0 = max(int(np.floor(box[0] - reach)), 0), max(int(np.floor(box[1] - reach)), 0)
@@ -181,7 +186,7 @@ class PasteDataset(HandDataset):
         record, k = self.pairs[int(rng.integers(len(self.pairs)))]
         source = self.hands.records[record]
         hand = source.hands[k]
-        scale = side() / hand_side(hand)
+        scale = side() / box_side(hand.box)
         angle = float(rng.uniform(-180.0, 180.0)) if self.rotate and rng.random() < self.rotate else 0.0
         turned = turned_box(hand, angle)
         w, h = (turned[2:] - turned[:2]) * scale
@@ -193,11 +198,6 @@ class PasteDataset(HandDataset):
         return paste_hand(canvas, read_image(source.image_path), hand, scale, offset, bool(rng.random() < 0.5), angle)
 
 
-def hand_side(hand: HandAnnotation) -> float:
-    """The longer side of a hand's box in pixels (at least 2)."""
-    return float(max(hand.box[2] - hand.box[0], hand.box[3] - hand.box[1], 2.0))
-
-
 def is_scene(record: LabelRecord) -> bool:
     """Whether a labelled photo is a scene for paste-scenes: its size is stored, its shorter
     side is at least SCENE_MIN_SIDE pixels and each of its hands' boxes at most SCENE_MAX_HAND
@@ -205,7 +205,7 @@ def is_scene(record: LabelRecord) -> bool:
     if not record.width or not record.height or not record.hands:
         return False
     shorter = min(record.width, record.height)
-    return shorter >= SCENE_MIN_SIDE and max(hand_side(hand) for hand in record.hands) <= SCENE_MAX_HAND * shorter
+    return shorter >= SCENE_MIN_SIDE and max(box_side(hand.box) for hand in record.hands) <= SCENE_MAX_HAND * shorter
 
 
 def fitted_scene(rng: np.random.Generator, scene: Sample, canvas: np.ndarray) -> list[HandAnnotation]:
@@ -250,7 +250,7 @@ class ScenePasteDataset(PasteDataset):
         anchors = list(hands)
         for _ in range(int(rng.integers(1, SCENE_HANDS + 1))):
             anchor = anchors[int(rng.integers(len(anchors)))]
-            side = hand_side(anchor)
+            side = box_side(anchor.box)
             centre = (anchor.box[:2] + anchor.box[2:]) / 2.0
             turn = rng.uniform(0.0, 2.0 * np.pi)
             reach = rng.uniform(*SCENE_DISTANCE) * side
