@@ -1,17 +1,21 @@
-"""Landmark accuracy on turned hands, with the axis-aligned and the rotated tracking crop.
+"""Landmark accuracy on turned and shrunk hands, with each tracking crop.
 
     benchmarks/rotated_hands.py --data labels:data/distilled/val --limit 150 --json out/rotated_val.json
     benchmarks/rotated_hands.py --data labels:data/distilled/test --angles 0,45,90,135,180 --crops box,rotated
+    benchmarks/rotated_hands.py --data labels:data/distilled/val --hand-sides native,48,64,96,128
 
 Every labelled image (its first hand) is turned by each angle of --angles (degrees,
 clockwise on screen, about the hand's centre, on a canvas large enough to hold the whole
-image) and shown to FastHand as a still video of --frames frames, in tracking mode, once per
-crop of --crops (runtime/pipeline.py TRACKING_CROPS). The first frame is detected; the next
-ones follow the hand with that crop. Reported per crop and angle, on the last frame:
-the share of hands found (a reported hand whose box holds the true hand's centre), PCK@0.2
-of the true landmarks' box on the found hands, and PCK with misses counted wrong. The first
-frame is the same for every crop, so a difference comes from tracking. Choose on one
-held-out set (the distilled val) and report on another (the distilled test).
+image), shrunk whole for each side of --hand-sides by the factor that makes the upright
+hand's landmark box that many pixels on its longer side ("native": as photographed; an image
+whose hand is already smaller is left out of that side), and shown to FastHand as a still video of --frames
+frames, in tracking mode, once per crop of --crops (runtime/pipeline.py TRACKING_CROPS). The
+first frame is detected; the next ones follow the hand with that crop. Reported per crop,
+side and angle, on the last frame: the share of hands found (a reported hand whose box holds
+the true hand's centre), PCK@0.2 of the true landmarks' box on the found hands, and PCK with
+misses counted wrong. The first frame is the same for every crop, so a difference comes from
+tracking. Shrinking shows what a hand seen from afar gives the crop: fewer pixels. Choose on
+one held-out set (the distilled val) and report on another (the distilled test).
 """
 
 from __future__ import annotations
@@ -46,6 +50,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--limit", type=options.at_least_one, default=150, help="images per dataset (default 150)")
     parser.add_argument("--angles", type=options.comma_separated(float), default=[0.0, 45.0, 90.0, 135.0, 180.0],
                         help="turns of each image, degrees clockwise (default 0,45,90,135,180)")
+    parser.add_argument("--hand-sides", type=options.comma_separated(hand_side), default=[NATIVE],
+                        help="longer side of each hand's landmark box in pixels after shrinking the image, "
+                             "or native (default native)")
     parser.add_argument("--crops", type=options.comma_separated(choices=TRACKING_CROPS), default=list(TRACKING_CROPS),
                         help=f"tracking crops to compare (default {','.join(TRACKING_CROPS)})")
     parser.add_argument("--frames", type=options.at_least_one, default=4,
@@ -54,6 +61,41 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     options.add_provider(parser, fp16=False)
     parser.add_argument("--json", type=Path, help="also write the figures here")
     return parser.parse_args(argv)
+
+
+NATIVE = "native"
+"""--hand-sides entry: the image as photographed."""
+
+
+def hand_side(text: str) -> str | int:
+    """argparse item of --hand-sides: NATIVE, or a side of at least 8 pixels (int)."""
+    if text == NATIVE:
+        return NATIVE
+    side = int(text)
+    if side < 8:
+        raise ValueError(f"a hand side is at least 8 pixels, got {side}")
+    return side
+
+
+def shrink_scale(sample: Sample, side: str | int) -> float | None:
+    """The factor that makes the sample's first hand, as photographed, side pixels on the
+    longer side of its keypoints' box: 1.0 for NATIVE, None when the hand is already smaller."""
+    if side == NATIVE:
+        return 1.0
+    keypoints = sample.hands[0].keypoints[:, :2]
+    longer = float((keypoints.max(axis=0) - keypoints.min(axis=0)).max())
+    return side / longer if longer >= side else None
+
+
+def shrunk(image: np.ndarray, keypoints: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """The image HxWx3 uint8 and its hand's keypoints (21, 2) float64 shrunk whole by scale
+    (INTER_AREA; unchanged at 1.0)."""
+    if scale == 1.0:
+        return image, keypoints
+    height, width = image.shape[:2]
+    size = (max(1, round(width * scale)), max(1, round(height * scale)))
+    small = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+    return small, keypoints * np.array([size[0] / width, size[1] / height])
 
 
 def turned(sample: Sample, angle_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -83,20 +125,26 @@ def found_hand(hands, keypoints: np.ndarray) -> np.ndarray | None:
     return None
 
 
-def measure(pipelines: dict, samples: list[Sample], angles: list[float], frames: int) -> dict:
-    """{crop: {angle: {"hands", "found", "pck_found", "pck"}}} of each pipeline over the samples."""
-    records = {crop: {angle: [] for angle in angles} for crop in pipelines}
+def measure(pipelines: dict, samples: list[Sample], angles: list[float], sides: list, frames: int) -> dict:
+    """{crop: {side: {angle: {"hands", "found", "pck_found", "pck"}}}} of each pipeline over
+    the samples (a side without any hand that large is left out)."""
+    records = {crop: {side: {angle: [] for angle in angles} for side in sides} for crop in pipelines}
     with tqdm(total=len(samples) * len(angles), desc="turned hands", unit="image") as bar:
         for sample in samples:
+            scales = {side: shrink_scale(sample, side) for side in sides}
             for angle in angles:
                 image, keypoints, visible = turned(sample, angle)
-                for crop, pipeline in pipelines.items():
-                    pipeline.reset()
-                    for _ in range(frames):
-                        result = pipeline.process(image)
-                    records[crop][angle].append((found_hand(result.hands, keypoints), keypoints, visible))
+                for side in (side for side, scale in scales.items() if scale is not None):
+                    view = shrunk(image, keypoints, scales[side])
+                    for crop, pipeline in pipelines.items():
+                        pipeline.reset()
+                        for _ in range(frames):
+                            result = pipeline.process(view[0])
+                        records[crop][side][angle].append((found_hand(result.hands, view[1]), view[1], visible))
                 bar.update()
-    return {crop: {angle: figures(rows) for angle, rows in by_angle.items()} for crop, by_angle in records.items()}
+    return {crop: {side: {angle: figures(rows) for angle, rows in by_angle.items()}
+                   for side, by_angle in by_side.items() if by_angle[angles[0]]}
+            for crop, by_side in records.items()}
 
 
 def figures(rows: list) -> dict:
@@ -113,17 +161,19 @@ def figures(rows: list) -> dict:
 
 
 def table(results: dict, angles: list[float]) -> str:
-    """The figures as a Markdown table: one row per crop and angle, and one per crop over all angles."""
-    lines = ["| crop | angle | hands | found | PCK@0.2 of found | PCK@0.2 (misses wrong) |",
-             "| --- | --- | --- | --- | --- | --- |"]
-    for crop, by_angle in results.items():
-        for angle in angles:
-            f = by_angle[angle]
-            lines.append(f"| {crop} | {angle:g} | {f['hands']} | {f['found']:.3f} | {f['pck_found']:.3f} "
-                         f"| {f['pck']:.3f} |")
-        mean = {key: float(np.mean([by_angle[a][key] for a in angles])) for key in ("found", "pck_found", "pck")}
-        lines.append(f"| {crop} | mean | {sum(by_angle[a]['hands'] for a in angles)} | {mean['found']:.3f} | "
-                     f"{mean['pck_found']:.3f} | {mean['pck']:.3f} |")
+    """The figures as a Markdown table: one row per crop, side and angle, and one per crop and
+    side over all angles."""
+    lines = ["| crop | hand side | angle | hands | found | PCK@0.2 of found | PCK@0.2 (misses wrong) |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for crop, by_side in results.items():
+        for side, by_angle in by_side.items():
+            for angle in angles:
+                f = by_angle[angle]
+                lines.append(f"| {crop} | {side} | {angle:g} | {f['hands']} | {f['found']:.3f} "
+                             f"| {f['pck_found']:.3f} | {f['pck']:.3f} |")
+            mean = {key: float(np.mean([by_angle[a][key] for a in angles])) for key in ("found", "pck_found", "pck")}
+            lines.append(f"| {crop} | {side} | mean | {sum(by_angle[a]['hands'] for a in angles)} | "
+                         f"{mean['found']:.3f} | {mean['pck_found']:.3f} | {mean['pck']:.3f} |")
     return "\n".join(lines)
 
 
@@ -137,12 +187,13 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError(f"--data {', '.join(args.data)}: no labelled hands to turn")
     pipelines = {crop: make_pipeline("fasthand", args.exports, provider=args.provider, max_hands=1,
                                      tracking_crop=crop) for crop in args.crops}
-    results = measure(pipelines, samples, args.angles, args.frames)
+    results = measure(pipelines, samples, args.angles, args.hand_sides, args.frames)
     print(table(results, args.angles))
     if args.json:
         report = {"data": args.data, "limit": args.limit, "frames": args.frames, "angles": args.angles,
-                  "exports": str(args.exports),
-                  "results": {c: {f"{a:g}": v for a, v in r.items()} for c, r in results.items()}}
+                  "hand_sides": args.hand_sides, "exports": str(args.exports),
+                  "results": {c: {str(side): {f"{a:g}": v for a, v in by_angle.items()}
+                                  for side, by_angle in by_side.items()} for c, by_side in results.items()}}
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=2) + "\n")
         print(f"wrote {args.json}")

@@ -47,6 +47,27 @@ def test_a_quarter_turn_is_clockwise_on_screen():
     assert (keypoints[right_of, 1] > centre_y - 1).mean() > 0.9
 
 
+def test_shrunk_images_give_the_hand_the_side_asked_for():
+    sample = marked_sample()
+    keypoints = sample.hands[0].keypoints.astype(np.float64)
+    longer = float((keypoints.max(axis=0) - keypoints.min(axis=0)).max())
+    scale = rotated_hands.shrink_scale(sample, 30)
+    assert scale == pytest.approx(30 / longer)
+    image, small = rotated_hands.shrunk(sample.image, keypoints, scale)
+    assert float((small.max(axis=0) - small.min(axis=0)).max()) == pytest.approx(30, abs=0.5)
+    assert image.shape[:2] == (round(100 * scale), round(200 * scale))
+    assert rotated_hands.shrink_scale(sample, rotated_hands.NATIVE) == 1.0
+    assert rotated_hands.shrunk(sample.image, keypoints, 1.0)[0] is sample.image
+    assert rotated_hands.shrink_scale(sample, 500) is None
+
+
+def test_hand_sides_are_native_or_at_least_eight_pixels(capsys):
+    assert rotated_hands.parse_args(["--data", "x", "--hand-sides", "native,48"]).hand_sides == ["native", 48]
+    with pytest.raises(SystemExit):
+        rotated_hands.parse_args(["--data", "x", "--hand-sides", "4"])
+    assert "'4'" in capsys.readouterr().err
+
+
 def test_figures_count_misses_as_wrong():
     truth = np.arange(21, dtype=np.float64)[:, None] * np.array([10.0, 5.0])
     hit = Hand(np.array([0, 0, 200, 100], np.float32), 1.0, 1, np.column_stack([truth, np.ones(21)]).astype(np.float32))
@@ -56,7 +77,7 @@ def test_figures_count_misses_as_wrong():
     assert figures == {"hands": 2, "found": 0.5, "pck_found": 1.0, "pck": 0.5}
 
 
-def test_the_command_compares_both_crops(exported_models, tmp_path, capsys):
+def test_the_command_compares_every_crop_and_side(exported_models, tmp_path, capsys):
     folder = tmp_path / "labelled"
     (folder / "images").mkdir(parents=True)
     sample = marked_sample()
@@ -64,12 +85,15 @@ def test_the_command_compares_both_crops(exported_models, tmp_path, capsys):
     write_labels(folder, [(sample, "images/0.png")], {"generator": "tests"})
     out = tmp_path / "rotated.json"
     code = rotated_hands.main(["--data", f"labels:{folder}", "--angles", "0,90", "--frames", "2",
-                               "--exports", str(exported_models), "--json", str(out)])
+                               "--hand-sides", "native,40,500", "--exports", str(exported_models),
+                               "--json", str(out)])
     assert code == 0
     report = json.loads(out.read_text())
-    assert set(report["results"]) == {"box", "rotated"} and set(report["results"]["box"]) == {"0", "90"}
-    assert report["results"]["rotated"]["90"]["hands"] == 1
-    assert "| rotated | mean |" in capsys.readouterr().out
+    assert set(report["results"]) == {"box", "rotated"}
+    assert set(report["results"]["box"]) == {"native", "40"}          # no hand is 500 px: that side is left out
+    assert set(report["results"]["box"]["40"]) == {"0", "90"}
+    assert report["results"]["rotated"]["native"]["90"]["hands"] == 1
+    assert "| rotated | 40 | mean |" in capsys.readouterr().out
 
 
 def test_unknown_crops_are_an_argument_error(capsys):
