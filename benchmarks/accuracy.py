@@ -62,7 +62,7 @@ with interruptible_imports(__name__):
     from training.evaluation.data import EvalData, open_data, read_samples
     from training.evaluation.full_pipeline import MATCH_IOU, found_score, record_process, record_still
     from training.evaluation.landmarks import KeypointRecords, scored_hands
-    from training.evaluation.report import json_safe, write_json
+    from runtime.json_report import json_safe, write_json
 
 PEER_PASSES = ("palm_region", "tracked_region")
 PASSES = {"fasthand": ("pipeline", "true_box"), **{name: PEER_PASSES for name in PEER_NAMES}}

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import sys
 from pathlib import Path
 
@@ -33,6 +32,7 @@ with interruptible_imports(__name__):
 
     from runtime import options
     from runtime.drawing import draw_result, draw_title
+    from runtime.json_report import write_json
     from runtime.output_paths import check_outputs, check_writable
     from runtime.outputs import VideoOutput
     from runtime.pipeline_choice import LABELS, make_pipeline
@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
           f"(smoothing {summary['smoothing']})")
     print(f"wrote {summary['video']} and {summary['plot']}", file=sys.stderr)
     if args.json:
-        Path(args.json).write_text(json.dumps(summary, indent=2) + "\n")
+        write_json(args.json, summary, f"--json {args.json}")
     return 0
 
 

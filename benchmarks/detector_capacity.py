@@ -14,7 +14,6 @@ Weights are random: latency and training speed do not depend on them.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 import tempfile
@@ -33,6 +32,7 @@ with interruptible_imports(__name__):
     from models import conventions
     from models.complexity import count_macs, count_parameters
     from models.detector import DetectorNet
+    from runtime.json_report import write_json
 
 BUDGET_MS = 4.0
 TRAIN_BATCH = 16
@@ -89,8 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     for row in rows:
         row["ms_over_first"] = round(row["onnx_median_ms"] / base["onnx_median_ms"], 3)
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"threads": args.threads, "budget_ms": BUDGET_MS, "rows": rows}, indent=2) + "\n")
+        write_json(args.json, {"threads": args.threads, "budget_ms": BUDGET_MS, "rows": rows}, f"--json {args.json}")
     return 0
 
 

@@ -45,7 +45,7 @@ with interruptible_imports(__name__):
     from runtime.sources import open_source
     from training.evaluation.data import open_data, read_samples
     from training.evaluation.full_pipeline import MATCH_IOU
-    from training.evaluation.report import write_json
+    from runtime.json_report import write_json
 
 DEFAULT_ZOOMS = (1.0, 1.5, 2.0, 3.0, 5.0)
 SIZE_BANDS = (0.0, 24.0, 48.0, 96.0, 192.0, float("inf"))

@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import os
 import platform
 import resource
@@ -57,7 +56,7 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script: make the repository's packages importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from runtime.errors import EXIT_INTERRUPTED, InputError, OutputError, interruptible_imports, run_cli
+from runtime.errors import EXIT_INTERRUPTED, InputError, interruptible_imports, run_cli
 
 with interruptible_imports(__name__):
     import cv2
@@ -66,6 +65,7 @@ with interruptible_imports(__name__):
 
     from runtime import options
     from runtime.frame_format import as_bgr_frame
+    from runtime.json_report import write_json
     from runtime.output_paths import check_outputs, check_writable
     from runtime.model_info import exported_files
     from runtime.pipeline_choice import LABELS, make_pipeline
@@ -504,11 +504,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"interrupted by Ctrl-C: the figures are of the {report['frames']} frames timed before it",
               file=sys.stderr)
     if args.json:
-        try:
-            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-            Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
-        except OSError as exc:
-            raise OutputError(f"cannot write --json {args.json} ({exc.strerror or exc}); choose another path") from None
+        write_json(args.json, report, f"--json {args.json}")
         print(f"written: {args.json}")
     return EXIT_INTERRUPTED if report.get("interrupted") else 0
 

@@ -13,7 +13,6 @@ timed: cost does not depend on the weights. Needs only the runtime's packages an
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -32,6 +31,7 @@ with interruptible_imports(__name__):
 
     from runtime.gesture_features import FEATURE_SIZE, hand_features
     from runtime.gesture_model import GestureModel
+    from runtime.json_report import write_json
 
 DEFAULT_SIZES = (64, 64)
 DEFAULT_CLASSES = 9
@@ -117,9 +117,8 @@ def main(argv: list[str] | None = None) -> int:
               f"onnxruntime MLP {row['onnx_us']:.1f} us per hand; total with numpy "
               f"{row['features_us'] + row['numpy_us']:.1f} us")
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"load_average_1min": load[0], "cores": os.cpu_count(),
-                                         "per_hand_us": figures}, indent=1) + "\n")
+        write_json(args.json, {"load_average_1min": load[0], "cores": os.cpu_count(), "per_hand_us": figures},
+                   f"--json {args.json}", indent=1)
     return 0
 
 

@@ -25,7 +25,6 @@ the default wall clock is the one for GPU providers.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
@@ -44,6 +43,7 @@ with interruptible_imports(__name__):
     from export.sample_images import procedural_image
     from models.checkpoint import WEIGHTS_DIR, load_weights, newest_weights
     from models.equivalent_forms import RawImageInput, with_subpixel_decoder
+    from runtime.json_report import write_json
     from runtime.model_info import FILE_NAMES
     from runtime.output_paths import check_outputs
     from runtime.session import PROVIDER_NAMES, ForeignModelSession, ModelSession, SessionConfig
@@ -169,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r['network']:10s} {r['form']:18s} {r['median_ms']:10.3f} {r['p90_ms']:8.3f} "
               f"{r['ratio_to_shipped']:6.3f} {r['max_abs_difference']:9.2e}")
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+        write_json(args.json, rows, f"--json {args.json}")
     return 0
 
 

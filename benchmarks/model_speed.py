@@ -17,7 +17,6 @@ Needs only the runtime's packages (numpy, onnxruntime): no torch.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -31,6 +30,7 @@ with interruptible_imports(__name__):
     import numpy as np
     import onnxruntime as ort
 
+    from runtime.json_report import write_json
     from runtime.model_info import DETECTOR_FILE, INT8_FILE_NAMES, LANDMARKS_FILE, TRT_INT8_FILE_NAMES
     from runtime.output_paths import check_outputs
 
@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
               f"p90 {r['p90_ms']:.2f} ms  mean {r['mean_ms']:.2f} ms  min {r['min_ms']:.2f} ms  "
               f"cpu {r['cpu_median_ms']:.2f} ms  ({r['runs']} runs)")
     if args.json:
-        args.json.write_text(json.dumps(results, indent=2) + "\n")
+        write_json(args.json, results, f"--json {args.json}")
     return 0
 
 

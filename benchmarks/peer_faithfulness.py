@@ -51,6 +51,7 @@ with interruptible_imports(__name__):
 
     from runtime.pipeline_choice import make_pipeline
     from runtime.boxes import box_iou
+    from runtime.json_report import write_json
     from runtime.peer.model_sets import PEER_MODELS_DIR
     from runtime.peer.pipeline import landmark_box
     from runtime.sources import VideoSource
@@ -235,11 +236,10 @@ def record_golden(python: str, out: Path, model: str, work: Path) -> None:
     frames = golden_frames_of(GOLDEN_FRAMES)
     sequence = Sequence("demo", "demo", True, [save_png(frame, folder, 0) for frame in frames])
     results = run_official(python, [sequence], model, 2, work)[0]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"generator": "benchmarks/peer_faithfulness.py --golden", "mediapipe": "0.10.14",
-                               "model_complexity": COMPLEXITY[model], "source": f"render_sequence({GOLDEN_SEQUENCE})",
-                               "frames": [{"index": k, **found} for k, found in zip(GOLDEN_FRAMES, results)]},
-                              indent=1))
+    write_json(out, {"generator": "benchmarks/peer_faithfulness.py --golden", "mediapipe": "0.10.14",
+                     "model_complexity": COMPLEXITY[model], "source": f"render_sequence({GOLDEN_SEQUENCE})",
+                     "frames": [{"index": k, **found} for k, found in zip(GOLDEN_FRAMES, results)]},
+               f"--golden {out}", indent=1)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -284,8 +284,7 @@ def main(argv: list[str] | None = None) -> int:
     print(table(figures))
     print(f"targets: same hands >= {TARGET_SAME_HANDS:.0%} of frames, mean distance <= {TARGET_DISTANCE} box sizes")
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"model": args.model, "figures": figures}, indent=1))
+        write_json(args.json, {"model": args.model, "figures": figures}, f"--json {args.json}", indent=1)
     return 0
 
 

@@ -21,7 +21,6 @@ one held-out set (the distilled val) and report on another (the distilled test).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -36,6 +35,7 @@ with interruptible_imports(__name__):
     from tqdm import tqdm
 
     from runtime import options
+    from runtime.json_report import write_json
     from runtime.pipeline import TRACKING_CROPS
     from runtime.pipeline_choice import make_pipeline
     from runtime.output_paths import check_outputs, check_writable
@@ -194,8 +194,7 @@ def main(argv: list[str] | None = None) -> int:
                   "hand_sides": args.hand_sides, "exports": str(args.exports),
                   "results": {c: {str(side): {f"{a:g}": v for a, v in by_angle.items()}
                                   for side, by_angle in by_side.items()} for c, by_side in results.items()}}
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        write_json(args.json, report, f"--json {args.json}")
         print(f"wrote {args.json}")
     return 0
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import resource
 import sys
 from pathlib import Path
@@ -27,6 +26,7 @@ with interruptible_imports(__name__):
     from tqdm import tqdm
 
     from runtime import options
+    from runtime.json_report import write_json
     from runtime.output_paths import check_writable
     from runtime.pipeline_choice import make_pipeline
     from runtime.sources import open_source
@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{mode}: RSS {result['samples'][0][1]:.0f} -> {result['samples'][-1][1]:.0f} MiB over "
               f"{args.frames} frames ({result['growth_percent']:+.2f}%), {result['hands_per_frame']:.2f} hands/frame")
     if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        write_json(args.json, report, f"--json {args.json}")
         print(f"written: {args.json}")
     return 0
 

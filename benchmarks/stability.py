@@ -23,7 +23,6 @@ The reference is taken unsmoothed unless --smooth-reference (then with the defau
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
@@ -38,6 +37,7 @@ with interruptible_imports(__name__):
     from tqdm import tqdm
 
     from runtime import options
+    from runtime.json_report import write_json
     from runtime.landmark_filter import SMOOTHING_PRESETS, LandmarkSmoother, SmoothingConfig, smoothing_config
     from runtime.output_paths import check_outputs, check_writable
     from runtime.pipeline_choice import LABELS, make_pipeline
@@ -183,8 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     report = benchmark(args)
     print(format_report(report))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        write_json(args.json, report, f"--json {args.json}")
         print(f"wrote {args.json}", file=sys.stderr)
     return 0
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import json
 import statistics
 import sys
 import time
@@ -33,6 +32,7 @@ with interruptible_imports(__name__):
 
     from models.detector import DetectorNet
     from models.landmark_net import LandmarkNet
+    from runtime.json_report import write_json
     from training.batchnorm_folding import fold_batchnorm
     from training.layer_freezing import freeze_early_layers
     from training.train_config import TrainConfig
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
               + ", ".join(f"{name.replace('_', '-')} {figures[name + '_images_per_s']:.1f} img/s "
                           f"(x{figures[name + '_over_fp32']:.2f})" for name in SETTINGS[1:]), flush=True)
     if args.json:
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        write_json(args.json, report, f"--json {args.json}")
     return 0
 
 

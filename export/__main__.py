@@ -7,19 +7,18 @@ Exit codes: 0 success, 1 the export itself failed (parity or converter), 2 bad i
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 import tempfile
 from pathlib import Path
 
-from runtime.errors import InputError, OutputError, interruptible_imports, run_cli
+from runtime.errors import InputError, interruptible_imports, run_cli
 
 with interruptible_imports(__name__):
     from export.exporter import ExportSettings, export_all, report_table, reports_as_dicts
     from export.sample_images import DEFAULT_PHOTO_DIR
     from models.checkpoint import WEIGHTS_DIR
     from models.registry import KINDS
+    from runtime.json_report import write_json
     from runtime.model_info import exported_files
     from runtime.output_paths import check_outputs
 
@@ -79,10 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     reports = export_all(settings, kinds)
     print(report_table(reports))
     if args.json:
-        try:
-            args.json.write_text(json.dumps(reports_as_dicts(reports), indent=2) + os.linesep)
-        except OSError as exc:
-            raise OutputError(f"cannot write {args.json} ({exc.strerror or exc})") from None
+        write_json(args.json, reports_as_dicts(reports), f"--json {args.json}")
     return 0
 
 

@@ -14,7 +14,6 @@ from runtime.errors import InputError
 from training.evaluation.full_pipeline import MISSED, found_score, record_found, record_process, record_still
 from training.evaluation.landmarks import KeypointRecords, pck_by_group, scored_hands
 from training.evaluation.model_files import ModelFiles, ModelNames, resolve_models
-from training.evaluation.report import json_safe, write_json
 from training.evaluation.run import EvalConfig, evaluate
 from training.sample import HandAnnotation, Sample
 
@@ -142,15 +141,6 @@ def test_open_data_limits_each_dataset_and_needs_one():
     assert len(list(read_samples(data))) == 2
     with pytest.raises(InputError, match="no dataset given"):
         open_data([], 0)
-
-
-def test_reports_are_strict_json_and_unwritable_paths_are_bad_input(tmp_path):
-    assert json_safe({"a": [float("nan"), 1.0], "b": float("inf")}) == {"a": [None, 1.0], "b": None}
-    write_json(tmp_path / "deep" / "r.json", {"x": 1}, "the report")
-    assert json.loads((tmp_path / "deep" / "r.json").read_text()) == {"x": 1}
-    (tmp_path / "file").write_text("")
-    with pytest.raises(InputError, match="cannot write the report"):
-        write_json(tmp_path / "file" / "r.json", {}, "the report")
 
 
 def test_evaluate_with_a_landmark_file_only(exported_models, tmp_path):

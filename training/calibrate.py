@@ -65,7 +65,7 @@ with interruptible_imports(__name__):
     from training.evaluation.full_pipeline import MATCH_IOU, MAX_HANDS
     from training.evaluation.landmarks import scored_hands
     from training.evaluation.model_files import ModelNames, Models, open_models, resolve_models
-    from training.evaluation.report import json_safe, write_json
+    from runtime.json_report import json_safe, write_json
     from training.sample import Sample
 
 DETECTION_IOU = 0.5

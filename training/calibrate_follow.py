@@ -25,7 +25,6 @@ Exit codes: 0 done, 2 bad input.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +36,7 @@ with interruptible_imports(__name__):
     from tqdm import tqdm
 
     from runtime import options
+    from runtime.json_report import write_json
     from runtime.pipeline import HandPipeline
     from runtime.pipeline_choice import make_pipeline
     from runtime.sources import read_frames
@@ -184,8 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     report = calibrate_follow(config)
     print("\n".join(summary_lines(report)))
     if config.json:
-        config.json.parent.mkdir(parents=True, exist_ok=True)
-        config.json.write_text(json.dumps(report, indent=2) + "\n")
+        write_json(config.json, report, f"--json {config.json}")
         print(f"wrote {config.json}", file=sys.stderr)
     if config.write_weights is not None:
         print(f"wrote the follow confidence into {write_follow_confidence(config.write_weights, report)}",

@@ -1,36 +1,11 @@
-"""Writing reports: strict JSON files and the PCK curve figure."""
+"""Evaluation report files: their names and the PCK curve figure (JSON goes through runtime/json_report.py)."""
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
-
-from runtime.errors import InputError
 
 REPORT_NAME = "report.json"
 CURVE_NAME = "pck_curve.png"
-
-
-def json_safe(value):
-    """The value with NaN/inf floats replaced by None, so a report is strict JSON."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    return value
-
-
-def write_json(path: Path, report: dict, name: str) -> None:
-    """Write report (JSON-safe) as indented JSON to path, creating its folder; InputError
-    "cannot write NAME: reason" when the file cannot be written."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(report, indent=2) + "\n")
-    except OSError as exc:
-        raise InputError(f"cannot write {name}: {exc.strerror or exc}") from None
 
 
 def plot_pck_curve(curve: dict, title: str, path: Path) -> None:

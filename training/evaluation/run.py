@@ -21,7 +21,8 @@ from runtime.errors import InputError
 from training.evaluation.full_pipeline import MATCH_IOU, open_hand_pipeline, pipeline_section, record_still
 from training.evaluation.landmarks import KeypointRecords, landmark_report, scored_hands
 from training.evaluation.model_files import ModelFiles, Models, model_entry, open_models
-from training.evaluation.report import CURVE_NAME, REPORT_NAME, json_safe, plot_pck_curve, write_json
+from runtime.json_report import json_safe, write_json
+from training.evaluation.report import CURVE_NAME, REPORT_NAME, plot_pck_curve
 from training.sample import Sample
 
 

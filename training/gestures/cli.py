@@ -12,13 +12,13 @@ gesture-report run these).
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import replace
 from pathlib import Path
 
 from runtime.errors import run_cli
 from runtime.gesture_model import GestureModel
 from runtime.gestures import GESTURE_MODELS_DIR, GESTURE_SETS, gesture_model_path
+from runtime.json_report import write_json
 from runtime.pipeline_choice import make_pipeline
 from training.gestures.clips import CLIPS_DIR, load_all_tracks, save_tracks, track_clip, tracks_path
 from training.gestures.evaluate import evaluate_model, write_confusion_png
@@ -161,8 +161,7 @@ def run_flicker(args: argparse.Namespace) -> int:
 
 
 def _write_json(record: dict, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(record, indent=1) + "\n")
+    write_json(path, record, str(path), indent=1)
     print(f"report: {path}")
 
 
