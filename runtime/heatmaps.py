@@ -11,6 +11,7 @@ only on the 3x3 neighbourhood of each peak, which keeps it cheap.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -21,63 +22,90 @@ MAX_OFFSET = 0.5
 """Largest sub-pixel offset: for a single peak the true maximum is within half a pixel of the argmax."""
 
 
-def _gather(maps: np.ndarray, xs: np.ndarray, ys: np.ndarray, radius: int) -> np.ndarray:
-    """(K, 2r+1, 2r+1) windows of maps (K, H, W) centred on (xs, ys), borders replicated."""
-    k, height, width = maps.shape
+@functools.lru_cache(maxsize=16)
+def _window_offsets(width: int, radius: int) -> np.ndarray:
+    """(2r+1, 2r+1) int64: flat-index steps from a pixel of a map of this width to each
+    pixel of the window of this radius around it (rows are y)."""
     steps = np.arange(-radius, radius + 1)
-    cols = np.minimum(np.maximum(xs[:, None] + steps, 0), width - 1)
-    rows = np.minimum(np.maximum(ys[:, None] + steps, 0), height - 1)
-    return maps[np.arange(k)[:, None, None], rows[:, :, None], cols[:, None, :]]
+    offsets = steps[:, None] * width + steps[None, :]
+    offsets.flags.writeable = False
+    return offsets
+
+
+def _windows(maps: np.ndarray, flat: np.ndarray, radius: int) -> np.ndarray:
+    """(K, 2r+1, 2r+1) float64 windows of maps (K, H, W) around the pixels at flat indices
+    flat (K,) of maps.reshape(-1). Where a window leaves the map its values are other
+    pixels of the maps (finite, but meaningless): callers use only the pixels inside."""
+    k, height, width = maps.shape
+    index = flat[:, None, None] + _window_offsets(width, radius)
+    return maps.reshape(-1)[np.minimum(np.maximum(index, 0), maps.size - 1)].astype(np.float64)
 
 
 def peak_neighbourhoods(maps: np.ndarray, xs: np.ndarray, ys: np.ndarray, blur_sigma: float | None) -> np.ndarray:
-    """3x3 values around each peak: (K, 3, 3) float64.
+    """3x3 values around each peak (xs, ys (K,) int): (K, 3, 3) float64, rows are y.
 
-    With blur_sigma (heatmap pixels) the values are those of the map convolved with a
-    Gaussian of that sigma, for peaks whose kernel window fits inside the map; peaks
-    nearer the border keep raw values, since any border rule would pull them sideways.
+    Values outside the map are meaningless (subpixel_offsets ignores them: no offset along
+    an axis on whose border the peak lies). With blur_sigma (heatmap pixels) the values are
+    those of the map convolved with a Gaussian of that sigma, for peaks whose kernel window
+    fits inside the map; peaks nearer the border keep raw values, since any border rule
+    would pull them sideways.
     """
-    raw = _gather(maps, xs, ys, 1).astype(np.float64)
-    if not blur_sigma:
-        return raw
     k, height, width = maps.shape
-    radius = max(1, math.ceil(3 * blur_sigma))
+    planes = np.arange(k) * (height * width)
+    raw = _windows(maps, planes + ys * width + xs, 1)
+    margin = max(1, math.ceil(3 * blur_sigma)) + 1 if blur_sigma else 0
+    if not blur_sigma or 2 * margin >= min(height, width):
+        return raw
+    inner_x = np.minimum(np.maximum(xs, margin), width - 1 - margin)
+    inner_y = np.minimum(np.maximum(ys, margin), height - 1 - margin)
+    rows = _smoothing_rows(blur_sigma, margin - 1)
+    smoothed = rows @ _windows(maps, planes + inner_y * width + inner_x, margin) @ rows.T
+    fits = (inner_x == xs) & (inner_y == ys)
+    return np.where(fits[:, None, None], smoothed, raw)
+
+
+@functools.lru_cache(maxsize=8)
+def _smoothing_rows(blur_sigma: float, radius: int) -> np.ndarray:
+    """(3, 2r+3) float64: row i holds the normalised Gaussian kernel of this radius shifted
+    by i, so rows @ window @ rows.T is the 3x3 smoothed centre of a (2r+3)-wide window."""
     kernel = np.exp(-0.5 * (np.arange(-radius, radius + 1) / blur_sigma) ** 2)
     kernel /= kernel.sum()
-    shifts = np.zeros((3, 2 * radius + 3))
+    rows = np.zeros((3, 2 * radius + 3))
     for i in range(3):
-        shifts[i, i:i + 2 * radius + 1] = kernel
-    smoothed = shifts @ _gather(maps, xs, ys, radius + 1).astype(np.float64) @ shifts.T
-    margin = radius + 1
-    fits = (xs >= margin) & (xs < width - margin) & (ys >= margin) & (ys < height - margin)
-    return np.where(fits[:, None, None], smoothed, raw)
+        rows[i, i:i + 2 * radius + 1] = kernel
+    rows.flags.writeable = False
+    return rows
+
+
+_DERIVATIVES = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.25], [0.0, -0.5, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0, -0.25],
+    [-0.5, 0.0, 1.0, 0.0, 0.0], [0.0, 0.0, -2.0, -2.0, 0.0], [0.5, 0.0, 1.0, 0.0, 0.0],
+    [0.0, 0.0, 0.0, 0.0, -0.25], [0.0, 0.5, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.25]])
+"""Central differences of a 3x3 neighbourhood (rows are y): its (K, 9) flattened values @
+this = (K, 5) columns dx, dy, dxx, dyy, dxy."""
 
 
 def subpixel_offsets(neighbourhoods: np.ndarray, inside_x: np.ndarray, inside_y: np.ndarray) -> np.ndarray:
     """Offsets (K, 2) float64 [dx, dy] from each peak to the maximum of the log of its 3x3 neighbourhood.
 
     neighbourhoods: (K, 3, 3), rows are y. inside_x / inside_y: (K,) bool, False where the
-    peak lies on the map's border along that axis (no offset there). An axis whose
-    curvature does not make a maximum gets no offset either.
+    peak lies on the map's border along that axis (no offset there). Where the 2x2 Hessian
+    makes a maximum the offset is -H^-1 g; otherwise each axis whose curvature makes a
+    maximum gets its own 1-D offset, the others none.
     """
-    log = np.log(np.maximum(neighbourhoods, LOG_FLOOR))
-    centre = log[:, 1, 1]
-    dx = 0.5 * (log[:, 1, 2] - log[:, 1, 0])
-    dy = 0.5 * (log[:, 2, 1] - log[:, 0, 1])
-    dxx = log[:, 1, 2] - 2 * centre + log[:, 1, 0]
-    dyy = log[:, 2, 1] - 2 * centre + log[:, 0, 1]
-    both = inside_x & inside_y
-    dxy = np.where(both, 0.25 * (log[:, 2, 2] - log[:, 2, 0] - log[:, 0, 2] + log[:, 0, 0]), 0.0)
-    det = dxx * dyy - dxy * dxy
-    full = both & (dxx < 0) & (det > 1e-12)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ox_full = -(dyy * dx - dxy * dy) / det
-        oy_full = -(dxx * dy - dxy * dx) / det
-        ox_axis = np.where(inside_x & (dxx < 0), -dx / dxx, 0.0)
-        oy_axis = np.where(inside_y & (dyy < 0), -dy / dyy, 0.0)
-    offsets = np.stack([np.where(full, ox_full, ox_axis), np.where(full, oy_full, oy_axis)], axis=1)
+    log = np.log(np.maximum(neighbourhoods.reshape(-1, 9), LOG_FLOOR))
+    dx, dy, dxx, dyy, dxy = (log @ _DERIVATIVES).T
+    full = inside_x & inside_y & (dxx < 0) & (dxx * dyy - dxy * dxy > 1e-12)
+    along_x = full | (inside_x & (dxx < 0))
+    along_y = full | (inside_y & (dyy < 0))
+    dxy = np.where(full, dxy, 0.0)
+    dx, dxx = np.where(along_x, dx, 0.0), np.where(along_x, dxx, -1.0)
+    dy, dyy = np.where(along_y, dy, 0.0), np.where(along_y, dyy, -1.0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        det = dxx * dyy - dxy * dxy
+        offsets = np.stack([dxy * dy - dyy * dx, dxy * dx - dxx * dy], axis=1) / det[:, None]
     offsets[~np.isfinite(offsets)] = 0.0
-    return np.minimum(np.maximum(offsets, -MAX_OFFSET), MAX_OFFSET)
+    return np.clip(offsets, -MAX_OFFSET, MAX_OFFSET, out=offsets)
 
 
 def decode_heatmaps(heatmaps: np.ndarray, blur_sigma: float | None = None) -> np.ndarray:

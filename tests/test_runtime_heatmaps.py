@@ -62,3 +62,12 @@ def test_flat_and_negative_maps_give_finite_points():
     assert np.isfinite(decoded).all()
     assert decoded[0, 2] == 0.0 and decoded[1, 2] == 0.0
     assert ((decoded[:, :2] >= -0.5) & (decoded[:, :2] <= SIZE - 0.5)).all()
+
+
+@pytest.mark.parametrize("blur_sigma", [None, 2.0])
+def test_peaks_at_corners_and_near_borders_are_refined_along_the_free_axis(blur_sigma):
+    # the first map's peak in the top-left corner and the last map's in the bottom-right one:
+    # their 3x3 neighbourhoods reach past both ends of the stacked maps
+    centres = np.array([[0.0, 0.0], [0.0, 30.3], [63.0, 40.7], [20.4, 63.0], [3.4, 30.6], [60.2, 4.3], [63.0, 63.0]])
+    decoded = decode_heatmaps(gaussian_maps(centres), blur_sigma)
+    assert np.abs(decoded[:, :2] - centres).max() <= 0.1
