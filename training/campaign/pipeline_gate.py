@@ -6,7 +6,10 @@ and still make the whole pipeline worse: on 2026-12-24 a landmark trunk 0.011 be
 teacher boxes lowered the calibrated pipeline's selection F1 from 0.9455 to 0.943, and the
 files had to be taken back by hand. The campaign therefore calibrates both pairs with
 ``python -m training.calibrate`` on the selection set and keeps the new pair only when its
-F1 is higher by more than ``min_pipeline_gain``; otherwise the replaced files go back in
+F1 is higher by more than ``min_pipeline_gain`` (0.002 by default: on 2026-12-25 a detector
+0.004 AP better passed with 0.0005, two more hands of 1030, and lost hands on every report
+set: real_val 9 -> 8 of 12, the distilled test 61 -> 58 of 67, the held-out video's stills
+130 -> 122 of 140); otherwise the replaced files go back in
 place (they wait in RUN_DIR/replaced until then) and the new ones to RUN_DIR/not_kept.
 The file of a network that did not ship gets the new pair's thresholds from calibration
 too, so a copy of it waits there as well and goes back with them (``copy_aside``).

@@ -59,7 +59,8 @@ class CampaignConfig:
     min_gain: the selection metric must beat the shipped weights by more than this.
     min_pipeline_gain: the calibrated pipeline F1 of the new pair on the selection set must
     beat the replaced pair's by more than this, or the replaced files go back in place
-    (training/campaign/pipeline_gate.py).
+    (training/campaign/pipeline_gate.py). On its 1030 hands one hand more found moves F1 by
+    about 0.0005; 0.002 asks for a few hands.
     lr_scale: multiplies both networks' learning rates; None: each network's LR_SCALES.
     synthetic_share: share of synthetic samples in both networks' mixes (training_data);
     None: each network's SYNTHETIC_SHARES.
@@ -98,7 +99,7 @@ class CampaignConfig:
     skip_training: bool = False
     max_steps: int = 0
     min_gain: float = 0.0
-    min_pipeline_gain: float = 0.0
+    min_pipeline_gain: float = 0.002
     lr_scale: float | None = None
     synthetic_share: float | None = None
     fold_bn: bool = True
