@@ -134,13 +134,16 @@ def measure(pipelines: dict, samples: list[Sample], angles: list[float], sides: 
             scales = {side: shrink_scale(sample, side) for side in sides}
             for angle in angles:
                 image, keypoints, visible = turned(sample, angle)
-                for side in (side for side, scale in scales.items() if scale is not None):
-                    view = shrunk(image, keypoints, scales[side])
+                for side, scale in scales.items():
+                    if scale is None:
+                        continue
+                    small, small_keypoints = shrunk(image, keypoints, scale)
                     for crop, pipeline in pipelines.items():
                         pipeline.reset()
                         for _ in range(frames):
-                            result = pipeline.process(view[0])
-                        records[crop][side][angle].append((found_hand(result.hands, view[1]), view[1], visible))
+                            result = pipeline.process(small)
+                        records[crop][side][angle].append((found_hand(result.hands, small_keypoints),
+                                                           small_keypoints, visible))
                 bar.update()
     return {crop: {side: {angle: figures(rows) for angle, rows in by_angle.items()}
                    for side, by_angle in by_side.items() if by_angle[angles[0]]}

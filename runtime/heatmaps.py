@@ -36,8 +36,7 @@ def _windows(maps: np.ndarray, flat: np.ndarray, radius: int) -> np.ndarray:
     """(K, 2r+1, 2r+1) float64 windows of maps (K, H, W) around the pixels at flat indices
     flat (K,) of maps.reshape(-1). Where a window leaves the map its values are other
     pixels of the maps (finite, but meaningless): callers use only the pixels inside."""
-    k, height, width = maps.shape
-    index = flat[:, None, None] + _window_offsets(width, radius)
+    index = flat[:, None, None] + _window_offsets(maps.shape[2], radius)
     return maps.reshape(-1)[np.minimum(np.maximum(index, 0), maps.size - 1)].astype(np.float64)
 
 
