@@ -22,6 +22,11 @@ DISTILL_TEST_SOURCES ?= dexsuite__dex-retargeting sign-language-processing__pose
 # Every N-th frame of the training sources' videos is labelled (their hands in rooms, holding
 # cups and blocks, are what the photos lack); the held-out sets keep every 10th.
 DISTILL_TRAIN_FRAME_STEP ?= 3
+# Training frames keep hands the frame's edges cut (fewer than 80% of their landmarks inside):
+# training learns them as ignore regions (training/sample.py is_cut), and the frames keep
+# their whole hands, such as a signer's raised hand beside the arm hanging out of view. The
+# held-out sets keep rejecting such frames, so that every hand they hold is a hand to find.
+DISTILL_TRAIN_MIN_INSIDE ?= 0
 DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES) $(DISTILL_TEST_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))
 
 .PHONY: setup test export peer-models demo demo-clip bench eval accuracy distill train-landmarks train-detector \
@@ -70,7 +75,7 @@ accuracy: export peer-models
 # confident labels only, with handedness.
 distill: peer-models
 	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_TRAIN_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
-		--frame-step $(DISTILL_TRAIN_FRAME_STEP) --out $(DISTILLED)/train --overwrite
+		--frame-step $(DISTILL_TRAIN_FRAME_STEP) --min-inside $(DISTILL_TRAIN_MIN_INSIDE) --out $(DISTILLED)/train --overwrite
 	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_VAL_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \
 		--out $(DISTILLED)/val --overwrite
 	$(PY) -m training.distill --teacher mediapipe $(foreach s,$(DISTILL_TEST_SOURCES),--source $(REAL_UNLABELLED)/$(s)) \

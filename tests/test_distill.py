@@ -15,8 +15,9 @@ from runtime.peer.model_sets import PEER_MODELS_DIR
 from training.datasets import open_dataset
 from training.distill import cli
 from training.distill.confidence import (DRIFT, JITTER, LOW_PALM_SCORE, LOW_PRESENCE, NO_HAND, OUTSIDE,
-                                         TOO_SMALL, UNTRACKED, ConfidenceConfig, inside_image, judge)
+                                         TOO_SMALL, UNTRACKED, ConfidenceConfig, judge)
 from training.media import IMAGE, VIDEO, find_media
+from training.sample import inside_image
 from training.distill.teacher import PeerTeacher, TeacherHand, hand_size, with_border
 
 REPO = Path(__file__).resolve().parent.parent

@@ -13,8 +13,8 @@ quarter, half or three-quarter turn (hands pointing down or sideways, cameras he
 upside down), colour-jittered and put through camera effects (training/synth/degrade.py:
 exposure and colour casts, low light, motion blur, noise, JPEG). Four such inputs tiled
 2x2 make a mosaic (small hands, mixed backgrounds; mosaic_example). Hands cut by the window below ``min_visible`` of
-their area are not background: they come out as ignore regions, whose anchors are
-neither positive nor negative.
+their area, and hands the frame's own edges cut (training/sample.py is_cut), are not
+background: they come out as ignore regions, whose anchors are neither positive nor negative.
 Boxes come out normalised: n = (u + 0.5) / 256 for an input-pixel coordinate u in the
 pixel-centre convention, so 0 and 1 are the outer edges of the 256x256 input.
 
@@ -36,7 +36,7 @@ from runtime.crop_framing import (CROP_SCALE, CropRegion, apply_affine, frame_to
 from runtime.letterbox import Letterbox, Letterboxer
 from runtime.tracking import turned_landmark_box
 from training.train_config import CropAugment, FrameAugment
-from training.sample import HandAnnotation, Sample
+from training.sample import HandAnnotation, Sample, is_cut, whole_hands
 from training.synth.degrade import DegradeConfig, degrade
 
 CROP_SIZE = INPUT_SIZE
@@ -340,8 +340,9 @@ def detector_example(sample: Sample, rng: np.random.Generator | None,
         canvas, box = Letterboxer(DETECTOR_SIZE, DETECTOR_SIZE, pad_value=0)(sample.image)
         image, matrix = canvas.copy(), letterbox_matrix(box)
     else:
-        if sample.hands and rng.random() < aug.zoom_prob:
-            window = zoom_window(sample.hands, rng, aug)
+        whole = whole_hands(sample)
+        if whole and rng.random() < aug.zoom_prob:
+            window = zoom_window(whole, rng, aug)
         else:
             window = random_window(width, height, sample.hands, rng, aug)
         matrix = window_matrix(window, DETECTOR_SIZE)
@@ -357,9 +358,11 @@ def detector_example(sample: Sample, rng: np.random.Generator | None,
         image = random_blur(color_jitter(image, rng, aug.color), rng, aug.blur)
         image = camera_effects(np.ascontiguousarray(image), rng, aug.camera)
     boxes = np.array([hand.box for hand in sample.hands], np.float64).reshape(-1, 4)
+    cut_hand = np.array([is_cut(hand, width, height) for hand in sample.hands], bool)
     min_visible = aug.min_visible if rng is not None else 0.0
-    kept, cut = split_boxes(boxes, matrix, DETECTOR_SIZE, min_visible)
-    return DetectorExample(np.ascontiguousarray(image[..., ::-1]), kept, cut)
+    kept, cut = split_boxes(boxes[~cut_hand], matrix, DETECTOR_SIZE, min_visible)
+    _, cut_by_frame = split_boxes(boxes[cut_hand], matrix, DETECTOR_SIZE, np.inf)
+    return DetectorExample(np.ascontiguousarray(image[..., ::-1]), kept, np.concatenate([cut, cut_by_frame]))
 
 
 def mosaic_example(tiles: list[DetectorExample]) -> DetectorExample:

@@ -13,6 +13,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 HANDEDNESS = ("left", "right", "unknown")
+WHOLE_HAND_SHARE = 0.8
+"""A hand with fewer than this share of its 21 landmarks inside its image is a cut hand
+(``is_cut``): the detector learns it as an ignore region, neither hand nor background, and
+no landmark, paste or hand-head example is made of it. Teacher labels keep such hands
+only when distilled with ``--min-inside`` below this share (training/distill)."""
 
 
 @dataclass
@@ -50,3 +55,20 @@ class Sample:
     image: np.ndarray
     hands: list[HandAnnotation] = field(default_factory=list)
     source: str = ""
+
+
+def inside_image(keypoints: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(21,) bool: keypoints (21, 2) within the image's pixel area (edges at -0.5 and size - 0.5)."""
+    x, y = keypoints[:, 0], keypoints[:, 1]
+    return (x >= -0.5) & (y >= -0.5) & (x <= width - 0.5) & (y <= height - 0.5)
+
+
+def is_cut(hand: HandAnnotation, width: int, height: int) -> bool:
+    """Whether fewer than WHOLE_HAND_SHARE of the hand's landmarks lie inside a width x height image."""
+    return float(inside_image(hand.keypoints, width, height).mean()) < WHOLE_HAND_SHARE
+
+
+def whole_hands(sample: Sample) -> list[HandAnnotation]:
+    """The hands of sample that are not cut by its image's edges (is_cut)."""
+    height, width = sample.image.shape[:2]
+    return [hand for hand in sample.hands if not is_cut(hand, width, height)]

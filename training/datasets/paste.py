@@ -32,7 +32,7 @@ from training.augment import compose_affine
 from training.datasets.base import HandDataset, keypoint_box, read_image
 from training.datasets.labels import LabelsDataset
 from training.labels_json import LabelRecord
-from training.sample import HandAnnotation, Sample
+from training.sample import HandAnnotation, Sample, is_cut
 from training.synth.backgrounds import image_crop
 
 FRAME_SIZE = (640, 480)
@@ -153,9 +153,10 @@ class PasteDataset(HandDataset):
         if not 0.0 <= rotate <= 1.0:
             raise ValueError(f"ROTATE must be a probability in [0, 1], got {rotate}")
         self.hands = LabelsDataset(labels)
-        self.pairs = [(i, k) for i, record in enumerate(self.hands.records) for k in range(len(record.hands))]
+        self.pairs = [(i, k) for i, record in enumerate(self.hands.records) for k, hand in enumerate(record.hands)
+                      if not record_cuts(record, hand)]
         if not self.pairs:
-            raise ValueError(f"{labels} holds no labelled hand to paste")
+            raise ValueError(f"{labels} holds no labelled hand to paste (cut hands are not pasted)")
         self.background_files = background_files(backgrounds, "train")
         self.count, self.seed, self.rotate = int(count), int(seed), float(rotate)
         self.name = f"paste:{labels}:{backgrounds}:{count}:{seed}" + (f":{rotate:g}" if rotate else "")
@@ -198,14 +199,21 @@ class PasteDataset(HandDataset):
         return paste_hand(canvas, read_image(source.image_path), hand, scale, offset, bool(rng.random() < 0.5), angle)
 
 
+def record_cuts(record: LabelRecord, hand: HandAnnotation) -> bool:
+    """Whether the edges of the record's image cut the hand (training/sample.py is_cut);
+    False when the image size is not stored."""
+    return bool(record.width and record.height) and is_cut(hand, record.width, record.height)
+
+
 def is_scene(record: LabelRecord) -> bool:
     """Whether a labelled photo is a scene for paste-scenes: its size is stored, its shorter
-    side is at least SCENE_MIN_SIDE pixels and each of its hands' boxes at most SCENE_MAX_HAND
-    of that side."""
+    side is at least SCENE_MIN_SIDE pixels, each of its hands' boxes at most SCENE_MAX_HAND
+    of that side and none of them cut by its edges (a cut hand would look whole on the canvas)."""
     if not record.width or not record.height or not record.hands:
         return False
     shorter = min(record.width, record.height)
-    return shorter >= SCENE_MIN_SIDE and max(box_side(hand.box) for hand in record.hands) <= SCENE_MAX_HAND * shorter
+    return (shorter >= SCENE_MIN_SIDE and max(box_side(hand.box) for hand in record.hands) <= SCENE_MAX_HAND * shorter
+            and not any(record_cuts(record, hand) for hand in record.hands))
 
 
 def fitted_scene(rng: np.random.Generator, scene: Sample, canvas: np.ndarray) -> list[HandAnnotation]:

@@ -32,11 +32,11 @@ from runtime.peer.model_sets import PEER_MODELS_DIR
 from runtime.sources import VideoSource, read_image
 from tools.fetch_peer_models import sha256
 from training.datasets.base import keypoint_box
-from training.distill.confidence import ConfidenceConfig, inside_image, judge
+from training.distill.confidence import ConfidenceConfig, judge
 from training.media import IMAGE, MediaFile, find_media
 from training.distill.teacher import RETRY_BORDER, TEACHERS, TeacherHand, open_teacher
 from training.labels_json import LABELS_FILE, write_labels
-from training.sample import HandAnnotation, Sample
+from training.sample import HandAnnotation, Sample, inside_image
 from training.synth.writer import prepare_folder
 
 JPEG_QUALITY = 95

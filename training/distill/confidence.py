@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from training.distill.teacher import TeacherHand, hand_size
+from training.sample import WHOLE_HAND_SHARE, inside_image
 
 NO_HAND = "no hand found"
 LOW_PRESENCE = "low hand presence"
@@ -32,7 +33,8 @@ class ConfidenceConfig:
     max_jitter: most mean distance of a video frame's landmarks from the mean of the
     previous and next frames' (a second difference), in hand sizes; min_size: least
     hand size (larger side of the landmarks' box) in pixels; min_inside: least share of
-    landmarks inside the image.
+    landmarks inside the image (below training/sample.py WHOLE_HAND_SHARE, images with
+    cut hands are kept and training treats those hands as ignore regions).
     """
 
     min_presence: float = 0.9
@@ -40,13 +42,7 @@ class ConfidenceConfig:
     max_drift: float = 0.04
     max_jitter: float = 0.04
     min_size: float = 32.0
-    min_inside: float = 0.8
-
-
-def inside_image(keypoints: np.ndarray, width: int, height: int) -> np.ndarray:
-    """(21,) bool: keypoints (21, 2) within the image's pixel area (edges at -0.5 and size - 0.5)."""
-    x, y = keypoints[:, 0], keypoints[:, 1]
-    return (x >= -0.5) & (y >= -0.5) & (x <= width - 0.5) & (y <= height - 0.5)
+    min_inside: float = WHOLE_HAND_SHARE
 
 
 def hand_problem(hand: TeacherHand, width: int, height: int, config: ConfidenceConfig) -> str | None:

@@ -27,7 +27,7 @@ from models.conventions import CROP_SCALE, INPUT_SIZE
 from runtime.landmarks import crop_hand
 from runtime.hand_side import palm_facing_side
 from training.negative_crops import background_window, slid_off
-from training.sample import Sample
+from training.sample import Sample, is_cut
 
 POSITIVE_SCALE = 1.2
 POSITIVE_SHIFT = 0.15
@@ -66,12 +66,13 @@ def jittered(box: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 
 def hand_crops(sample: Sample, rng: np.random.Generator, mirror_share: float = 0.5) -> list[CropLabel]:
-    """One positive and (where it fits) one slid-off negative per labelled hand of sample."""
+    """One positive and (where it fits) one slid-off negative per labelled hand of sample that
+    its image does not cut (training/sample.py is_cut)."""
     height, width = sample.image.shape[:2]
     hands = np.array([h.box for h in sample.hands], dtype=np.float32).reshape(-1, 4)
     labels = []
     for hand in sample.hands:
-        if not hand.visible.any():
+        if not hand.visible.any() or is_cut(hand, width, height):
             continue
         mirror = bool(rng.random() < mirror_share)
         labels.append(CropLabel(jittered(hand.box, rng), mirror, 1, right_label(hand.handedness, mirror),

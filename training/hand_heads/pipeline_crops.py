@@ -11,7 +11,8 @@ hand-free photos) contain few of them.
 A detection is a hand (presence 1, with that hand's side) when its reported box overlaps a
 labelled box by IoU >= MATCH_IOU (training/evaluation/full_pipeline.py: what the pipeline
 evaluation and the calibration count as found), and no hand (presence 0) when it overlaps
-every labelled box by IoU < MISS_IOU; in between it gives no crop.
+every labelled box by IoU < MISS_IOU; in between, and on a hand the image's edges cut
+(training/sample.py is_cut), it gives no crop.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from training.calibrate import detection_pass
 from training.evaluation.detections import labelled_boxes
 from training.evaluation.full_pipeline import MATCH_IOU
 from training.hand_heads.crops import UNKNOWN, CropLabel, crop_pixels, right_label
-from training.sample import Sample
+from training.sample import Sample, is_cut
 
 DETECTION_FLOOR = 0.1
 """Least detector score of a detection that gives a crop (the calibrated thresholds lie near 0.2)."""
@@ -92,6 +93,8 @@ def pipeline_crops(pipeline: HandPipeline, sample: Sample, rng: np.random.Genera
         mirror = bool(rng.random() < mirror_share)
         if len(overlaps) and overlaps.max() >= MATCH_IOU:
             hand = sample.hands[int(np.argmax(overlaps))]
+            if is_cut(hand, *size):
+                continue
             labels.append(CropLabel(box, mirror, 1, right_label(hand.handedness, mirror),
                                     palm_facing_side(hand.keypoints, mirror), angle))
         elif not len(overlaps) or overlaps.max() < MISS_IOU:

@@ -19,10 +19,11 @@ from runtime.hand_side import palm_facing_side
 from training.augment import CROP_SIZE, detector_example, handless_example, landmark_example, mosaic_example
 from training.negative_crops import background_window, slid_off
 from training.train_config import CropAugment, FrameAugment
-from training.sample import Sample
+from training.sample import Sample, whole_hands
 
 MAX_HANDLESS_SKIP = 32
-"""A landmark item whose sample has no hand moves on to the next sample, this many times at most."""
+"""A landmark item whose sample has no hand inside its image (training/sample.py whole_hands)
+moves on to the next sample, this many times at most."""
 
 
 class DataError(InputError, ValueError):
@@ -92,16 +93,17 @@ class LandmarkExamples(_Examples):
         n = len(self.source)
         for skip in range(MAX_HANDLESS_SKIP):
             sample = self.source[(draw + skip) % n]
-            if sample.hands:
+            whole = whole_hands(sample)
+            if whole:
                 break
-            if self.negative_share > 0:
+            if self.negative_share > 0 and not sample.hands:
                 height, width = sample.image.shape[:2]
                 return handless_item(sample.image, background_window((width, height), rng), rng, augment)
         else:
             raise DataError(f"{MAX_HANDLESS_SKIP} consecutive samples from index {draw % n} have "
-                            "no labelled hand: the landmark network needs hands (use a crops "
-                            "or annotated source)")
-        hand = sample.hands[int(rng.integers(len(sample.hands))) if rng is not None else 0]
+                            "no labelled hand inside the image: the landmark network needs hands "
+                            "(use a crops or annotated source)")
+        hand = whole[int(rng.integers(len(whole))) if rng is not None else 0]
         if self.negative_share > 0 and rng.random() < self.negative_share:
             height, width = sample.image.shape[:2]
             boxes = np.array([h.box for h in sample.hands], np.float32)
