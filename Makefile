@@ -24,7 +24,8 @@ DISTILL_TEST_SOURCES ?= dexsuite__dex-retargeting sign-language-processing__pose
 DISTILL_TRAIN_FRAME_STEP ?= 3
 # Training frames keep hands the frame's edges cut (fewer than 80% of their landmarks inside):
 # training learns them as ignore regions (training/sample.py is_cut), and the frames keep
-# their whole hands, such as a signer's raised hand beside the arm hanging out of view. The
+# their whole hands, such as a signer's raised hand beside the arm hanging out of view (a
+# frame with nothing but cut hands is still rejected: its other hand is often missed). The
 # held-out sets keep rejecting such frames, so that every hand they hold is a hand to find.
 DISTILL_TRAIN_MIN_INSIDE ?= 0
 DISTILL_TRAIN_SOURCES = $(filter-out $(DISTILL_VAL_SOURCES) $(DISTILL_TEST_SOURCES),$(notdir $(patsubst %/,%,$(wildcard $(REAL_UNLABELLED)/*/))))

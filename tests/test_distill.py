@@ -14,7 +14,7 @@ from runtime.errors import InputError
 from runtime.peer.model_sets import PEER_MODELS_DIR
 from training.datasets import open_dataset
 from training.distill import cli
-from training.distill.confidence import (DRIFT, JITTER, LOW_PALM_SCORE, LOW_PRESENCE, NO_HAND, OUTSIDE,
+from training.distill.confidence import (DRIFT, JITTER, LOW_PALM_SCORE, LOW_PRESENCE, NO_HAND, ONLY_CUT, OUTSIDE,
                                          TOO_SMALL, UNTRACKED, ConfidenceConfig, judge)
 from training.media import IMAGE, VIDEO, find_media
 from training.sample import inside_image
@@ -48,6 +48,15 @@ def test_confident_still_hand_is_kept():
 ])
 def test_doubtful_images_are_rejected_with_their_reason(hands, reason):
     assert judge(hands, 200, 200, CONFIG) == reason
+
+
+def test_cut_hands_are_kept_below_min_inside_but_only_beside_a_whole_hand():
+    keep_cut = ConfidenceConfig(min_inside=0.0)
+    cut = hand_at(150, 150)
+    assert judge([cut], 200, 200, CONFIG) == OUTSIDE
+    assert judge([cut], 200, 200, keep_cut) == ONLY_CUT
+    assert judge([hand_at(10, 10), cut], 200, 200, keep_cut) is None
+    assert judge([hand_at(10, 10), hand_at(150, 150, presence=0.5)], 200, 200, keep_cut) == LOW_PRESENCE
 
 
 def test_video_frames_are_judged_against_their_neighbours():

@@ -22,6 +22,7 @@ JITTER = "landmarks jump between video frames"
 UNTRACKED = "hand not tracked in the neighbouring frames"
 TOO_SMALL = "hand too small"
 OUTSIDE = "hand mostly outside the image"
+ONLY_CUT = "only hands the image's edges cut"
 
 
 @dataclass
@@ -86,7 +87,10 @@ def temporal_problem(hand: TeacherHand, previous: list[TeacherHand], following: 
 
 def judge(hands: list[TeacherHand], width: int, height: int, config: ConfidenceConfig,
           neighbours: tuple[list[TeacherHand], list[TeacherHand]] | None = None) -> str | None:
-    """Why an image's labels are not kept, or None when every hand is confident.
+    """Why an image's labels are not kept, or None when every hand is confident and at
+    least one is whole (cut hands, kept with config.min_inside below WHOLE_HAND_SHARE, come
+    only beside a whole hand: a frame with nothing but a cut hand is often one whose other
+    hand the teacher missed).
 
     hands: the teacher's hands in a width x height image; neighbours: (previous, next)
     frames' hands for a video frame, None for a still."""
@@ -98,4 +102,6 @@ def judge(hands: list[TeacherHand], width: int, height: int, config: ConfidenceC
             problem = temporal_problem(hand, *neighbours, config)
         if problem is not None:
             return problem
+    if all(inside_image(hand.keypoints, width, height).mean() < WHOLE_HAND_SHARE for hand in hands):
+        return ONLY_CUT
     return None
