@@ -4,7 +4,8 @@ import numpy as np
 import torch
 
 from models.detector import DetectorNet, encode_boxes
-from training.anchors_match import box_iou, covered_anchors, cxcywh_to_xyxy, match_anchors, match_batch
+from training.anchors_match import (TOP_K_MIN_IOU, box_iou, covered_anchors, cxcywh_to_xyxy, match_anchors,
+                                    match_batch)
 
 ANCHORS = torch.tensor([[0.25, 0.25, 0.2, 0.2],   # 0: top-left
                         [0.30, 0.25, 0.2, 0.2],   # 1: shifted right of 0 (IoU 0.6 with box A)
@@ -34,6 +35,21 @@ def test_a_box_below_the_threshold_still_gets_its_best_anchor():
     positive, matched = match_anchors(box, ANCHORS, 0.5)
     assert positive.tolist() == [False, False, True, False]
     np.testing.assert_allclose(matched[2].numpy(), box[0].numpy())
+
+
+def test_top_k_adds_a_boxs_next_best_anchors_above_the_floor():
+    box = torch.tensor([[0.60, 0.60, 0.75, 0.75]])  # best anchor 2, IoU < 0.5 with every anchor
+    iou = box_iou(box, cxcywh_to_xyxy(ANCHORS))[0]
+    order = iou.argsort(descending=True).tolist()
+    positive, _ = match_anchors(box, ANCHORS, 0.5, top_k=2)
+    expected = {order[0]} | ({order[1]} if float(iou[order[1]]) >= TOP_K_MIN_IOU else set())
+    assert set(torch.nonzero(positive).flatten().tolist()) == expected
+    wide = cxcywh_to_xyxy(torch.tensor([[0.5, 0.5, 0.4, 0.4]]))
+    grid = torch.tensor([[0.5 + dx, 0.5, 0.4, 0.4] for dx in (0.0, 0.1, 0.2, 0.3)])
+    # IoU with the four anchors: 1, 0.6, 0.33, 0.14: top 3 keeps the first three, not the last.
+    positive, matched = match_anchors(wide, grid, 0.7, top_k=3)
+    assert positive.tolist() == [True, True, True, False]
+    np.testing.assert_allclose(matched[2].numpy(), wide[0].numpy())
 
 
 def test_an_image_without_hands_has_no_positive():

@@ -27,13 +27,19 @@ def box_iou(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     return inter / (area_a[:, None] + area_b[None, :] - inter).clamp(min=1e-12)
 
 
-def match_anchors(gt_boxes: torch.Tensor, anchors: torch.Tensor,
-                  iou_threshold: float = 0.5) -> tuple[torch.Tensor, torch.Tensor]:
+TOP_K_MIN_IOU = 0.3
+"""Least IoU of an anchor that match_anchors makes positive for being among a box's top_k."""
+
+
+def match_anchors(gt_boxes: torch.Tensor, anchors: torch.Tensor, iou_threshold: float = 0.5,
+                  top_k: int = 1) -> tuple[torch.Tensor, torch.Tensor]:
     """Match one image's hand boxes to anchors.
 
     gt_boxes: (G, 4) corner boxes (G may be 0); anchors: (N, 4) centre/size boxes.
-    An anchor is positive when its IoU with some box is >= iou_threshold; in addition the
-    anchor with the highest IoU for each box is positive (so no box goes unmatched).
+    An anchor is positive when its IoU with some box is >= iou_threshold, or when it is
+    among a box's top_k anchors by IoU with an IoU of at least TOP_K_MIN_IOU (so that a box
+    lying between the anchor centres of a coarse level still gets several positives); in
+    addition the anchor with the highest IoU for each box is positive (no box goes unmatched).
     Returns positive (N,) bool and matched (N, 4): the box each anchor is assigned to
     (its highest-IoU box; the forced best anchor is assigned to its own box), zeros
     where G is 0.
@@ -44,11 +50,14 @@ def match_anchors(gt_boxes: torch.Tensor, anchors: torch.Tensor,
                 torch.zeros(n, 4, dtype=anchors.dtype, device=anchors.device))
     iou = box_iou(gt_boxes.to(anchors.dtype), cxcywh_to_xyxy(anchors))  # (G, N)
     best_iou, best_gt = iou.max(dim=0)  # per anchor
+    positive = best_iou >= iou_threshold
+    if top_k > 1:
+        top_iou, top_anchor = iou.topk(min(top_k, n), dim=1)  # per box
+        positive[top_anchor[top_iou >= min(TOP_K_MIN_IOU, iou_threshold)]] = True
     best_anchor = iou.argmax(dim=1)  # per box
     for g in range(gt_boxes.shape[0]):
         best_gt[best_anchor[g]] = g
-        best_iou[best_anchor[g]] = 2.0
-    positive = best_iou >= iou_threshold
+    positive[best_anchor] = True
     return positive, gt_boxes.to(anchors.dtype)[best_gt]
 
 
@@ -73,8 +82,8 @@ def covered_anchors(regions: torch.Tensor, anchors: torch.Tensor,
 
 def match_batch(gt_boxes: list[torch.Tensor], anchors: torch.Tensor,
                 encode: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
-                iou_threshold: float = 0.5, ignore_regions: list[torch.Tensor] | None = None
-                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+                iou_threshold: float = 0.5, ignore_regions: list[torch.Tensor] | None = None,
+                top_k: int = 1) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Targets of a batch: positive (B, N) bool, target deltas (B, N, 4) float and
     ignored (B, N) bool.
 
@@ -82,10 +91,11 @@ def match_batch(gt_boxes: list[torch.Tensor], anchors: torch.Tensor,
     (N, 4) -> deltas (N, 4), i.e. models.detector.encode_boxes. Deltas of negative
     anchors are zero. ignore_regions: B tensors (R_b, 4) of cut hands; a non-positive
     anchor they cover (covered_anchors) is ignored: neither positive nor negative.
+    iou_threshold and top_k: match_anchors's.
     """
     positives, deltas, ignored = [], [], []
     for b, boxes in enumerate(gt_boxes):
-        positive, matched = match_anchors(boxes.to(anchors.device), anchors, iou_threshold)
+        positive, matched = match_anchors(boxes.to(anchors.device), anchors, iou_threshold, top_k)
         target = encode(matched, anchors) if boxes.shape[0] else torch.zeros_like(matched)
         positives.append(positive)
         deltas.append(torch.where(positive[:, None], target, torch.zeros_like(target)))

@@ -187,6 +187,9 @@ class TrainConfig:
     # --- detector: anchor matching and losses ---------------------------------------
     iou_positive: float = setting(0.5, "anchors with IoU >= this to a hand box are positives "
                                        "(the best anchor of every box is positive too)")
+    positive_top_k: int = setting(1, "each hand box's K anchors of highest IoU are positives too "
+                                     "where that IoU is at least 0.3 (training/anchors_match.py; "
+                                     "1: only its best anchor)")
     cls_loss: str = setting("hnm", "detector classification loss: 'hnm' (cross-entropy with "
                                    "hard-negative mining) or 'focal'")
     neg_pos_ratio: float = setting(3.0, "hard-negative mining: negatives kept per positive")
@@ -244,6 +247,8 @@ class TrainConfig:
                      "det_zoom_prob", "det_mosaic_prob", "iou_positive", "focal_alpha", "negative_share"):
             if not 0.0 <= values[name] <= 1.0:
                 raise ConfigError(f"--{name.replace('_', '-')} must be in [0, 1], got {values[name]}")
+        if self.positive_top_k < 1:
+            raise ConfigError(f"--positive-top-k must be at least 1, got {self.positive_top_k}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise ConfigError(f"--ema-decay must be in [0, 1), got {self.ema_decay}")
         if self.frame_augment.crop_min > self.frame_augment.crop_max:

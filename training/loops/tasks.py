@@ -250,7 +250,7 @@ class DetectorTask:
             deltas, logits = (out.float() for out in module(x))
         anchors = self.model.anchors
         positive, target_deltas, ignored = match_batch(batch["boxes"], anchors, encode_boxes,
-                                                       c.iou_positive, batch.get("ignore"))
+                                                       c.iou_positive, batch.get("ignore"), c.positive_top_k)
         if c.cls_loss == "focal":
             cls = focal_loss(logits, positive, c.focal_gamma, c.focal_alpha, ignored)
         else:
