@@ -64,7 +64,8 @@ def inside_image(keypoints: np.ndarray, width: int, height: int) -> np.ndarray:
 
 
 def is_cut(hand: HandAnnotation, width: int, height: int) -> bool:
-    """Whether fewer than WHOLE_HAND_SHARE of the hand's landmarks lie inside a width x height image."""
+    """Whether fewer than WHOLE_HAND_SHARE of the hand's landmarks (any hand with (21, 2+)
+    ``keypoints`` in pixels) lie inside a width x height image."""
     return float(inside_image(hand.keypoints, width, height).mean()) < WHOLE_HAND_SHARE
 
 

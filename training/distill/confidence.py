@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from training.distill.teacher import TeacherHand, hand_size
-from training.sample import WHOLE_HAND_SHARE, inside_image
+from training.sample import WHOLE_HAND_SHARE, inside_image, is_cut
 
 NO_HAND = "no hand found"
 LOW_PRESENCE = "low hand presence"
@@ -102,6 +102,6 @@ def judge(hands: list[TeacherHand], width: int, height: int, config: ConfidenceC
             problem = temporal_problem(hand, *neighbours, config)
         if problem is not None:
             return problem
-    if all(inside_image(hand.keypoints, width, height).mean() < WHOLE_HAND_SHARE for hand in hands):
+    if all(is_cut(hand, width, height) for hand in hands):
         return ONLY_CUT
     return None
