@@ -45,7 +45,6 @@ def test_the_detector_learns_a_cut_hand_as_an_ignore_region_in_every_view():
     sample = scene()
     plain = detector_example(sample, None)
     assert len(plain.boxes) == 1 and len(plain.ignore) == 1
-    # the letterboxed 320x240 frame: x scaled by 0.8, y by 0.8 and shifted 32 px down.
     cut_box = sample.hands[1].box
     # the letterboxed 320x240 frame: scaled by 0.8 and shifted 32 px down, clipped to the frame.
     np.testing.assert_allclose(plain.ignore[0] * 256, [(cut_box[0] + 0.5) * 0.8, (cut_box[1] + 0.5) * 0.8 + 32,
